@@ -1,0 +1,429 @@
+"""Configuration as typed, validated dataclasses, loadable from YAML.
+
+Every value has a default (HRP-2's and HuMoTo's, formulation §7), so a YAML
+file only states what it changes, as in highway-env's config dictionaries:
+
+    robot:  {com_height: 0.814}
+    walk:   {com_velocity: [0.2, 0.0], num_steps: 10}
+    hierarchy:
+      - [FootstepBounds, CoPBounds]
+      - [{task: CoMVelocity, gain: 0.7071}, CoPPosition, CoPVelocity]
+
+Invalid values raise :class:`ConfigError`, whose message names the field
+(``walk.num_steps``) and the allowed range. Unknown keys are refused too,
+so a typo never silently falls back to a default.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+__all__ = [
+    "ConfigError",
+    "RobotConfig",
+    "MPCConfig",
+    "WalkConfig",
+    "TaskSpec",
+    "ObstacleSpec",
+    "AvoidanceConfig",
+    "WalkRunConfig",
+    "humoto_hrp2",
+    "load_config",
+    "from_dict",
+    "TASK_NAMES",
+    "HARD_TASKS",
+]
+
+#: tasks known to the hierarchy, by config name (see wpg_gym.tasks)
+TASK_NAMES = (
+    "CoPBounds",
+    "FootstepBounds",
+    "TerminalConstraint",
+    "CollisionAvoidance",
+    "CoMVelocity",
+    "CoPVelocity",
+    "CoPPosition",
+    "FootstepProposal",
+)
+#: tasks whose rows are always hard constraints
+HARD_TASKS = ("CoPBounds", "FootstepBounds", "TerminalConstraint", "CollisionAvoidance")
+#: default gains (gain² / 2 · ‖Ax − b‖²), HuMoTo's wpg04
+DEFAULT_GAINS = {
+    "CoMVelocity": math.sqrt(0.5),
+    "CoPVelocity": math.sqrt(0.05),
+    "CoPPosition": math.sqrt(150.0),
+    "FootstepProposal": math.sqrt(2000.0),
+}
+
+
+class ConfigError(ValueError):
+    """A configuration value is out of range, of the wrong type, or unknown."""
+
+
+def _finite(path: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ConfigError(f"{path}: expected a number, got {v!r}")
+    v = float(v)
+    if not math.isfinite(v):
+        raise ConfigError(f"{path}: must be finite, got {v}")
+    return v
+
+
+def _positive(path: str, v: Any) -> float:
+    v = _finite(path, v)
+    if v <= 0:
+        raise ConfigError(f"{path}: must be > 0, got {v}")
+    return v
+
+
+def _range(path: str, v: Any, lo: float, hi: float) -> float:
+    v = _finite(path, v)
+    if not lo <= v <= hi:
+        raise ConfigError(f"{path}: must lie in [{lo}, {hi}], got {v}")
+    return v
+
+
+def _int(path: str, v: Any, lo: int, hi: int | None = None) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        if isinstance(v, float) and v.is_integer():
+            v = int(v)
+        else:
+            raise ConfigError(f"{path}: expected an integer, got {v!r}")
+    if v < lo or (hi is not None and v > hi):
+        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+        raise ConfigError(f"{path}: must be an integer {rng}, got {v}")
+    return v
+
+
+def _vec2(path: str, v: Any) -> tuple[float, float]:
+    if not isinstance(v, (list, tuple)) or len(v) != 2:
+        raise ConfigError(f"{path}: expected a pair [x, y], got {v!r}")
+    return (_finite(f"{path}[0]", v[0]), _finite(f"{path}[1]", v[1]))
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """The robot: gravity, CoM height, feet and the reachable step box.
+
+    The step box bounds a footstep relative to the preceding support, in its
+    frame: x ∈ [step_x_min, step_x_max]; |y| ∈ [step_y_min, step_y_max] on
+    the side of the landing foot.
+    """
+
+    g: float = 9.8
+    com_height: float = 0.814
+    foot_length: float = 0.1372
+    foot_width: float = 0.058
+    feet_dist_default: float = 0.19
+    step_x_min: float = -0.2
+    step_x_max: float = 0.2
+    step_y_min: float = 0.19
+    step_y_max: float = 0.3
+    step_yaw_max: float = 0.4
+    robot_radius: float = 0.3
+    safety_margin: float = 0.05
+
+    def __post_init__(self) -> None:
+        _positive("robot.g", self.g)
+        _positive("robot.com_height", self.com_height)
+        _positive("robot.foot_length", self.foot_length)
+        _positive("robot.foot_width", self.foot_width)
+        _positive("robot.feet_dist_default", self.feet_dist_default)
+        _finite("robot.step_x_min", self.step_x_min)
+        _finite("robot.step_x_max", self.step_x_max)
+        if self.step_x_min > self.step_x_max:
+            raise ConfigError(
+                f"robot.step_x_min: must be <= robot.step_x_max ({self.step_x_max}), got {self.step_x_min}"
+            )
+        _range("robot.step_y_min", self.step_y_min, 0.0, math.inf)
+        _finite("robot.step_y_max", self.step_y_max)
+        if self.step_y_min > self.step_y_max:
+            raise ConfigError(
+                f"robot.step_y_min: must be <= robot.step_y_max ({self.step_y_max}), got {self.step_y_min}"
+            )
+        _range("robot.step_yaw_max", self.step_yaw_max, 0.0, math.pi)
+        _range("robot.robot_radius", self.robot_radius, 0.0, math.inf)
+        _range("robot.safety_margin", self.safety_margin, 0.0, math.inf)
+
+
+@dataclass(frozen=True)
+class MPCConfig:
+    """The preview: sampling period T (s), horizon N (intervals), QP backend."""
+
+    T: float = 0.1
+    N: int = 16
+    solver: str = "daqp"
+
+    def __post_init__(self) -> None:
+        _range("mpc.T", self.T, 1e-4, 10.0)
+        if not self.T > 0:
+            raise ConfigError(f"mpc.T: must be > 0, got {self.T}")
+        _int("mpc.N", self.N, 2, 500)
+        if self.solver not in ("daqp", "osqp"):
+            raise ConfigError(f"mpc.solver: must be one of ['daqp', 'osqp'], got {self.solver!r}")
+
+
+@dataclass(frozen=True)
+class WalkConfig:
+    """The walk: the stance sequence and the reference velocity.
+
+    DS (first_ds_duration) → TDS → SS → TDS → SS … (num_steps single
+    supports, the first on ``first_support``) → TDS → DS (last_ds_duration).
+    Durations are in seconds and must be whole multiples of mpc.T.
+    com_velocity (m/s) is given in the support frame; theta_increment (rad)
+    is added to the yaw of every new single-support foot.
+    """
+
+    com_velocity: tuple[float, float] = (0.1, 0.0)
+    first_stance_velocity: tuple[float, float] | None = None
+    num_steps: int = 7
+    theta_increment: float = 0.0
+    ss_duration: float = 0.7
+    tds_duration: float = 0.1
+    first_ds_duration: float = 0.3
+    last_ds_duration: float = 2.9
+    first_support: str = "right"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "com_velocity", _vec2("walk.com_velocity", self.com_velocity))
+        if self.first_stance_velocity is not None:
+            object.__setattr__(
+                self,
+                "first_stance_velocity",
+                _vec2("walk.first_stance_velocity", self.first_stance_velocity),
+            )
+        _int("walk.num_steps", self.num_steps, 1, 100000)
+        _range("walk.theta_increment", self.theta_increment, -math.pi / 2, math.pi / 2)
+        _positive("walk.ss_duration", self.ss_duration)
+        _positive("walk.tds_duration", self.tds_duration)
+        _positive("walk.first_ds_duration", self.first_ds_duration)
+        _positive("walk.last_ds_duration", self.last_ds_duration)
+        if self.first_support not in ("left", "right"):
+            raise ConfigError(
+                f"walk.first_support: must be one of ['left', 'right'], got {self.first_support!r}"
+            )
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """One task on one level of the hierarchy: its name, gain and options."""
+
+    task: str
+    gain: float | None = None
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.task not in TASK_NAMES:
+            raise ConfigError(f"hierarchy: unknown task {self.task!r}; allowed: {list(TASK_NAMES)}")
+        if self.gain is not None:
+            _positive(f"hierarchy.{self.task}.gain", self.gain)
+
+    @property
+    def hard(self) -> bool:
+        return self.task in HARD_TASKS
+
+    @property
+    def effective_gain(self) -> float:
+        return self.gain if self.gain is not None else DEFAULT_GAINS.get(self.task, 1.0)
+
+
+@dataclass(frozen=True)
+class ObstacleSpec:
+    """A circle (centre, radius, velocity) or a wall (point, inward normal)."""
+
+    kind: str = "circle"
+    center: tuple[float, float] = (0.0, 0.0)
+    radius: float = 0.0
+    velocity: tuple[float, float] = (0.0, 0.0)
+    normal: tuple[float, float] = (1.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("circle", "wall"):
+            raise ConfigError(f"obstacles.kind: must be one of ['circle', 'wall'], got {self.kind!r}")
+        object.__setattr__(self, "center", _vec2("obstacles.center", self.center))
+        object.__setattr__(self, "velocity", _vec2("obstacles.velocity", self.velocity))
+        object.__setattr__(self, "normal", _vec2("obstacles.normal", self.normal))
+        _range("obstacles.radius", self.radius, 0.0, math.inf)
+        if self.kind == "wall" and math.hypot(*self.normal) < 1e-9:
+            raise ConfigError("obstacles.normal: must be a non-zero vector for a wall")
+
+
+@dataclass(frozen=True)
+class AvoidanceConfig:
+    """Settings of the CollisionAvoidance task (formulation §5)."""
+
+    shift: bool = True
+    first_cycle_rows: bool = True
+    delta: float = 0.002
+    stop_margin: float = 0.1
+    terminal_normal: str = "segment"
+    capture_point_row: bool = True
+
+    def __post_init__(self) -> None:
+        _range("avoidance.delta", self.delta, 0.0, 1.0)
+        _range("avoidance.stop_margin", self.stop_margin, 0.0, 10.0)
+        if self.terminal_normal not in ("segment", "com"):
+            raise ConfigError(
+                f"avoidance.terminal_normal: must be one of ['segment', 'com'], got {self.terminal_normal!r}"
+            )
+
+
+def _default_hierarchy() -> tuple[tuple[TaskSpec, ...], ...]:
+    return (
+        (TaskSpec("FootstepBounds"), TaskSpec("CoPBounds")),
+        (TaskSpec("CoMVelocity"), TaskSpec("CoPVelocity"), TaskSpec("CoPPosition")),
+    )
+
+
+@dataclass(frozen=True)
+class WalkRunConfig:
+    """Everything one walk needs: robot, MPC, walk, hierarchy, obstacles."""
+
+    name: str = "walk"
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    mpc: MPCConfig = field(default_factory=MPCConfig)
+    walk: WalkConfig = field(default_factory=WalkConfig)
+    hierarchy: tuple[tuple[TaskSpec, ...], ...] = field(default_factory=_default_hierarchy)
+    obstacles: tuple[ObstacleSpec, ...] = ()
+    avoidance: AvoidanceConfig = field(default_factory=AvoidanceConfig)
+
+    def __post_init__(self) -> None:
+        if not self.hierarchy:
+            raise ConfigError("hierarchy: needs at least one level")
+        seen: set[str] = set()
+        for i, level in enumerate(self.hierarchy):
+            if not level:
+                raise ConfigError(f"hierarchy[{i}]: a level needs at least one task")
+            for t in level:
+                if t.task in seen:
+                    raise ConfigError(f"hierarchy[{i}]: task {t.task} appears twice")
+                seen.add(t.task)
+        # the first level must hold every hard task: hard rows live in one QP
+        for i, level in enumerate(self.hierarchy[1:], start=1):
+            for t in level:
+                if t.hard:
+                    raise ConfigError(
+                        f"hierarchy[{i}]: {t.task} is a hard constraint and must be on level 0"
+                    )
+        for t in self.hierarchy[0]:
+            if not t.hard:
+                raise ConfigError(
+                    f"hierarchy[0]: {t.task} is an objective; level 0 holds the hard tasks "
+                    f"{list(HARD_TASKS)} only"
+                )
+        T = self.mpc.T
+        for name in ("ss_duration", "tds_duration", "first_ds_duration", "last_ds_duration"):
+            d = getattr(self.walk, name)
+            n = d / T
+            if abs(n - round(n)) > 1e-9 * max(1.0, n):
+                raise ConfigError(f"walk.{name}: must be a whole multiple of mpc.T={T}, got {d}")
+        if round(self.walk.last_ds_duration / T) < self.mpc.N:
+            raise ConfigError(
+                f"walk.last_ds_duration: must be >= mpc.N·mpc.T = {self.mpc.N * T:g} s "
+                f"so that the final DS fills the horizon, got {self.walk.last_ds_duration}"
+            )
+        if self.robot.feet_dist_default < self.robot.step_y_min or self.robot.feet_dist_default > self.robot.step_y_max:
+            raise ConfigError(
+                f"robot.feet_dist_default: must lie in [robot.step_y_min, robot.step_y_max] = "
+                f"[{self.robot.step_y_min}, {self.robot.step_y_max}], got {self.robot.feet_dist_default}"
+            )
+
+    @property
+    def task_names(self) -> list[str]:
+        return [t.task for level in self.hierarchy for t in level]
+
+    def with_changes(self, **sections: Any) -> "WalkRunConfig":
+        """A copy with whole sections or top-level fields replaced."""
+        return dataclasses.replace(self, **sections)
+
+
+def humoto_hrp2() -> WalkRunConfig:
+    """The ``humoto_hrp2`` preset: HuMoTo's wpg04 defaults (hierarchy v0)."""
+    return WalkRunConfig(name="humoto_hrp2")
+
+
+# --------------------------------------------------------------------------- YAML
+
+
+def _build(cls: type, path: str, data: Any) -> Any:
+    if data is None:
+        return cls()
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{path}: expected a mapping, got {type(data).__name__}")
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise ConfigError(f"{path}: unknown key(s) {unknown}; allowed: {sorted(names)}")
+    try:
+        return cls(**dict(data))
+    except TypeError as exc:  # pragma: no cover - guarded by the key check
+        raise ConfigError(f"{path}: {exc}") from exc
+
+
+def _task(path: str, item: Any) -> TaskSpec:
+    if isinstance(item, str):
+        return TaskSpec(item)
+    if isinstance(item, Mapping):
+        allowed = {"task", "gain", "options"}
+        unknown = sorted(set(item) - allowed)
+        if unknown:
+            raise ConfigError(f"{path}: unknown key(s) {unknown}; allowed: {sorted(allowed)}")
+        if "task" not in item:
+            raise ConfigError(f"{path}: a task needs a 'task' name")
+        return TaskSpec(item["task"], item.get("gain"), dict(item.get("options") or {}))
+    raise ConfigError(f"{path}: expected a task name or mapping, got {item!r}")
+
+
+def from_dict(data: Mapping[str, Any] | None) -> WalkRunConfig:
+    """Build a :class:`WalkRunConfig` from a plain dictionary (e.g. parsed YAML)."""
+    data = dict(data or {})
+    allowed = {f.name for f in dataclasses.fields(WalkRunConfig)} | {"preset"}
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ConfigError(f"config: unknown key(s) {unknown}; allowed: {sorted(allowed)}")
+    preset = data.pop("preset", "humoto_hrp2")
+    if preset != "humoto_hrp2":
+        raise ConfigError(f"preset: must be one of ['humoto_hrp2'], got {preset!r}")
+    kwargs: dict[str, Any] = {}
+    if "name" in data:
+        kwargs["name"] = str(data["name"])
+    for key, cls in (("robot", RobotConfig), ("mpc", MPCConfig), ("walk", WalkConfig), ("avoidance", AvoidanceConfig)):
+        if key in data:
+            kwargs[key] = _build(cls, key, data[key])
+    if "hierarchy" in data:
+        levels = data["hierarchy"]
+        if not isinstance(levels, (list, tuple)):
+            raise ConfigError("hierarchy: expected a list of levels")
+        kwargs["hierarchy"] = tuple(
+            tuple(_task(f"hierarchy[{i}][{j}]", t) for j, t in enumerate(level))
+            if isinstance(level, (list, tuple))
+            else (_task(f"hierarchy[{i}]", level),)
+            for i, level in enumerate(levels)
+        )
+    if "obstacles" in data:
+        obs = data["obstacles"] or []
+        if not isinstance(obs, (list, tuple)):
+            raise ConfigError("obstacles: expected a list")
+        kwargs["obstacles"] = tuple(_build(ObstacleSpec, f"obstacles[{i}]", o) for i, o in enumerate(obs))
+    return WalkRunConfig(**kwargs)
+
+
+def load_config(path: str | Path) -> WalkRunConfig:
+    """Load a YAML config file; missing sections take the ``humoto_hrp2`` defaults."""
+    import yaml
+
+    text = Path(path).read_text()
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    if data is not None and not isinstance(data, Mapping):
+        raise ConfigError(f"{path}: the top level must be a mapping")
+    cfg = from_dict(data)
+    if "name" not in (data or {}):
+        cfg = dataclasses.replace(cfg, name=Path(path).stem)
+    return cfg

@@ -1,0 +1,267 @@
+"""The gait: the stance sequence and the preview horizon built from it (§2).
+
+Stances (names from the field):
+
+- **DS**, double support: both feet on the ground; the support is the hull
+  of both feet, approximated by the rectangle around their midpoint. The
+  walk starts and ends in DS.
+- **LSS / RSS**, single support on the left / right foot; the other foot
+  swings.
+- **TDS**, transitional double support: the short DS in which the swing
+  foot lands. A TDS interval belongs to the stance that FOLLOWS it: its
+  support and CoP bounds are the next stance's, so the CoP must reach the
+  new foot by the end of the TDS.
+
+The preview horizon is N intervals of T. Each interval has an *owner*
+stance (itself, or the following one for a TDS) that gives its support.
+Every change of owner after interval 0 starts a new *variable footstep*
+P_j, expressed relative to the preceding support in its frame; some are
+fixed (lb = ub) as in HuMoTo: the first SS after the first DS is the
+standing foot, and the final DS centre sits beside the last SS foot.
+
+Everything here is structure: it depends on the stance sequence and the
+position in it, not on the feet or the CoM. The MPC adds p0 (the current
+support position) when it forms the QP.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+from .config import RobotConfig, WalkConfig
+
+__all__ = ["StanceType", "Stance", "walk_stances", "Horizon", "preview", "Feet", "rot"]
+
+
+class StanceType(str, Enum):
+    DS = "DS"
+    TDS = "TDS"
+    LSS = "LSS"
+    RSS = "RSS"
+
+    @property
+    def is_ss(self) -> bool:
+        return self in (StanceType.LSS, StanceType.RSS)
+
+
+def rot(yaw: float) -> np.ndarray:
+    """2×2 rotation matrix of a yaw angle."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+@dataclass(frozen=True)
+class Stance:
+    """One stance of the sequence.
+
+    duration: in samples of T. velocity: reference CoM velocity in the
+    support frame. yaw: orientation of the stance's support (SS: the foot;
+    DS: the feet's mean). fixed: for a stance whose support is a fixed step,
+    its offset from the preceding support in that support's frame.
+    """
+
+    type: StanceType
+    duration: int
+    velocity: tuple[float, float] = (0.0, 0.0)
+    yaw: float = 0.0
+    fixed: tuple[float, float] | None = None
+    final: bool = False
+
+
+@dataclass
+class Feet:
+    """Poses (x, y, yaw) of both feet, in the world frame."""
+
+    left: np.ndarray
+    right: np.ndarray
+
+    def copy(self) -> "Feet":
+        return Feet(self.left.copy(), self.right.copy())
+
+    def midpoint(self) -> tuple[np.ndarray, float]:
+        yaw = 0.5 * (self.left[2] + self.right[2])
+        return 0.5 * (self.left[:2] + self.right[:2]), yaw
+
+    def of(self, foot: str) -> np.ndarray:
+        return self.left if foot == "left" else self.right
+
+
+def _samples(d: float, T: float) -> int:
+    return int(round(d / T))
+
+
+def walk_stances(walk: WalkConfig, robot: RobotConfig, T: float, initial_yaw: float = 0.0) -> list[Stance]:
+    """The stance sequence of a walk, HuMoTo's wpg04 order.
+
+    DS (first) → TDS → SS (fixed: the standing foot) → TDS → SS → … →
+    TDS → DS (final, fixed beside the last SS foot). Each new SS foot has
+    the other foot's yaw + theta_increment, except the first SS (the
+    standing foot) and the final DS (the last foot's yaw).
+    """
+    half = robot.feet_dist_default / 2.0
+    first_v = walk.first_stance_velocity if walk.first_stance_velocity is not None else walk.com_velocity
+    stances = [Stance(StanceType.DS, _samples(walk.first_ds_duration, T), first_v, initial_yaw)]
+    tds = _samples(walk.tds_duration, T)
+    ss = _samples(walk.ss_duration, T)
+    foot = walk.first_support
+    yaw = initial_yaw
+    for q in range(walk.num_steps):
+        if q > 0:
+            yaw = yaw + walk.theta_increment
+        typ = StanceType.RSS if foot == "right" else StanceType.LSS
+        fixed = (0.0, -half if foot == "right" else half) if q == 0 else None
+        stances.append(Stance(StanceType.TDS, tds, walk.com_velocity, yaw))
+        stances.append(Stance(typ, ss, walk.com_velocity, yaw, fixed))
+        foot = "left" if foot == "right" else "right"
+    last_side = half if stances[-1].type == StanceType.RSS else -half
+    stances.append(Stance(StanceType.TDS, tds, (0.0, 0.0), yaw))
+    stances.append(
+        Stance(StanceType.DS, _samples(walk.last_ds_duration, T), (0.0, 0.0), yaw, (0.0, last_side), final=True)
+    )
+    return stances
+
+
+@dataclass
+class Horizon:
+    """The structure of one preview: supports, steps, bounds, references.
+
+    Arrays are per interval k = 0..N−1 (the interval [t_k, t_k + T]) or per
+    variable step j = 1..M (index j−1).
+    """
+
+    N: int
+    stance_index: np.ndarray  # (N,) stance each interval lies in
+    owner: np.ndarray  # (N,) stance each interval belongs to (a TDS: the next one)
+    step_of: np.ndarray  # (N,) 0 = the current support, j = variable step j
+    yaw: np.ndarray  # (N,) yaw of each interval's support
+    cop_half: np.ndarray  # (N, 2) half-sizes of the CoP rectangle in the support frame
+    vref_local: np.ndarray  # (N, 2) reference CoM velocity in the support frame
+    vref: np.ndarray  # (N, 2) the same in the world frame
+    is_ds: np.ndarray  # (N,) bool, support is a double support
+    step_start: np.ndarray  # (M,) first interval of each variable step
+    step_frame_yaw: np.ndarray  # (M,) yaw of the preceding support (frame of P_j)
+    step_lb: np.ndarray  # (M, 2) relative bounds of P_j
+    step_ub: np.ndarray  # (M, 2)
+    step_fixed: np.ndarray  # (M,) bool
+    step_foot: list[str] = field(default_factory=list)  # "left", "right" or "ds"
+    yaw0: float = 0.0
+    owner0: int = 0
+
+    @property
+    def M(self) -> int:
+        return len(self.step_start)
+
+    @property
+    def nvar(self) -> int:
+        return 2 * self.N + 2 * self.M
+
+    def signature(self) -> tuple:
+        """What the condensed matrices and the Hessian depend on."""
+        return (
+            self.N,
+            tuple(self.step_of.tolist()),
+            tuple(np.round(self.yaw, 12).tolist()),
+            tuple(np.round(self.step_frame_yaw, 12).tolist()),
+        )
+
+
+def _owner(stances: list[Stance], i: int) -> int:
+    if stances[i].type == StanceType.TDS:
+        if i + 1 >= len(stances):
+            raise ValueError("a TDS stance must be followed by another stance")
+        return i + 1
+    return i
+
+
+def _support_kind(st: Stance) -> str:
+    if st.type == StanceType.LSS:
+        return "left"
+    if st.type == StanceType.RSS:
+        return "right"
+    return "ds"
+
+
+def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: RobotConfig) -> Horizon | None:
+    """The preview horizon from stance ``index``, ``elapsed`` samples into it.
+
+    Returns None when the stance sequence can no longer fill N intervals
+    (the walk is over).
+    """
+    idx = []
+    i, e = index, elapsed
+    while len(idx) < N:
+        if i >= len(stances):
+            return None
+        take = min(stances[i].duration - e, N - len(idx))
+        idx.extend([i] * take)
+        i, e = i + 1, 0
+    stance_index = np.array(idx)
+    owner = np.array([_owner(stances, s) for s in idx])
+    l2, w2 = robot.foot_length / 2.0, robot.foot_width / 2.0
+    ds_w2 = (robot.foot_width + robot.feet_dist_default) / 2.0
+    step_of = np.zeros(N, dtype=int)
+    starts: list[int] = []
+    frame_yaw: list[float] = []
+    lbs: list[tuple[float, float]] = []
+    ubs: list[tuple[float, float]] = []
+    fixed: list[bool] = []
+    feet: list[str] = []
+    prev_owner = owner[0]
+    for k in range(1, N):
+        if owner[k] != prev_owner:
+            st = stances[owner[k]]
+            prev = stances[prev_owner]
+            starts.append(k)
+            frame_yaw.append(prev.yaw)
+            kind = _support_kind(st)
+            feet.append(kind)
+            if st.fixed is not None:
+                lbs.append(st.fixed)
+                ubs.append(st.fixed)
+                fixed.append(True)
+            else:
+                # the reachable box relative to the preceding support
+                y_lo, y_hi = robot.step_y_min, robot.step_y_max
+                if _support_kind(prev) == "ds":
+                    y_lo, y_hi = y_lo - robot.feet_dist_default / 2, y_hi - robot.feet_dist_default / 2
+                if kind == "left":
+                    lbs.append((robot.step_x_min, y_lo))
+                    ubs.append((robot.step_x_max, y_hi))
+                elif kind == "right":
+                    lbs.append((robot.step_x_min, -y_hi))
+                    ubs.append((robot.step_x_max, -y_lo))
+                else:
+                    raise ValueError("a free double-support step is not supported; give it a fixed offset")
+                fixed.append(False)
+            prev_owner = owner[k]
+        step_of[k] = len(starts)
+    yaw = np.array([stances[o].yaw for o in owner])
+    is_ds = np.array([stances[o].type == StanceType.DS for o in owner])
+    cop_half = np.where(is_ds[:, None], [[l2, ds_w2]], [[l2, w2]])
+    vref_local = np.array([stances[o].velocity for o in owner], dtype=float)
+    c, s = np.cos(yaw), np.sin(yaw)
+    vref = np.stack([c * vref_local[:, 0] - s * vref_local[:, 1], s * vref_local[:, 0] + c * vref_local[:, 1]], 1)
+    M = len(starts)
+    return Horizon(
+        N=N,
+        stance_index=stance_index,
+        owner=owner,
+        step_of=step_of,
+        yaw=yaw,
+        cop_half=cop_half,
+        vref_local=vref_local,
+        vref=vref,
+        is_ds=is_ds,
+        step_start=np.array(starts, dtype=int),
+        step_frame_yaw=np.array(frame_yaw, dtype=float),
+        step_lb=np.array(lbs, dtype=float).reshape(M, 2),
+        step_ub=np.array(ubs, dtype=float).reshape(M, 2),
+        step_fixed=np.array(fixed, dtype=bool),
+        step_foot=feet,
+        yaw0=float(yaw[0]),
+        owner0=int(owner[0]),
+    )

@@ -1,0 +1,528 @@
+"""The walking MPC loop: form, solve, apply the first CoP, land, shift (§2–4).
+
+One cycle of :class:`WalkingMPC`:
+
+1. build the preview horizon from the stance sequence (cached by position);
+2. condense it (the S matrices are cached by the horizon's structure, so
+   in steady walking the Hessian takes one value per phase of the step);
+3. let every task of every level add its rows, and solve the hierarchy
+   (hard rows in one QP; one soft level is one QP; more soft levels are a
+   lexicographic cascade);
+4. apply the first CoP z₁ = p0 + R(θ₀)·Z₁: ĉ ← A ĉ + B z₁;
+5. advance the stance; on SS → TDS the swing foot lands at the first
+   planned footstep (before the final DS: aligned beside the other foot).
+
+A failed solve never raises: the cycle is reported with its status and the
+robot follows the rest of the last accepted plan (its CoPs), then stands
+with capture-point feedback (see :meth:`WalkingMPC._fallback_cop`).
+
+:func:`run_walk` runs a whole walk and returns a :class:`WalkResult` of
+numpy arrays, one row per cycle, which writes the reference CSV columns.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from .condensing import Condensed, condense_structure, offsets, prediction_matrices
+from .config import WalkRunConfig
+from .gait import Feet, Horizon, Stance, StanceType, preview, rot, walk_stances
+from .hierarchy import solve_hierarchy, solve_qp_level
+from .model import omega
+from .qp import make_backend
+from .tasks import Bounds, FormContext, Objective, Rows, Task, make_task
+
+__all__ = ["WalkingMPC", "CycleRecord", "Plan", "WalkResult", "run_walk", "CSV_COLUMNS"]
+
+
+@dataclass
+class Plan:
+    """An accepted plan: the CoPs it applies and the footsteps it lands (world frame).
+
+    cop: (N, 2), the CoP at the end of each interval from the cycle it was
+    made; com: (N, 6) the predicted CoM states at samples 1..N; steps:
+    (M, 2) the planned footsteps; horizon: its structure; cycle: when made.
+    """
+
+    cycle: int
+    cop: np.ndarray
+    com: np.ndarray
+    steps: np.ndarray
+    horizon: Horizon
+    x: np.ndarray
+
+
+@dataclass
+class CycleRecord:
+    """What one MPC cycle saw, decided and did."""
+
+    iteration: int
+    time: float
+    stance: str
+    stance_elapsed_ms: int
+    stance_duration_ms: int
+    nvar: int
+    n_var_steps: int
+    var_step_intervals: list[int]
+    com: np.ndarray
+    cop: np.ndarray
+    cop_local: np.ndarray
+    step1: np.ndarray
+    step1_rel: np.ndarray
+    step2: np.ndarray
+    p0: np.ndarray
+    lfoot: np.ndarray
+    rfoot: np.ndarray
+    com_next: np.ndarray = field(default_factory=lambda: np.full(6, np.nan))
+    stance_next: str = ""
+    p0_next: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
+    lfoot_next: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
+    rfoot_next: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
+    status: str = "solved"
+    ok: bool = True
+    iterations: int = 0
+    max_bound_violation: float = 0.0
+    form_time: float = 0.0
+    solve_time: float = 0.0
+    fallback: bool = False
+    phase1_slack: float = 0.0
+    plan: Plan | None = None
+
+
+class WalkingMPC:
+    """HuMoTo's wpg04 walking pattern generator, with a task hierarchy.
+
+    Parameters
+    ----------
+    config: the walk, robot, MPC and hierarchy.
+    stances: a stance sequence to follow instead of the config's walk.
+    levels: task objects per level, instead of the config's hierarchy.
+    """
+
+    def __init__(
+        self,
+        config: WalkRunConfig,
+        stances: Sequence[Stance] | None = None,
+        levels: Sequence[Sequence[Task]] | None = None,
+    ) -> None:
+        self.config = config
+        r, m = config.robot, config.mpc
+        self.omega = omega(r.g, r.com_height)
+        self.T, self.N = m.T, m.N
+        self.pred = prediction_matrices(self.T, self.omega, self.N)
+        self.stances = list(stances) if stances is not None else walk_stances(config.walk, r, self.T)
+        if levels is None:
+            levels = [[make_task(t.task, t.gain if t.gain is not None else t.effective_gain, dict(t.options))
+                       for t in level] for level in config.hierarchy]
+        self.levels = [list(level) for level in levels]
+        for i, level in enumerate(self.levels[1:], start=1):
+            for t in level:
+                if t.hard:
+                    raise ValueError(f"level {i}: hard task {t.name} must be on level 0")
+        self.hard_tasks = [t for t in self.levels[0] if t.hard]
+        self.soft_levels = [[t for t in lvl if not t.hard] for lvl in self.levels]
+        self.soft_levels = [lvl for lvl in self.soft_levels if lvl]
+        self.backend = make_backend(m.solver)
+        self._horizon_cache: dict[tuple[int, int], Horizon | None] = {}
+        self._struct_cache: dict[tuple, Condensed] = {}
+        self._hess_cache: dict[tuple, np.ndarray] = {}
+        self.extra: dict[str, Any] = {}
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self, com: np.ndarray | None = None, feet: Feet | None = None) -> None:
+        """Back to the start: CoM at rest at the origin, feet at (0, ±feet_dist/2)."""
+        half = self.config.robot.feet_dist_default / 2.0
+        self.com = np.zeros(6) if com is None else np.asarray(com, dtype=float).copy()
+        self.feet = feet.copy() if feet is not None else Feet(np.array([0.0, half, 0.0]), np.array([0.0, -half, 0.0]))
+        self.index = 0
+        self.elapsed = 0
+        self.cycle = 0
+        self.time = 0.0
+        self.plan: Plan | None = None
+        self.standing_target: np.ndarray | None = None
+
+    @property
+    def stance(self) -> Stance:
+        return self.stances[self.index]
+
+    def horizon(self) -> Horizon | None:
+        """The preview from the current stance position (None once the walk is over)."""
+        key = (self.index, self.elapsed)
+        if key not in self._horizon_cache:
+            self._horizon_cache[key] = preview(self.stances, self.index, self.elapsed, self.N, self.config.robot)
+        return self._horizon_cache[key]
+
+    def support_position(self, owner: int | None = None) -> np.ndarray:
+        """p0: SS → the support foot; DS → the feet midpoint; TDS → its owner's support."""
+        if owner is None:
+            owner = self.index + 1 if self.stance.type == StanceType.TDS else self.index
+        st = self.stances[owner]
+        if st.type == StanceType.LSS:
+            return self.feet.left[:2].copy()
+        if st.type == StanceType.RSS:
+            return self.feet.right[:2].copy()
+        return self.feet.midpoint()[0]
+
+    # ------------------------------------------------------------------ forming
+    def condensed(self, h: Horizon) -> Condensed:
+        key = h.signature()
+        cond = self._struct_cache.get(key)
+        if cond is None:
+            cond = condense_structure(self.pred, h)
+            self._struct_cache[key] = cond
+        return cond
+
+    def context(self, h: Horizon) -> FormContext:
+        cond = self.condensed(h)
+        p0 = self.support_position(h.owner0)
+        s = offsets(self.pred, self.com, p0)
+        return FormContext(h, cond, s, self.com, p0, self.omega, self.time, self.extra)
+
+    def form(self, ctx: FormContext) -> dict[str, Any]:
+        """The hard rows and the soft levels of this cycle, ready for the solver."""
+        n = ctx.nvar
+        lb_x = np.full(n, -np.inf)
+        ub_x = np.full(n, np.inf)
+        rows_A, rows_lb, rows_ub = [], [], []
+        for task in self.hard_tasks:
+            for item in task.form(ctx):
+                if isinstance(item, Bounds):
+                    lb_x[item.index] = np.maximum(lb_x[item.index], item.lb)
+                    ub_x[item.index] = np.minimum(ub_x[item.index], item.ub)
+                elif isinstance(item, Rows):
+                    rows_A.append(item.A)
+                    rows_lb.append(item.lb)
+                    rows_ub.append(item.ub)
+                else:
+                    raise TypeError(f"hard task {task.name} returned an objective")
+        if rows_A:
+            A = np.vstack(rows_A)
+            lb = np.concatenate(rows_lb)
+            ub = np.concatenate(rows_ub)
+        else:
+            A, lb, ub = np.zeros((0, n)), np.zeros(0), np.zeros(0)
+        soft: list[list[Objective]] = []
+        for level in self.soft_levels:
+            objs: list[Objective] = []
+            for task in level:
+                for item in task.form(ctx):
+                    if not isinstance(item, Objective):
+                        raise TypeError(f"objective task {task.name} returned constraint rows")
+                    objs.append(item)
+            soft.append(objs)
+        out: dict[str, Any] = dict(A=A, lb=lb, ub=ub, lb_x=lb_x, ub_x=ub_x, soft=soft)
+        if len(soft) == 1:
+            key = (ctx.horizon.signature(), tuple((t.name, t.gain) for t in self.soft_levels[0]),
+                   tuple(o.A.shape[0] for o in soft[0]))
+            cacheable = all(t.structural for t in self.soft_levels[0])
+            H = self._hess_cache.get(key) if cacheable else None
+            if H is None:
+                H = np.zeros((n, n))
+                for o in soft[0]:
+                    H += (o.gain * o.gain) * (o.A.T @ o.A)
+                if cacheable:
+                    self._hess_cache[key] = H
+            g = np.zeros(n)
+            for o in soft[0]:
+                g -= (o.gain * o.gain) * (o.A.T @ o.b)
+            out["H"], out["g"] = H, g
+        return out
+
+    # ------------------------------------------------------------------ cycle
+    def step(self) -> CycleRecord | None:
+        """Run one MPC cycle; None once the walk is over (the horizon cannot be filled)."""
+        t0 = time.perf_counter()
+        h = self.horizon()
+        if h is None:
+            return None
+        ctx = self.context(h)
+        qp = self.form(ctx)
+        t1 = time.perf_counter()
+        if "H" in qp:
+            res = solve_qp_level(qp["H"], qp["g"], qp["A"], qp["lb"], qp["ub"], qp["lb_x"], qp["ub_x"], self.backend)
+        else:
+            res = solve_hierarchy(ctx.nvar, [(qp["A"], qp["lb"], qp["ub"])], qp["lb_x"], qp["ub_x"],
+                                  qp["soft"], self.backend)
+        t2 = time.perf_counter()
+        return self._apply(h, ctx, qp, res, t1 - t0, getattr(res, "solve_time", t2 - t1))
+
+    def _plan_from(self, h: Horizon, ctx: FormContext, x: np.ndarray) -> Plan:
+        cond = ctx.cond
+        N = h.N
+        z = (ctx.p0[None, :] + (cond.Mz @ x).reshape(N, 2))
+        com = np.empty((N, 6))
+        com[:, 0::3] = (cond.S_p @ x + ctx.s_p).reshape(N, 2)
+        com[:, 1::3] = (cond.S_v @ x + ctx.s_v).reshape(N, 2)
+        com[:, 2::3] = (cond.S_a @ x + ctx.s_a).reshape(N, 2)
+        steps = np.empty((h.M, 2))
+        p = ctx.p0.copy()
+        for j in range(h.M):
+            p = p + rot(h.step_frame_yaw[j]) @ x[2 * N + 2 * j : 2 * N + 2 * j + 2]
+            steps[j] = p
+        return Plan(self.cycle, z, com, steps, h, x.copy())
+
+    def _fallback_cop(self) -> np.ndarray:
+        """The CoP when the QP failed: the last plan's next CoP, then capture-point feedback."""
+        w = self.omega
+        if self.plan is not None:
+            k = self.cycle - self.plan.cycle
+            if k < self.N:
+                return self.plan.cop[k].copy()
+            target = self.plan.com[-1][[0, 3]] + self.plan.com[-1][[1, 4]] / w
+        else:
+            target = self.support_position()
+        xi = np.array([self.com[0] + self.com[1] / w, self.com[3] + self.com[4] / w])
+        return xi + 1.0 * (xi - target)
+
+    def _apply(self, h: Horizon, ctx: FormContext, qp: dict, res: Any, form_time: float, solve_time: float) -> CycleRecord:
+        N = h.N
+        st = self.stance
+        nan2 = np.full(2, np.nan)
+        rec = CycleRecord(
+            iteration=self.cycle,
+            time=self.time,
+            stance=st.type.value,
+            stance_elapsed_ms=int(round(self.elapsed * self.T * 1000)),
+            stance_duration_ms=int(round(st.duration * self.T * 1000)),
+            nvar=h.nvar,
+            n_var_steps=h.M,
+            var_step_intervals=h.step_start.tolist(),
+            com=self.com.copy(),
+            cop=nan2.copy(),
+            cop_local=nan2.copy(),
+            step1=nan2.copy(),
+            step1_rel=nan2.copy(),
+            step2=nan2.copy(),
+            p0=ctx.p0.copy(),
+            lfoot=self.feet.left.copy(),
+            rfoot=self.feet.right.copy(),
+            status=res.status,
+            ok=bool(res.ok),
+            iterations=int(getattr(res, "iterations", 0)),
+            form_time=form_time,
+            solve_time=solve_time,
+            phase1_slack=float(getattr(res, "phase1_slack", 0.0) or 0.0),
+        )
+        x = res.x if res.ok else None
+        if x is not None and not np.all(np.isfinite(x)):
+            x, rec.ok, rec.status = None, False, "nonfinite_solution"
+        landing: np.ndarray | None = None
+        if x is not None:
+            plan = self._plan_from(h, ctx, x)
+            self.plan = plan
+            rec.plan = plan
+            z1 = plan.cop[0]
+            rec.cop_local = x[0:2].copy()
+            if h.M >= 1:
+                rec.step1 = plan.steps[0].copy()
+                rec.step1_rel = x[2 * N : 2 * N + 2].copy()
+                landing = plan.steps[0]
+            if h.M >= 2:
+                rec.step2 = plan.steps[1].copy()
+            viol = np.concatenate([qp["lb_x"] - x, x - qp["ub_x"]])
+            rec.max_bound_violation = float(max(0.0, np.max(viol[np.isfinite(viol)], initial=0.0)))
+        else:
+            rec.fallback = True
+            z1 = self._fallback_cop()
+            if self.plan is not None:
+                k = self.cycle - self.plan.cycle
+                # the step the committed plan lands next, if it is still to come
+                for j in range(self.plan.horizon.M):
+                    if self.plan.horizon.step_start[j] > k:
+                        landing = self.plan.steps[j]
+                        break
+        rec.cop = np.asarray(z1, dtype=float).copy()
+        A, B = self.pred.A, self.pred.B
+        self.com[0:3] = A @ self.com[0:3] + B * z1[0]
+        self.com[3:6] = A @ self.com[3:6] + B * z1[1]
+        self._advance(landing)
+        rec.com_next = self.com.copy()
+        rec.stance_next = self.stance.type.value if self.index < len(self.stances) else ""
+        rec.p0_next = self.support_position() if self.index < len(self.stances) else nan2
+        rec.lfoot_next = self.feet.left.copy()
+        rec.rfoot_next = self.feet.right.copy()
+        return rec
+
+    def _advance(self, landing: np.ndarray | None) -> None:
+        prev = self.stance
+        self.cycle += 1
+        self.time = self.cycle * self.T
+        self.elapsed += 1
+        if self.elapsed < prev.duration:
+            return
+        self.index += 1
+        self.elapsed = 0
+        if self.index >= len(self.stances):
+            return
+        new = self.stance
+        if prev.type.is_ss and new.type == StanceType.TDS:
+            owner = self.stances[self.index + 1]
+            swing = "right" if prev.type == StanceType.LSS else "left"
+            support = self.feet.of("left" if swing == "right" else "right")
+            if owner.type == StanceType.DS or landing is None:
+                # the closing foot lands aligned beside the support foot
+                side = self.config.robot.feet_dist_default * (1.0 if swing == "left" else -1.0)
+                pos = support[:2] + rot(support[2]) @ np.array([0.0, side])
+                pose = np.array([pos[0], pos[1], support[2]])
+            else:
+                pose = np.array([landing[0], landing[1], owner.yaw])
+            if swing == "left":
+                self.feet.left = pose
+            else:
+                self.feet.right = pose
+
+    # ------------------------------------------------------------------ run
+    def run(self, max_cycles: int | None = None) -> "WalkResult":
+        records: list[CycleRecord] = []
+        while max_cycles is None or len(records) < max_cycles:
+            rec = self.step()
+            if rec is None:
+                break
+            records.append(rec)
+        return WalkResult.from_records(records, self)
+
+
+CSV_COLUMNS = [
+    "iteration", "time_s", "stance", "stance_elapsed_ms", "stance_duration_ms", "nvar", "n_var_steps",
+    "var_step_intervals", "com_x", "com_dx", "com_ddx", "com_y", "com_dy", "com_ddy", "cop_x", "cop_y",
+    "cop_local_x", "cop_local_y", "step1_x", "step1_y", "step1_rel_x", "step1_rel_y", "step2_x", "step2_y",
+    "p0_x", "p0_y", "lfoot_x", "lfoot_y", "lfoot_yaw", "rfoot_x", "rfoot_y", "rfoot_yaw",
+    "com_next_x", "com_next_dx", "com_next_ddx", "com_next_y", "com_next_dy", "com_next_ddy",
+    "stance_next", "p0_next_x", "p0_next_y", "lfoot_next_x", "lfoot_next_y", "lfoot_next_yaw",
+    "rfoot_next_x", "rfoot_next_y", "rfoot_next_yaw", "qp_status", "qp_iterations", "max_bound_violation",
+    "solver_status", "fallback", "form_time_us", "solve_time_us",
+]
+
+
+@dataclass
+class WalkResult:
+    """A whole walk as numpy arrays, one row per MPC cycle."""
+
+    time: np.ndarray
+    stance: np.ndarray
+    stance_next: np.ndarray
+    com: np.ndarray
+    com_next: np.ndarray
+    cop: np.ndarray
+    cop_local: np.ndarray
+    p0: np.ndarray
+    lfoot: np.ndarray
+    rfoot: np.ndarray
+    lfoot_next: np.ndarray
+    rfoot_next: np.ndarray
+    step1: np.ndarray
+    step1_rel: np.ndarray
+    step2: np.ndarray
+    nvar: np.ndarray
+    status: np.ndarray
+    ok: np.ndarray
+    fallback: np.ndarray
+    iterations: np.ndarray
+    max_bound_violation: np.ndarray
+    form_time: np.ndarray
+    solve_time: np.ndarray
+    records: list[CycleRecord]
+    final_com: np.ndarray
+    final_feet: Feet
+    final_stance: str
+    landings: list[tuple[str, np.ndarray]]
+
+    @property
+    def n_cycles(self) -> int:
+        return len(self.time)
+
+    @classmethod
+    def from_records(cls, records: list[CycleRecord], mpc: WalkingMPC) -> "WalkResult":
+        def arr(name: str, width: int | None = None) -> np.ndarray:
+            if not records:
+                return np.zeros((0,) if width is None else (0, width))
+            return np.array([getattr(r, name) for r in records])
+
+        landings: list[tuple[str, np.ndarray]] = []
+        for r in records:
+            if not np.array_equal(r.lfoot, r.lfoot_next):
+                landings.append(("left", r.lfoot_next.copy()))
+            if not np.array_equal(r.rfoot, r.rfoot_next):
+                landings.append(("right", r.rfoot_next.copy()))
+        return cls(
+            time=arr("time"), stance=arr("stance"), stance_next=arr("stance_next"), com=arr("com", 6),
+            com_next=arr("com_next", 6), cop=arr("cop", 2), cop_local=arr("cop_local", 2), p0=arr("p0", 2),
+            lfoot=arr("lfoot", 3), rfoot=arr("rfoot", 3), lfoot_next=arr("lfoot_next", 3),
+            rfoot_next=arr("rfoot_next", 3), step1=arr("step1", 2), step1_rel=arr("step1_rel", 2),
+            step2=arr("step2", 2), nvar=arr("nvar"), status=arr("status"), ok=arr("ok"),
+            fallback=arr("fallback"), iterations=arr("iterations"),
+            max_bound_violation=arr("max_bound_violation"), form_time=arr("form_time"),
+            solve_time=arr("solve_time"), records=records, final_com=mpc.com.copy(),
+            final_feet=mpc.feet.copy(),
+            final_stance=mpc.stance.type.value if mpc.index < len(mpc.stances) else "",
+            landings=landings,
+        )
+
+    def rows(self) -> list[dict[str, Any]]:
+        out = []
+        for r in self.records:
+            d: dict[str, Any] = {
+                "iteration": r.iteration, "time_s": round(r.time, 10), "stance": r.stance,
+                "stance_elapsed_ms": r.stance_elapsed_ms, "stance_duration_ms": r.stance_duration_ms,
+                "nvar": r.nvar, "n_var_steps": r.n_var_steps,
+                "var_step_intervals": " ".join(str(k) for k in r.var_step_intervals),
+            }
+            for pre, v in (("com", r.com), ("com_next", r.com_next)):
+                for i, s in enumerate(("x", "dx", "ddx", "y", "dy", "ddy")):
+                    d[f"{pre}_{s}"] = v[i]
+            for pre, v in (("cop", r.cop), ("cop_local", r.cop_local), ("step1", r.step1),
+                           ("step1_rel", r.step1_rel), ("step2", r.step2), ("p0", r.p0), ("p0_next", r.p0_next)):
+                d[f"{pre}_x"], d[f"{pre}_y"] = v[0], v[1]
+            for pre, v in (("lfoot", r.lfoot), ("rfoot", r.rfoot), ("lfoot_next", r.lfoot_next),
+                           ("rfoot_next", r.rfoot_next)):
+                d[f"{pre}_x"], d[f"{pre}_y"], d[f"{pre}_yaw"] = v[0], v[1], v[2]
+            d["stance_next"] = r.stance_next
+            d["qp_status"] = 1 if r.ok else 0
+            d["qp_iterations"] = r.iterations
+            d["max_bound_violation"] = r.max_bound_violation
+            d["solver_status"] = r.status
+            d["fallback"] = int(r.fallback)
+            d["form_time_us"] = r.form_time * 1e6
+            d["solve_time_us"] = r.solve_time * 1e6
+            d.update(r.extra_columns if hasattr(r, "extra_columns") else {})
+            out.append(d)
+        return out
+
+    def to_csv(self, path: str | Path, extra_columns: Sequence[str] = ()) -> None:
+        """Write one row per cycle with the reference CSV's column names (NaN cells empty)."""
+        cols = CSV_COLUMNS + [c for c in extra_columns if c not in CSV_COLUMNS]
+        with open(path, "w", newline="") as f:
+            wr = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
+            wr.writeheader()
+            for d in self.rows():
+                wr.writerow({k: ("" if isinstance(v, float) and math.isnan(v) else
+                                 (repr(v) if isinstance(v, float) else v)) for k, v in d.items()})
+
+    def summary(self) -> dict[str, Any]:
+        ok = self.ok.astype(bool)
+        walking = (self.time > 0.25)
+        return {
+            "cycles": self.n_cycles,
+            "final_time_s": float(self.time[-1] + (self.time[1] - self.time[0])) if self.n_cycles > 1 else 0.0,
+            "final_stance": self.final_stance,
+            "final_com": self.final_com.tolist(),
+            "steps_landed": len(self.landings),
+            "mean_vx": float(np.mean(self.com[walking, 1])) if walking.any() else 0.0,
+            "failed_cycles": int((~ok).sum()),
+            "max_bound_violation": float(np.max(self.max_bound_violation)) if self.n_cycles else 0.0,
+            "form_us_median": float(np.median(self.form_time) * 1e6) if self.n_cycles else 0.0,
+            "solve_us_median": float(np.median(self.solve_time) * 1e6) if self.n_cycles else 0.0,
+        }
+
+
+def run_walk(config: WalkRunConfig, **kwargs: Any) -> WalkResult:
+    """Run the walk a config describes and return its trajectory."""
+    return WalkingMPC(config, **kwargs).run()
