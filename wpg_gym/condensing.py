@@ -119,6 +119,7 @@ class Condensed:
     S_v: np.ndarray
     S_a: np.ndarray
     S_zd: np.ndarray
+    S_com: np.ndarray  # (3·2N × n): S_p, S_v, S_a stacked, for the predicted CoM
 
 
 def condense_structure(pred: Prediction, h: Horizon) -> Condensed:
@@ -126,7 +127,7 @@ def condense_structure(pred: Prediction, h: Horizon) -> Condensed:
     Mz = cop_map(h)
     S = pred.U2 @ Mz
     n2 = 2 * pred.N
-    return Condensed(Mz, S[:n2], S[n2 : 2 * n2], S[2 * n2 : 3 * n2], S[3 * n2 :])
+    return Condensed(Mz, S[:n2], S[n2 : 2 * n2], S[2 * n2 : 3 * n2], S[3 * n2 :], S[: 3 * n2])
 
 
 def offsets(pred: Prediction, c0: np.ndarray, p0: np.ndarray) -> np.ndarray:

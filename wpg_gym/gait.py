@@ -150,6 +150,8 @@ class Horizon:
     step_foot: list[str] = field(default_factory=list)  # "left", "right" or "ds"
     yaw0: float = 0.0
     owner0: int = 0
+    key: tuple = ()
+    cache: dict = field(default_factory=dict)  # per-horizon memo of derived matrices (MPC-owned)
 
     @property
     def M(self) -> int:
@@ -160,13 +162,25 @@ class Horizon:
         return 2 * self.N + 2 * self.M
 
     def signature(self) -> tuple:
-        """What the condensed matrices and the Hessian depend on."""
-        return (
-            self.N,
-            tuple(self.step_of.tolist()),
-            tuple(np.round(self.yaw, 12).tolist()),
-            tuple(np.round(self.step_frame_yaw, 12).tolist()),
-        )
+        """What the condensed matrices and the Hessian depend on (computed once)."""
+        if not self.key:
+            self.key = (
+                self.N,
+                tuple(self.step_of.tolist()),
+                tuple(np.round(self.yaw, 12).tolist()),
+                tuple(np.round(self.step_frame_yaw, 12).tolist()),
+            )
+        return self.key
+
+    @property
+    def step_rot(self) -> np.ndarray:
+        """(M, 2, 2) rotations R(θ_{j−1}) of the frames of P_j."""
+        R = self.cache.get("step_rot")
+        if R is None:
+            c, s = np.cos(self.step_frame_yaw), np.sin(self.step_frame_yaw)
+            R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], 1).reshape(-1, 2, 2)
+            self.cache["step_rot"] = R
+        return R
 
 
 def _owner(stances: list[Stance], i: int) -> int:

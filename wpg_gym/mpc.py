@@ -39,6 +39,9 @@ from .model import omega
 from .qp import make_backend
 from .tasks import Bounds, FormContext, Objective, Rows, Task, make_task
 
+_NAN2 = np.full(2, np.nan)
+_NAN2.flags.writeable = False
+
 __all__ = ["WalkingMPC", "CycleRecord", "Plan", "WalkResult", "run_walk", "CSV_COLUMNS"]
 
 
@@ -93,6 +96,7 @@ class CycleRecord:
     solve_time: float = 0.0
     fallback: bool = False
     phase1_slack: float = 0.0
+    landed: str | None = None
     plan: Plan | None = None
 
 
@@ -130,6 +134,8 @@ class WalkingMPC:
         self.soft_levels = [[t for t in lvl if not t.hard] for lvl in self.levels]
         self.soft_levels = [lvl for lvl in self.soft_levels if lvl]
         self.backend = make_backend(m.solver)
+        # a level's Hessian can be cached when every objective matrix is structural
+        self._soft_structural = len(self.soft_levels) == 1 and all(t.structural for t in self.soft_levels[0])
         self._horizon_cache: dict[tuple[int, int], Horizon | None] = {}
         self._struct_cache: dict[tuple, Condensed] = {}
         self._hess_cache: dict[tuple, np.ndarray] = {}
@@ -173,11 +179,15 @@ class WalkingMPC:
 
     # ------------------------------------------------------------------ forming
     def condensed(self, h: Horizon) -> Condensed:
-        key = h.signature()
-        cond = self._struct_cache.get(key)
+        """The structural condensed matrices of a horizon (shared by equal structures)."""
+        cond = h.cache.get("cond")
         if cond is None:
-            cond = condense_structure(self.pred, h)
-            self._struct_cache[key] = cond
+            key = h.signature()
+            cond = self._struct_cache.get(key)
+            if cond is None:
+                cond = condense_structure(self.pred, h)
+                self._struct_cache[key] = cond
+            h.cache["cond"] = cond
         return cond
 
     def context(self, h: Horizon) -> FormContext:
@@ -186,27 +196,49 @@ class WalkingMPC:
         s = offsets(self.pred, self.com, p0)
         return FormContext(h, cond, s, self.com, p0, self.omega, self.time, self.extra)
 
+    def _hard_bounds(self, ctx: FormContext) -> tuple[np.ndarray, np.ndarray, list[Rows]]:
+        """Simple bounds and general rows of the hard tasks.
+
+        Bounds of structural tasks depend on the horizon only and are
+        memoised on it.
+        """
+        h = ctx.horizon
+        cached = h.cache.get("bounds")
+        rows: list[Rows] = []
+        if cached is None:
+            n = ctx.nvar
+            lb_x = np.full(n, -np.inf)
+            ub_x = np.full(n, np.inf)
+            memo = True
+            for task in self.hard_tasks:
+                for item in task.form(ctx):
+                    if isinstance(item, Bounds):
+                        lb_x[item.index] = np.maximum(lb_x[item.index], item.lb)
+                        ub_x[item.index] = np.minimum(ub_x[item.index], item.ub)
+                        memo = memo and task.structural
+                    elif isinstance(item, Rows):
+                        rows.append(item)
+                    else:
+                        raise TypeError(f"hard task {task.name} returned an objective")
+            if memo:
+                h.cache["bounds"] = (lb_x, ub_x)
+            return lb_x, ub_x, rows
+        for task in self.hard_tasks:
+            if task.bounds_only and task.structural:
+                continue
+            for item in task.form(ctx):
+                if isinstance(item, Rows):
+                    rows.append(item)
+        return cached[0], cached[1], rows
+
     def form(self, ctx: FormContext) -> dict[str, Any]:
         """The hard rows and the soft levels of this cycle, ready for the solver."""
         n = ctx.nvar
-        lb_x = np.full(n, -np.inf)
-        ub_x = np.full(n, np.inf)
-        rows_A, rows_lb, rows_ub = [], [], []
-        for task in self.hard_tasks:
-            for item in task.form(ctx):
-                if isinstance(item, Bounds):
-                    lb_x[item.index] = np.maximum(lb_x[item.index], item.lb)
-                    ub_x[item.index] = np.minimum(ub_x[item.index], item.ub)
-                elif isinstance(item, Rows):
-                    rows_A.append(item.A)
-                    rows_lb.append(item.lb)
-                    rows_ub.append(item.ub)
-                else:
-                    raise TypeError(f"hard task {task.name} returned an objective")
-        if rows_A:
-            A = np.vstack(rows_A)
-            lb = np.concatenate(rows_lb)
-            ub = np.concatenate(rows_ub)
+        lb_x, ub_x, rows = self._hard_bounds(ctx)
+        if rows:
+            A = np.vstack([r.A for r in rows]) if len(rows) > 1 else rows[0].A
+            lb = np.concatenate([r.lb for r in rows]) if len(rows) > 1 else rows[0].lb
+            ub = np.concatenate([r.ub for r in rows]) if len(rows) > 1 else rows[0].ub
         else:
             A, lb, ub = np.zeros((0, n)), np.zeros(0), np.zeros(0)
         soft: list[list[Objective]] = []
@@ -220,19 +252,23 @@ class WalkingMPC:
             soft.append(objs)
         out: dict[str, Any] = dict(A=A, lb=lb, ub=ub, lb_x=lb_x, ub_x=ub_x, soft=soft)
         if len(soft) == 1:
-            key = (ctx.horizon.signature(), tuple((t.name, t.gain) for t in self.soft_levels[0]),
-                   tuple(o.A.shape[0] for o in soft[0]))
-            cacheable = all(t.structural for t in self.soft_levels[0])
-            H = self._hess_cache.get(key) if cacheable else None
+            objs = soft[0]
+            cacheable = self._soft_structural
+            H = ctx.horizon.cache.get("H") if cacheable else None
             if H is None:
-                H = np.zeros((n, n))
-                for o in soft[0]:
-                    H += (o.gain * o.gain) * (o.A.T @ o.A)
+                key = (ctx.horizon.signature(), tuple(o.A.shape[0] for o in objs))
+                H = self._hess_cache.get(key) if cacheable else None
+                if H is None:
+                    H = np.zeros((n, n))
+                    for o in objs:
+                        H += (o.gain * o.gain) * (o.A.T @ o.A)
+                    if cacheable:
+                        self._hess_cache[key] = H
                 if cacheable:
-                    self._hess_cache[key] = H
-            g = np.zeros(n)
-            for o in soft[0]:
-                g -= (o.gain * o.gain) * (o.A.T @ o.b)
+                    ctx.horizon.cache["H"] = H
+            g = -(objs[0].gain ** 2) * (objs[0].b @ objs[0].A)
+            for o in objs[1:]:
+                g -= (o.gain * o.gain) * (o.b @ o.A)
             out["H"], out["g"] = H, g
         return out
 
@@ -257,17 +293,17 @@ class WalkingMPC:
     def _plan_from(self, h: Horizon, ctx: FormContext, x: np.ndarray) -> Plan:
         cond = ctx.cond
         N = h.N
-        z = (ctx.p0[None, :] + (cond.Mz @ x).reshape(N, 2))
+        z = ctx.p0 + (cond.Mz @ x).reshape(N, 2)
+        pva = (cond.S_com @ x + ctx.s[:3].ravel()).reshape(3, N, 2)
         com = np.empty((N, 6))
-        com[:, 0::3] = (cond.S_p @ x + ctx.s_p).reshape(N, 2)
-        com[:, 1::3] = (cond.S_v @ x + ctx.s_v).reshape(N, 2)
-        com[:, 2::3] = (cond.S_a @ x + ctx.s_a).reshape(N, 2)
-        steps = np.empty((h.M, 2))
-        p = ctx.p0.copy()
-        for j in range(h.M):
-            p = p + rot(h.step_frame_yaw[j]) @ x[2 * N + 2 * j : 2 * N + 2 * j + 2]
-            steps[j] = p
-        return Plan(self.cycle, z, com, steps, h, x.copy())
+        com[:, 0:3] = pva[:, :, 0].T
+        com[:, 3:6] = pva[:, :, 1].T
+        if h.M:
+            rel = x[2 * N :].reshape(h.M, 2)
+            steps = ctx.p0 + np.cumsum(np.einsum("jab,jb->ja", h.step_rot, rel), axis=0)
+        else:
+            steps = np.zeros((0, 2))
+        return Plan(self.cycle, z, com, steps, h, x)
 
     def _fallback_cop(self) -> np.ndarray:
         """The CoP when the QP failed: the last plan's next CoP, then capture-point feedback."""
@@ -285,7 +321,6 @@ class WalkingMPC:
     def _apply(self, h: Horizon, ctx: FormContext, qp: dict, res: Any, form_time: float, solve_time: float) -> CycleRecord:
         N = h.N
         st = self.stance
-        nan2 = np.full(2, np.nan)
         rec = CycleRecord(
             iteration=self.cycle,
             time=self.time,
@@ -296,23 +331,23 @@ class WalkingMPC:
             n_var_steps=h.M,
             var_step_intervals=h.step_start.tolist(),
             com=self.com.copy(),
-            cop=nan2.copy(),
-            cop_local=nan2.copy(),
-            step1=nan2.copy(),
-            step1_rel=nan2.copy(),
-            step2=nan2.copy(),
-            p0=ctx.p0.copy(),
-            lfoot=self.feet.left.copy(),
-            rfoot=self.feet.right.copy(),
+            cop=_NAN2,
+            cop_local=_NAN2,
+            step1=_NAN2,
+            step1_rel=_NAN2,
+            step2=_NAN2,
+            p0=ctx.p0,
+            lfoot=self.feet.left,
+            rfoot=self.feet.right,
             status=res.status,
             ok=bool(res.ok),
-            iterations=int(getattr(res, "iterations", 0)),
+            iterations=int(res.iterations),
             form_time=form_time,
             solve_time=solve_time,
             phase1_slack=float(getattr(res, "phase1_slack", 0.0) or 0.0),
         )
         x = res.x if res.ok else None
-        if x is not None and not np.all(np.isfinite(x)):
+        if x is not None and not np.isfinite(x).all():
             x, rec.ok, rec.status = None, False, "nonfinite_solution"
         landing: np.ndarray | None = None
         if x is not None:
@@ -320,15 +355,15 @@ class WalkingMPC:
             self.plan = plan
             rec.plan = plan
             z1 = plan.cop[0]
-            rec.cop_local = x[0:2].copy()
+            rec.cop_local = x[0:2]
             if h.M >= 1:
-                rec.step1 = plan.steps[0].copy()
-                rec.step1_rel = x[2 * N : 2 * N + 2].copy()
+                rec.step1 = plan.steps[0]
+                rec.step1_rel = x[2 * N : 2 * N + 2]
                 landing = plan.steps[0]
             if h.M >= 2:
-                rec.step2 = plan.steps[1].copy()
-            viol = np.concatenate([qp["lb_x"] - x, x - qp["ub_x"]])
-            rec.max_bound_violation = float(max(0.0, np.max(viol[np.isfinite(viol)], initial=0.0)))
+                rec.step2 = plan.steps[1]
+            lb_x, ub_x = qp["lb_x"], qp["ub_x"]
+            rec.max_bound_violation = max(0.0, float(np.max(lb_x - x)), float(np.max(x - ub_x)))
         else:
             rec.fallback = True
             z1 = self._fallback_cop()
@@ -339,29 +374,32 @@ class WalkingMPC:
                     if self.plan.horizon.step_start[j] > k:
                         landing = self.plan.steps[j]
                         break
-        rec.cop = np.asarray(z1, dtype=float).copy()
+        rec.cop = z1
         A, B = self.pred.A, self.pred.B
-        self.com[0:3] = A @ self.com[0:3] + B * z1[0]
-        self.com[3:6] = A @ self.com[3:6] + B * z1[1]
-        self._advance(landing)
-        rec.com_next = self.com.copy()
-        rec.stance_next = self.stance.type.value if self.index < len(self.stances) else ""
-        rec.p0_next = self.support_position() if self.index < len(self.stances) else nan2
-        rec.lfoot_next = self.feet.left.copy()
-        rec.rfoot_next = self.feet.right.copy()
+        c = self.com
+        c[0:3] = A @ c[0:3] + B * z1[0]
+        c[3:6] = A @ c[3:6] + B * z1[1]
+        rec.landed = self._advance(landing)
+        rec.com_next = c.copy()
+        if self.index < len(self.stances):
+            rec.stance_next = self.stance.type.value
+            rec.p0_next = self.support_position()
+        rec.lfoot_next = self.feet.left
+        rec.rfoot_next = self.feet.right
         return rec
 
-    def _advance(self, landing: np.ndarray | None) -> None:
+    def _advance(self, landing: np.ndarray | None) -> str | None:
+        """Shift time by one sample; returns the foot that landed, if any."""
         prev = self.stance
         self.cycle += 1
         self.time = self.cycle * self.T
         self.elapsed += 1
         if self.elapsed < prev.duration:
-            return
+            return None
         self.index += 1
         self.elapsed = 0
         if self.index >= len(self.stances):
-            return
+            return None
         new = self.stance
         if prev.type.is_ss and new.type == StanceType.TDS:
             owner = self.stances[self.index + 1]
@@ -378,6 +416,8 @@ class WalkingMPC:
                 self.feet.left = pose
             else:
                 self.feet.right = pose
+            return swing
+        return None
 
     # ------------------------------------------------------------------ run
     def run(self, max_cycles: int | None = None) -> "WalkResult":
@@ -448,10 +488,10 @@ class WalkResult:
 
         landings: list[tuple[str, np.ndarray]] = []
         for r in records:
-            if not np.array_equal(r.lfoot, r.lfoot_next):
-                landings.append(("left", r.lfoot_next.copy()))
-            if not np.array_equal(r.rfoot, r.rfoot_next):
-                landings.append(("right", r.rfoot_next.copy()))
+            if r.landed == "left":
+                landings.append(("left", r.lfoot_next))
+            elif r.landed == "right":
+                landings.append(("right", r.rfoot_next))
         return cls(
             time=arr("time"), stance=arr("stance"), stance_next=arr("stance_next"), com=arr("com", 6),
             com_next=arr("com_next", 6), cop=arr("cop", 2), cop_local=arr("cop_local", 2), p0=arr("p0", 2),

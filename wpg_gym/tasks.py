@@ -111,7 +111,8 @@ class Task:
 
     name = "Task"
     hard = False
-    structural = True  # objective A depends only on the horizon structure
+    structural = True  # A (and, for bounds, lb/ub) depend only on the horizon structure
+    bounds_only = False  # a hard task that returns simple Bounds only
 
     def __init__(self, gain: float = 1.0, **options: Any) -> None:
         if options:
@@ -130,6 +131,7 @@ class CoPBounds(Task):
 
     name = "CoPBounds"
     hard = True
+    bounds_only = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         half = ctx.horizon.cop_half.ravel()
@@ -141,6 +143,7 @@ class FootstepBounds(Task):
 
     name = "FootstepBounds"
     hard = True
+    bounds_only = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         h = ctx.horizon
@@ -155,6 +158,7 @@ class TerminalConstraint(Task):
 
     name = "TerminalConstraint"
     hard = True
+    structural = False
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         cond, w = ctx.cond, ctx.omega
