@@ -34,7 +34,7 @@ import numpy as np
 
 from .config import RobotConfig, WalkConfig
 
-__all__ = ["StanceType", "Stance", "walk_stances", "Horizon", "preview", "Feet", "rot"]
+__all__ = ["StanceType", "Stance", "walk_stances", "Horizon", "preview", "structure_key", "Feet", "rot"]
 
 
 class StanceType(str, Enum):
@@ -134,8 +134,8 @@ class Horizon:
     """
 
     N: int
-    stance_index: np.ndarray  # (N,) stance each interval lies in
-    owner: np.ndarray  # (N,) stance each interval belongs to (a TDS: the next one)
+    stance_index: np.ndarray  # (N,) stance each interval lies in, relative to the current one
+    owner: np.ndarray  # (N,) stance each interval belongs to (a TDS: the next one), relative
     step_of: np.ndarray  # (N,) 0 = the current support, j = variable step j
     yaw: np.ndarray  # (N,) yaw of each interval's support
     cop_half: np.ndarray  # (N, 2) half-sizes of the CoP rectangle in the support frame
@@ -149,7 +149,7 @@ class Horizon:
     step_fixed: np.ndarray  # (M,) bool
     step_foot: list[str] = field(default_factory=list)  # "left", "right" or "ds"
     yaw0: float = 0.0
-    owner0: int = 0
+    owner0: int = 0  # owner of interval 0, relative to the current stance (0, or 1 in a TDS)
     key: tuple = ()
     cache: dict = field(default_factory=dict)  # per-horizon memo of derived matrices (MPC-owned)
 
@@ -262,8 +262,8 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
     M = len(starts)
     return Horizon(
         N=N,
-        stance_index=stance_index,
-        owner=owner,
+        stance_index=stance_index - index,
+        owner=owner - index,
         step_of=step_of,
         yaw=yaw,
         cop_half=cop_half,
@@ -277,5 +277,23 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
         step_fixed=np.array(fixed, dtype=bool),
         step_foot=feet,
         yaw0=float(yaw[0]),
-        owner0=int(owner[0]),
+        owner0=int(owner[0] - index),
     )
+
+
+def structure_key(stances: list[Stance], index: int, elapsed: int, N: int) -> tuple | None:
+    """A key equal for every position whose preview has the same structure.
+
+    The preview depends on the stances it covers (plus the one after, for
+    a TDS owner) and the time elapsed in the first; in steady walking the
+    key repeats once per step, so horizons and their matrices are reused.
+    """
+    need = N + elapsed
+    j = index
+    total = 0
+    while total < need:
+        if j >= len(stances):
+            return None
+        total += stances[j].duration
+        j += 1
+    return (elapsed, tuple(stances[index : min(j + 1, len(stances))]))

@@ -33,10 +33,12 @@ import numpy as np
 
 from .condensing import Condensed, condense_structure, offsets, prediction_matrices
 from .config import WalkRunConfig
-from .gait import Feet, Horizon, Stance, StanceType, preview, rot, walk_stances
+from .gait import Feet, Horizon, Stance, StanceType, preview, rot, structure_key, walk_stances
+from .avoidance import CollisionAvoidance
 from .hierarchy import solve_hierarchy, solve_qp_level
 from .model import omega
-from .qp import make_backend
+from .obstacles import Obstacle, from_spec
+from .qp import make_backend, phase1_slack
 from .tasks import Bounds, FormContext, Objective, Rows, Task, make_task
 
 _NAN2 = np.full(2, np.nan)
@@ -97,6 +99,7 @@ class CycleRecord:
     fallback: bool = False
     phase1_slack: float = 0.0
     landed: str | None = None
+    standing: bool = False
     plan: Plan | None = None
 
 
@@ -123,8 +126,7 @@ class WalkingMPC:
         self.pred = prediction_matrices(self.T, self.omega, self.N)
         self.stances = list(stances) if stances is not None else walk_stances(config.walk, r, self.T)
         if levels is None:
-            levels = [[make_task(t.task, t.gain if t.gain is not None else t.effective_gain, dict(t.options))
-                       for t in level] for level in config.hierarchy]
+            levels = [[self._task_from_spec(t) for t in level] for level in config.hierarchy]
         self.levels = [list(level) for level in levels]
         for i, level in enumerate(self.levels[1:], start=1):
             for t in level:
@@ -136,11 +138,43 @@ class WalkingMPC:
         self.backend = make_backend(m.solver)
         # a level's Hessian can be cached when every objective matrix is structural
         self._soft_structural = len(self.soft_levels) == 1 and all(t.structural for t in self.soft_levels[0])
-        self._horizon_cache: dict[tuple[int, int], Horizon | None] = {}
+        self._horizon_cache: dict[tuple, Horizon] = {}
+        self._position_cache: dict[tuple[int, int], Horizon | None] = {}
         self._struct_cache: dict[tuple, Condensed] = {}
         self._hess_cache: dict[tuple, np.ndarray] = {}
         self.extra: dict[str, Any] = {}
+        self.obstacles: tuple[Obstacle, ...] = tuple(from_spec(o) for o in config.obstacles)
         self.reset()
+
+    def _task_from_spec(self, spec: Any) -> Task:
+        if spec.task == "CollisionAvoidance":
+            a, r = self.config.avoidance, self.config.robot
+            opts = dict(shift=a.shift, first_cycle_rows=a.first_cycle_rows, delta=a.delta,
+                        stop_margin=a.stop_margin, terminal_normal=a.terminal_normal,
+                        capture_point_row=a.capture_point_row, robot_radius=r.robot_radius,
+                        safety_margin=r.safety_margin)
+            opts.update(spec.options)
+            return CollisionAvoidance(**opts)
+        return make_task(spec.task, spec.effective_gain, dict(spec.options))
+
+    def set_obstacles(self, obstacles: Sequence[Obstacle]) -> None:
+        """Replace the obstacles (between runs, or between cycles for a changing scene)."""
+        self.obstacles = tuple(obstacles)
+
+    @property
+    def avoidance(self) -> CollisionAvoidance | None:
+        for t in self.hard_tasks:
+            if isinstance(t, CollisionAvoidance):
+                return t
+        return None
+
+    def required_distances(self) -> list[float]:
+        """Required CoM distance to each obstacle (radius + robot radius + safety margin)."""
+        av = self.avoidance
+        r = self.config.robot
+        if av is not None:
+            return [av.required(o) for o in self.obstacles]
+        return [o.required(r.robot_radius, r.safety_margin) for o in self.obstacles]
 
     # ------------------------------------------------------------------ state
     def reset(self, com: np.ndarray | None = None, feet: Feet | None = None) -> None:
@@ -153,7 +187,7 @@ class WalkingMPC:
         self.cycle = 0
         self.time = 0.0
         self.plan: Plan | None = None
-        self.standing_target: np.ndarray | None = None
+        self.standing = False
 
     @property
     def stance(self) -> Stance:
@@ -161,10 +195,21 @@ class WalkingMPC:
 
     def horizon(self) -> Horizon | None:
         """The preview from the current stance position (None once the walk is over)."""
-        key = (self.index, self.elapsed)
-        if key not in self._horizon_cache:
-            self._horizon_cache[key] = preview(self.stances, self.index, self.elapsed, self.N, self.config.robot)
-        return self._horizon_cache[key]
+        pos = (self.index, self.elapsed)
+        h = self._position_cache.get(pos, False)
+        if h is False:
+            key = structure_key(self.stances, self.index, self.elapsed, self.N)
+            if key is None:
+                h = None
+            else:
+                h = self._horizon_cache.get(key)
+                if h is None:
+                    h = preview(self.stances, self.index, self.elapsed, self.N, self.config.robot)
+                    self._horizon_cache[key] = h
+            if len(self._position_cache) > 100000:
+                self._position_cache.clear()
+            self._position_cache[pos] = h
+        return h
 
     def support_position(self, owner: int | None = None) -> np.ndarray:
         """p0: SS → the support foot; DS → the feet midpoint; TDS → its owner's support."""
@@ -192,9 +237,10 @@ class WalkingMPC:
 
     def context(self, h: Horizon) -> FormContext:
         cond = self.condensed(h)
-        p0 = self.support_position(h.owner0)
+        p0 = self.support_position(self.index + h.owner0)
         s = offsets(self.pred, self.com, p0)
-        return FormContext(h, cond, s, self.com, p0, self.omega, self.time, self.extra)
+        return FormContext(h, cond, s, self.com, p0, self.omega, self.time, self.extra,
+                           T=self.T, cycle=self.cycle, plan=self.plan, obstacles=self.obstacles)
 
     def _hard_bounds(self, ctx: FormContext) -> tuple[np.ndarray, np.ndarray, list[Rows]]:
         """Simple bounds and general rows of the hard tasks.
@@ -235,6 +281,8 @@ class WalkingMPC:
         """The hard rows and the soft levels of this cycle, ready for the solver."""
         n = ctx.nvar
         lb_x, ub_x, rows = self._hard_bounds(ctx)
+        lazy = [r for r in rows if r.lazy]
+        rows = [r for r in rows if not r.lazy]
         if rows:
             A = np.vstack([r.A for r in rows]) if len(rows) > 1 else rows[0].A
             lb = np.concatenate([r.lb for r in rows]) if len(rows) > 1 else rows[0].lb
@@ -250,7 +298,7 @@ class WalkingMPC:
                         raise TypeError(f"objective task {task.name} returned constraint rows")
                     objs.append(item)
             soft.append(objs)
-        out: dict[str, Any] = dict(A=A, lb=lb, ub=ub, lb_x=lb_x, ub_x=ub_x, soft=soft)
+        out: dict[str, Any] = dict(A=A, lb=lb, ub=ub, lb_x=lb_x, ub_x=ub_x, soft=soft, lazy=lazy)
         if len(soft) == 1:
             objs = soft[0]
             cacheable = self._soft_structural
@@ -282,13 +330,56 @@ class WalkingMPC:
         ctx = self.context(h)
         qp = self.form(ctx)
         t1 = time.perf_counter()
+        res = self.solve(ctx, qp)
+        return self._apply(h, ctx, qp, res, t1 - t0, res.solve_time)
+
+    def _solve_once(self, ctx: FormContext, qp: dict) -> Any:
         if "H" in qp:
-            res = solve_qp_level(qp["H"], qp["g"], qp["A"], qp["lb"], qp["ub"], qp["lb_x"], qp["ub_x"], self.backend)
-        else:
-            res = solve_hierarchy(ctx.nvar, [(qp["A"], qp["lb"], qp["ub"])], qp["lb_x"], qp["ub_x"],
-                                  qp["soft"], self.backend)
-        t2 = time.perf_counter()
-        return self._apply(h, ctx, qp, res, t1 - t0, getattr(res, "solve_time", t2 - t1))
+            return solve_qp_level(qp["H"], qp["g"], qp["A"], qp["lb"], qp["ub"], qp["lb_x"], qp["ub_x"],
+                                  self.backend)
+        return solve_hierarchy(ctx.nvar, [(qp["A"], qp["lb"], qp["ub"])], qp["lb_x"], qp["ub_x"], qp["soft"],
+                               self.backend)
+
+    def solve(self, ctx: FormContext, qp: dict) -> Any:
+        """Solve the cycle's hierarchy; lazy rows violated by the solution are added and it is solved again.
+
+        An infeasible hard level is measured by a phase-1 QP (res.phase1_slack).
+        """
+        res = self._solve_once(ctx, qp)
+        total, iters = res.solve_time, res.iterations
+        lazy = list(qp["lazy"])
+        while res.ok and lazy:
+            x = res.x
+            added, remaining = [], []
+            for r in lazy:
+                bad = r.A @ x < r.lb - 1e-12
+                if bad.any():
+                    added.append((r.A[bad], r.lb[bad], r.ub[bad]))
+                    if not bad.all():
+                        keep = ~bad
+                        remaining.append(Rows(r.A[keep], r.lb[keep], r.ub[keep], lazy=True, label=r.label))
+                else:
+                    remaining.append(r)
+            if not added:
+                break
+            lazy = remaining
+            qp["A"] = np.vstack([qp["A"]] + [a[0] for a in added])
+            qp["lb"] = np.concatenate([qp["lb"]] + [a[1] for a in added])
+            qp["ub"] = np.concatenate([qp["ub"]] + [a[2] for a in added])
+            res = self._solve_once(ctx, qp)
+            total += res.solve_time
+            iters += res.iterations
+        res.solve_time, res.iterations = total, iters
+        if not res.ok and not getattr(res, "phase1_slack", None) and res.status == "infeasible":
+            A_all = np.vstack([qp["A"]] + [r.A for r in lazy]) if lazy else qp["A"]
+            lb_all = np.concatenate([qp["lb"]] + [r.lb for r in lazy]) if lazy else qp["lb"]
+            ub_all = np.concatenate([qp["ub"]] + [r.ub for r in lazy]) if lazy else qp["ub"]
+            try:
+                slack, _ = phase1_slack(A_all, lb_all, ub_all, qp["lb_x"], qp["ub_x"], self.backend)
+            except Exception:  # measuring must never break the loop
+                slack = float("nan")
+            res.phase1_slack = slack
+        return res
 
     def _plan_from(self, h: Horizon, ctx: FormContext, x: np.ndarray) -> Plan:
         cond = ctx.cond
@@ -305,18 +396,62 @@ class WalkingMPC:
             steps = np.zeros((0, 2))
         return Plan(self.cycle, z, com, steps, h, x)
 
-    def _fallback_cop(self) -> np.ndarray:
-        """The CoP when the QP failed: the last plan's next CoP, then capture-point feedback."""
+    def support_rectangle(self) -> tuple[np.ndarray, float, np.ndarray]:
+        """(centre, yaw, half-sizes) of the current support's CoP rectangle."""
+        r = self.config.robot
+        owner = self.index + 1 if self.stance.type == StanceType.TDS else self.index
+        st = self.stances[owner]
+        if st.type.is_ss:
+            foot = self.feet.left if st.type == StanceType.LSS else self.feet.right
+            return foot[:2].copy(), float(foot[2]), np.array([r.foot_length / 2, r.foot_width / 2])
+        mid, yaw = self.feet.midpoint()
+        return mid, yaw, np.array([r.foot_length / 2, (r.foot_width + r.feet_dist_default) / 2])
+
+    def clip_to_support(self, z: np.ndarray) -> np.ndarray:
+        """The point of the current support rectangle nearest to z."""
+        c, yaw, half = self.support_rectangle()
+        R = rot(yaw)
+        local = np.clip(R.T @ (np.asarray(z) - c), -half, half)
+        return c + R @ local
+
+    def standing_cop(self, target: np.ndarray, gain: float = 1.0) -> np.ndarray:
+        """Capture-point feedback z = ξ + k(ξ − ξ_target), inside the support.
+
+        Holding the CoP still at ξ_target is an unstable equilibrium (the
+        capture point diverges as ξ̇ = ω(ξ − z), errors grow e^{ωt}, about
+        32× per second); this feedback makes ξ converge to the target.
+        """
         w = self.omega
-        if self.plan is not None:
-            k = self.cycle - self.plan.cycle
-            if k < self.N:
-                return self.plan.cop[k].copy()
-            target = self.plan.com[-1][[0, 3]] + self.plan.com[-1][[1, 4]] / w
-        else:
-            target = self.support_position()
         xi = np.array([self.com[0] + self.com[1] / w, self.com[3] + self.com[4] / w])
-        return xi + 1.0 * (xi - target)
+        return self.clip_to_support(xi + gain * (xi - target))
+
+    def _fallback(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """(CoP, landing) when the QP failed: the rest of the last plan, then standing.
+
+        While the committed plan lasts its CoPs are applied and its steps
+        land; after it (or without one) the robot stands: the stance
+        sequence is frozen and the CoP comes from capture-point feedback
+        towards the plan's final capture point (clipped into the support).
+        """
+        w = self.omega
+        plan = self.plan
+        if plan is not None and not self.standing:
+            k = self.cycle - plan.cycle
+            if k < self.N:
+                landing = None
+                for j in range(plan.horizon.M):
+                    if plan.horizon.step_start[j] > k:
+                        landing = plan.steps[j]
+                        break
+                return plan.cop[k].copy(), landing
+        if not self.standing:
+            self.standing = True
+            if plan is not None:
+                target = plan.com[-1][[0, 3]] + plan.com[-1][[1, 4]] / w
+            else:
+                target = self.support_position()
+            self._standing_target = self.clip_to_support(target)
+        return self.standing_cop(self._standing_target), None
 
     def _apply(self, h: Horizon, ctx: FormContext, qp: dict, res: Any, form_time: float, solve_time: float) -> CycleRecord:
         N = h.N
@@ -351,6 +486,7 @@ class WalkingMPC:
             x, rec.ok, rec.status = None, False, "nonfinite_solution"
         landing: np.ndarray | None = None
         if x is not None:
+            self.standing = False
             plan = self._plan_from(h, ctx, x)
             self.plan = plan
             rec.plan = plan
@@ -366,14 +502,8 @@ class WalkingMPC:
             rec.max_bound_violation = max(0.0, float(np.max(lb_x - x)), float(np.max(x - ub_x)))
         else:
             rec.fallback = True
-            z1 = self._fallback_cop()
-            if self.plan is not None:
-                k = self.cycle - self.plan.cycle
-                # the step the committed plan lands next, if it is still to come
-                for j in range(self.plan.horizon.M):
-                    if self.plan.horizon.step_start[j] > k:
-                        landing = self.plan.steps[j]
-                        break
+            z1, landing = self._fallback()
+        rec.standing = self.standing
         rec.cop = z1
         A, B = self.pred.A, self.pred.B
         c = self.com
@@ -393,6 +523,8 @@ class WalkingMPC:
         prev = self.stance
         self.cycle += 1
         self.time = self.cycle * self.T
+        if self.standing:  # the stance sequence waits while the robot stands
+            return None
         self.elapsed += 1
         if self.elapsed < prev.duration:
             return None

@@ -57,6 +57,10 @@ class FormContext:
     omega: float
     time: float = 0.0
     extra: dict[str, Any] = field(default_factory=dict)
+    T: float = 0.1
+    cycle: int = 0
+    plan: Any = None  # the last accepted plan (wpg_gym.mpc.Plan), for linearisations
+    obstacles: tuple = ()
 
     @property
     def nvar(self) -> int:
@@ -90,11 +94,18 @@ class Bounds:
 
 @dataclass
 class Rows:
-    """General rows lb ≤ A X ≤ ub (lb may be −inf, ub +inf)."""
+    """General rows lb ≤ A X ≤ ub (lb may be −inf, ub +inf).
+
+    lazy rows are left out of the first solve and checked on its solution;
+    if any is violated the block is added and the QP solved again, so the
+    accepted solution satisfies every row (constraint screening).
+    """
 
     A: np.ndarray
     lb: np.ndarray
     ub: np.ndarray
+    lazy: bool = False
+    label: str = ""
 
 
 @dataclass

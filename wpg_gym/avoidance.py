@@ -1,0 +1,189 @@
+"""The CollisionAvoidance task: linearised obstacle rows (§5, the seed).
+
+For a circle at m_k (absolute sample time t_k) and the required distance
+d, the non-convex ‖c_k − m_k‖ ≥ d is replaced by its tangent half-plane
+
+    n_kᵀ (S_p X + s_p − m_k) ≥ d + δ,      n_k = (ĉ_k − m_k) / ‖ĉ_k − m_k‖
+
+with ĉ_k the CoM of a *reference* plan: the previous cycle's prediction,
+shifted one sample forward (its sample k+1 is this cycle's sample k, its
+last sample repeated), or unshifted as in HuMoTo's obstacle module. Since
+‖n_k‖ = 1 the half-plane lies outside the circle, and the reference plan
+itself satisfies the new rows: the linearisation is conservative and keeps
+the old plan feasible. A wall is already a half-plane and is used as is.
+
+Passive safety (Bohórquez et al. 2016): with the TerminalConstraint the
+robot, after the horizon, can stop with its CoM moving along the straight
+segment [c_N, ξ_N] (ξ the capture point). A row at c_N and one at ξ_N, with
+the same normal, keep that whole segment in one half-plane, so the stop is
+collision-free for static obstacles. These two rows carry an extra
+``stop_margin`` so that the robot does not stop exactly at the required
+distance with no room left to start again. ``terminal_normal="segment"``
+takes that normal at the point of the reference segment [c_N, ξ_N] nearest
+the obstacle; ``"com"`` at c_N.
+
+Degenerate normals: where the reference CoM sits on the centre of a
+circle, the normal is undefined; :data:`DEGENERATE_NORMAL` = (−1, 0)
+(pointing backwards along the world x axis) is used.
+
+Far obstacles: rows of an obstacle whose reference trajectory keeps more
+than ``screen_distance`` of clearance are *lazy* (see
+:class:`~wpg_gym.tasks.Rows`): they are not sent to the first solve but
+checked on its solution, and the QP is solved again with them when any is
+violated. The accepted plan therefore satisfies every row of every
+obstacle; screening only saves solver time, never safety.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .obstacles import Obstacle
+from .tasks import FormContext, Rows, Task
+
+__all__ = ["CollisionAvoidance", "reference_positions", "DEGENERATE_NORMAL"]
+
+#: normal used where the reference CoM coincides with an obstacle's centre
+DEGENERATE_NORMAL = np.array([-1.0, 0.0])
+
+
+def reference_positions(ctx: FormContext, shift: bool) -> tuple[np.ndarray, np.ndarray] | None:
+    """CoM positions (N, 2) at samples 1..N and the capture point ξ_N of the reference plan.
+
+    Shifted: the plan's sample k + (cycles since it was made), held after
+    its end. Unshifted: the plan's sample k. Without a plan: the current
+    CoM for every sample (the seed's n₋₁, eq. 19).
+    """
+    N, w = ctx.horizon.N, ctx.omega
+    plan = ctx.plan
+    if plan is None:
+        c = ctx.c0[[0, 3]]
+        xi = c + ctx.c0[[1, 4]] / w
+        return np.tile(c, (N, 1)), xi
+    com = plan.com
+    off = max(0, ctx.cycle - plan.cycle) if shift else 0
+    idx = np.minimum(np.arange(N) + off, len(com) - 1)
+    ref = com[idx][:, [0, 3]]
+    last = com[idx[-1]]
+    return ref, last[[0, 3]] + last[[1, 4]] / w
+
+
+def _normals(ref: np.ndarray, m: np.ndarray) -> np.ndarray:
+    d = ref - m
+    n = np.linalg.norm(d, axis=-1, keepdims=True)
+    out = np.where(n > 1e-12, d / np.maximum(n, 1e-300), DEGENERATE_NORMAL)
+    return out
+
+
+class CollisionAvoidance(Task):
+    """Per obstacle, N linearised rows on the CoM, plus the capture-point row."""
+
+    name = "CollisionAvoidance"
+    hard = True
+    structural = False
+
+    def __init__(
+        self,
+        gain: float = 1.0,
+        shift: bool = True,
+        first_cycle_rows: bool = True,
+        delta: float = 0.002,
+        stop_margin: float = 0.1,
+        terminal_normal: str = "segment",
+        capture_point_row: bool = True,
+        robot_radius: float = 0.3,
+        safety_margin: float = 0.05,
+        screen_distance: float = 1.0,
+    ) -> None:
+        super().__init__(gain)
+        if terminal_normal not in ("segment", "com"):
+            raise ValueError(f"CollisionAvoidance.terminal_normal: must be 'segment' or 'com', got {terminal_normal!r}")
+        for name, v in (("delta", delta), ("stop_margin", stop_margin), ("robot_radius", robot_radius),
+                        ("safety_margin", safety_margin), ("screen_distance", screen_distance)):
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"CollisionAvoidance.{name}: must be finite and >= 0, got {v}")
+        self.shift = bool(shift)
+        self.first_cycle_rows = bool(first_cycle_rows)
+        self.delta = float(delta)
+        self.stop_margin = float(stop_margin)
+        self.terminal_normal = terminal_normal
+        self.capture_point_row = bool(capture_point_row)
+        self.robot_radius = float(robot_radius)
+        self.safety_margin = float(safety_margin)
+        self.screen_distance = float(screen_distance)
+
+    def required(self, ob: Obstacle) -> float:
+        return ob.required(self.robot_radius, self.safety_margin)
+
+    def form(self, ctx: FormContext) -> list[Any]:
+        obstacles = ctx.obstacles
+        if not obstacles:
+            return []
+        if ctx.plan is None and not self.first_cycle_rows:
+            return []
+        ref, xi_ref = reference_positions(ctx, self.shift)
+        h, cond, w = ctx.horizon, ctx.cond, ctx.omega
+        N = h.N
+        times = ctx.time + ctx.T * np.arange(1, N + 1)
+        K = len(obstacles)
+        # obstacle positions m (K, N, 2), normals n (K, N, 2), required distances d (K,)
+        centers = np.array([ob.center for ob in obstacles], dtype=float)
+        vels = np.array([ob.velocity for ob in obstacles], dtype=float)
+        d = np.array([self.required(ob) for ob in obstacles])
+        wall = np.array([ob.kind == "wall" for ob in obstacles])
+        m = centers[:, None, :] + times[None, :, None] * vels[:, None, :]
+        diff = ref[None] - m
+        dist = np.sqrt(np.einsum("knc,knc->kn", diff, diff))
+        n = np.where((dist > 1e-12)[..., None], diff / np.maximum(dist, 1e-300)[..., None], DEGENERATE_NORMAL)
+        clear = dist - d[:, None]
+        if wall.any():
+            wn = np.array([ob.normal if ob.kind == "wall" else (0.0, 0.0) for ob in obstacles])
+            n[wall] = wn[wall][:, None, :]
+            clear[wall] = np.einsum("knc,kc->kn", diff[wall], wn[wall]) - d[wall, None]
+        # one normal for c_N and ξ_N (segment: at the point of [c_N, ξ_N] nearest the obstacle)
+        if self.terminal_normal == "segment":
+            seg = xi_ref - ref[-1]
+            L = float(seg @ seg)
+            mN = m[:, -1, :]
+            if L > 1e-24:
+                tt = np.clip((mN - ref[-1]) @ seg / L, 0.0, 1.0)
+            else:
+                tt = np.zeros(K)
+            q = ref[-1] + tt[:, None] * seg - mN
+            qn = np.linalg.norm(q, axis=1)
+            n_term = np.where((qn > 1e-12)[:, None], q / np.maximum(qn, 1e-300)[:, None], DEGENERATE_NORMAL)
+            n_term[wall] = n[wall, -1, :]
+            n[:, -1, :] = n_term
+        else:
+            n_term = n[:, -1, :]
+        Spx, Spy = cond.S_p[0::2], cond.S_p[1::2]
+        sp = ctx.s_p.reshape(N, 2)
+        A = n[..., 0:1] * Spx[None] + n[..., 1:2] * Spy[None]  # (K, N, nvar)
+        lb = d[:, None] + self.delta + np.einsum("knc,knc->kn", n, m - sp[None])
+        lb[:, -1] += self.stop_margin
+        if self.capture_point_row:
+            Sxi = cond.S_p[-2:] + cond.S_v[-2:] / w
+            sxi = ctx.s_p[-2:] + ctx.s_v[-2:] / w
+            A = np.concatenate([A, (n_term @ Sxi)[:, None, :]], axis=1)
+            lb_cp = d + self.stop_margin + np.einsum("kc,kc->k", n_term, m[:, -1, :] - sxi)
+            lb = np.concatenate([lb, lb_cp[:, None]], axis=1)
+        near = clear.min(axis=1) <= self.screen_distance
+        out: list[Any] = []
+        nv = A.shape[2]
+        for mask, lazy in ((near, False), (~near, True)):
+            if mask.any():
+                Ab = A[mask].reshape(-1, nv)
+                lbb = lb[mask].ravel()
+                out.append(Rows(Ab, lbb, np.full(len(lbb), np.inf), lazy=lazy, label=self.name))
+        return out
+
+
+def _nearest_on_segment(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
+    ab = b - a
+    L = float(ab @ ab)
+    if L < 1e-24:
+        return a
+    t = min(1.0, max(0.0, float((p - a) @ ab) / L))
+    return a + t * ab

@@ -1,0 +1,153 @@
+"""Obstacles: circles (static or moving at constant velocity) and walls (§5).
+
+A circle of radius r at m(t) = m₀ + v·t (t absolute time) must be kept at
+the *required distance* d = r + robot_radius + safety_margin from the CoM.
+A wall is a half-plane {c : nᵀ(c − p) ≥ 0}: the free side is where its unit
+normal n points, and the CoM must stay robot_radius + safety_margin inside.
+
+Every function here is pure. :func:`clearance` measures the distance to
+spare (negative = collision); :func:`trajectory_clearance` samples an
+executed CoM trajectory inside every interval as well as at the samples.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from .model import intra_interval_matrices
+
+__all__ = ["Circle", "Wall", "Obstacle", "from_spec", "clearance", "trajectory_clearance"]
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A disc of ``radius`` centred at ``center`` at t = 0, moving at ``velocity``."""
+
+    center: tuple[float, float]
+    radius: float = 0.0
+    velocity: tuple[float, float] = (0.0, 0.0)
+    kind = "circle"
+
+    def __post_init__(self) -> None:
+        c = tuple(float(v) for v in self.center)
+        v = tuple(float(x) for x in self.velocity)
+        if len(c) != 2 or len(v) != 2 or not all(map(math.isfinite, c + v)):
+            raise ValueError(f"Circle: center and velocity must be finite pairs, got {self.center}, {self.velocity}")
+        if not (math.isfinite(self.radius) and self.radius >= 0):
+            raise ValueError(f"Circle.radius: must be finite and >= 0, got {self.radius}")
+        object.__setattr__(self, "center", c)
+        object.__setattr__(self, "velocity", v)
+
+    @property
+    def moving(self) -> bool:
+        return self.velocity != (0.0, 0.0)
+
+    def position(self, t: float | np.ndarray) -> np.ndarray:
+        """Centre at absolute time(s) t: shape (2,) or (len(t), 2)."""
+        t = np.asarray(t, dtype=float)
+        return np.asarray(self.center) + t[..., None] * np.asarray(self.velocity)
+
+    def required(self, robot_radius: float, margin: float) -> float:
+        return self.radius + robot_radius + margin
+
+
+@dataclass(frozen=True)
+class Wall:
+    """The half-plane nᵀ(c − point) ≥ 0; ``normal`` points to the free side."""
+
+    point: tuple[float, float]
+    normal: tuple[float, float]
+    kind = "wall"
+    radius = 0.0
+    velocity = (0.0, 0.0)
+    moving = False
+
+    def __post_init__(self) -> None:
+        p = tuple(float(v) for v in self.point)
+        n = np.asarray(self.normal, dtype=float)
+        norm = float(np.hypot(*n))
+        if len(p) != 2 or not all(map(math.isfinite, p)) or not math.isfinite(norm) or norm < 1e-12:
+            raise ValueError(f"Wall: point must be a finite pair and normal non-zero, got {self.point}, {self.normal}")
+        object.__setattr__(self, "point", p)
+        object.__setattr__(self, "normal", (float(n[0] / norm), float(n[1] / norm)))
+
+    @property
+    def center(self) -> tuple[float, float]:
+        return self.point
+
+    def position(self, t: float | np.ndarray) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        return np.broadcast_to(np.asarray(self.point), t.shape + (2,)).copy()
+
+    def required(self, robot_radius: float, margin: float) -> float:
+        return robot_radius + margin
+
+
+Obstacle = Circle | Wall
+
+
+def from_spec(spec) -> Obstacle:
+    """An obstacle from a config :class:`~wpg_gym.config.ObstacleSpec`."""
+    if spec.kind == "wall":
+        return Wall(spec.center, spec.normal)
+    return Circle(spec.center, spec.radius, spec.velocity)
+
+
+def clearance(ob: Obstacle, c: np.ndarray, t: float | np.ndarray, required: float) -> np.ndarray:
+    """Distance to spare between CoM position(s) c (…, 2) at time(s) t and an obstacle."""
+    c = np.asarray(c, dtype=float)
+    if ob.kind == "wall":
+        n = np.asarray(ob.normal)
+        return (c - np.asarray(ob.point)) @ n - required
+    m = ob.position(t)
+    return np.linalg.norm(c - m, axis=-1) - required
+
+
+def trajectory_clearance(
+    obstacles: Sequence[Obstacle],
+    required: Sequence[float],
+    times: np.ndarray,
+    com: np.ndarray,
+    cop_next: np.ndarray,
+    T: float,
+    w: float,
+    substeps: int = 10,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Clearance of an executed trajectory, at the samples and between them.
+
+    times (n,), com (n, 6): the state at the start of each cycle;
+    cop_next (n, 2): the CoP applied over it (at its end). Returns
+    (at_samples, between), each (n, n_obstacles): the clearance of the
+    state at the end of each interval, and the minimum over ``substeps``
+    points inside it (both ends included).
+    """
+    n = len(times)
+    k = len(obstacles)
+    at = np.full((n, k), np.inf)
+    between = np.full((n, k), np.inf)
+    if n == 0 or k == 0:
+        return at, between
+    ts = np.linspace(0.0, T, substeps + 1)
+    mats = [intra_interval_matrices(t, T, w) for t in ts]
+    Ai = np.stack([m[0] for m in mats])  # (S, 3, 3)
+    Bi = np.stack([m[1] for m in mats])  # (S, 3)
+    # positions inside every interval: (n, S, 2)
+    px = np.einsum("sj,nj->ns", Ai[:, 0, :], com[:, 0:3]) + Bi[None, :, 0] * cop_next[:, 0:1]
+    py = np.einsum("sj,nj->ns", Ai[:, 0, :], com[:, 3:6]) + Bi[None, :, 0] * cop_next[:, 1:2]
+    pos = np.stack([px, py], -1)
+    tt = times[:, None] + ts[None, :]
+    for i, (ob, d) in enumerate(zip(obstacles, required)):
+        cl = clearance(ob, pos, tt, d)
+        at[:, i] = cl[:, -1]
+        between[:, i] = cl.min(axis=1)
+    return at, between
+
+
+def nearest_first(obstacles: Iterable[Obstacle], point: np.ndarray) -> list[Obstacle]:
+    """Obstacles sorted by the distance of their boundary to a point."""
+    point = np.asarray(point, dtype=float)
+    return sorted(obstacles, key=lambda ob: float(clearance(ob, point, 0.0, 0.0)))
