@@ -37,7 +37,7 @@ from .gait import Feet, Horizon, Stance, StanceType, preview, rot, structure_key
 from .avoidance import CollisionAvoidance
 from .hierarchy import solve_hierarchy, solve_qp_level
 from .model import omega
-from .obstacles import Obstacle, from_spec
+from .obstacles import Obstacle, from_spec, trajectory_clearance
 from .qp import make_backend, phase1_slack
 from .tasks import Bounds, FormContext, Objective, Rows, Task, make_task
 
@@ -606,6 +606,17 @@ class WalkResult:
     final_feet: Feet
     final_stance: str
     landings: list[tuple[str, np.ndarray]]
+    obstacles: tuple = ()
+    required: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    clearance: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    clearance_between: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+
+    @property
+    def min_clearance(self) -> np.ndarray:
+        """Minimum clearance to each obstacle over the run, between samples included (K,)."""
+        if self.clearance_between.size == 0:
+            return np.full(len(self.obstacles), np.inf)
+        return self.clearance_between.min(axis=0)
 
     @property
     def n_cycles(self) -> int:
@@ -624,7 +635,12 @@ class WalkResult:
                 landings.append(("left", r.lfoot_next))
             elif r.landed == "right":
                 landings.append(("right", r.rfoot_next))
+        obstacles = tuple(mpc.obstacles)
+        required = np.array(mpc.required_distances(), dtype=float)
+        times, com, cop = arr("time"), arr("com", 6), arr("cop", 2)
+        at, between = trajectory_clearance(obstacles, required, times, com, cop, mpc.T, mpc.omega)
         return cls(
+            obstacles=obstacles, required=required, clearance=at, clearance_between=between,
             time=arr("time"), stance=arr("stance"), stance_next=arr("stance_next"), com=arr("com", 6),
             com_next=arr("com_next", 6), cop=arr("cop", 2), cop_local=arr("cop_local", 2), p0=arr("p0", 2),
             lfoot=arr("lfoot", 3), rfoot=arr("rfoot", 3), lfoot_next=arr("lfoot_next", 3),
@@ -664,13 +680,20 @@ class WalkResult:
             d["fallback"] = int(r.fallback)
             d["form_time_us"] = r.form_time * 1e6
             d["solve_time_us"] = r.solve_time * 1e6
-            d.update(r.extra_columns if hasattr(r, "extra_columns") else {})
+            d["standing"] = int(r.standing)
             out.append(d)
+        for i in range(len(self.obstacles)):
+            for d, a, b in zip(out, self.clearance[:, i], self.clearance_between[:, i]):
+                d[f"clearance_{i}"] = a
+                d[f"clearance_between_{i}"] = b
         return out
 
     def to_csv(self, path: str | Path, extra_columns: Sequence[str] = ()) -> None:
         """Write one row per cycle with the reference CSV's column names (NaN cells empty)."""
-        cols = CSV_COLUMNS + [c for c in extra_columns if c not in CSV_COLUMNS]
+        cols = CSV_COLUMNS + ["standing"]
+        for i in range(len(self.obstacles)):
+            cols += [f"clearance_{i}", f"clearance_between_{i}"]
+        cols += [c for c in extra_columns if c not in cols]
         with open(path, "w", newline="") as f:
             wr = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
             wr.writeheader()
@@ -692,6 +715,8 @@ class WalkResult:
             "max_bound_violation": float(np.max(self.max_bound_violation)) if self.n_cycles else 0.0,
             "form_us_median": float(np.median(self.form_time) * 1e6) if self.n_cycles else 0.0,
             "solve_us_median": float(np.median(self.solve_time) * 1e6) if self.n_cycles else 0.0,
+            "fallback_cycles": int(np.sum(self.fallback)) if self.n_cycles else 0,
+            "min_clearance": [float(v) for v in self.min_clearance],
         }
 
 
