@@ -61,7 +61,10 @@ class Stance:
     duration: in samples of T. velocity: reference CoM velocity in the
     support frame. yaw: orientation of the stance's support (SS: the foot;
     DS: the feet's mean). fixed: for a stance whose support is a fixed step,
-    its offset from the preceding support in that support's frame.
+    its offset from the preceding support in that support's frame. final:
+    the last stance of a plan (the safety filter's plans end standing on the
+    landed foot). hull: a DS whose CoP region is the hull of both feet
+    (rows added by the DoubleSupportHull task; CoPBounds then only boxes it).
     """
 
     type: StanceType
@@ -70,6 +73,7 @@ class Stance:
     yaw: float = 0.0
     fixed: tuple[float, float] | None = None
     final: bool = False
+    hull: bool = False  # a DS whose CoP region is the convex hull of both (fixed) feet
 
 
 @dataclass
@@ -142,6 +146,8 @@ class Horizon:
     vref_local: np.ndarray  # (N, 2) reference CoM velocity in the support frame
     vref: np.ndarray  # (N, 2) the same in the world frame
     is_ds: np.ndarray  # (N,) bool, support is a double support
+    is_final: np.ndarray  # (N,) bool, interval belongs to a final stance
+    is_hull: np.ndarray  # (N,) bool, interval's CoP region is the hull of both feet
     step_start: np.ndarray  # (M,) first interval of each variable step
     step_frame_yaw: np.ndarray  # (M,) yaw of the preceding support (frame of P_j)
     step_lb: np.ndarray  # (M, 2) relative bounds of P_j
@@ -255,7 +261,12 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
         step_of[k] = len(starts)
     yaw = np.array([stances[o].yaw for o in owner])
     is_ds = np.array([stances[o].type == StanceType.DS for o in owner])
+    is_final = np.array([stances[o].final for o in owner])
+    is_hull = np.array([stances[o].hull for o in owner])
     cop_half = np.where(is_ds[:, None], [[l2, ds_w2]], [[l2, w2]])
+    # a hull DS is boxed loosely by CoPBounds (the hull rows bind): feet up to the step box apart
+    hull_half = [l2 + max(abs(robot.step_x_min), abs(robot.step_x_max)) / 2, w2 + robot.step_y_max / 2]
+    cop_half = np.where(is_hull[:, None], [hull_half], cop_half)
     vref_local = np.array([stances[o].velocity for o in owner], dtype=float)
     c, s = np.cos(yaw), np.sin(yaw)
     vref = np.stack([c * vref_local[:, 0] - s * vref_local[:, 1], s * vref_local[:, 0] + c * vref_local[:, 1]], 1)
@@ -270,6 +281,8 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
         vref_local=vref_local,
         vref=vref,
         is_ds=is_ds,
+        is_final=is_final,
+        is_hull=is_hull,
         step_start=np.array(starts, dtype=int),
         step_frame_yaw=np.array(frame_yaw, dtype=float),
         step_lb=np.array(lbs, dtype=float).reshape(M, 2),

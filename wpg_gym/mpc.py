@@ -699,11 +699,14 @@ class WalkResult:
             wr.writeheader()
             for d in self.rows():
                 wr.writerow({k: ("" if isinstance(v, float) and math.isnan(v) else
-                                 (repr(v) if isinstance(v, float) else v)) for k, v in d.items()})
+                                 (repr(float(v)) if isinstance(v, (float, np.floating)) else v)) for k, v in d.items()})
 
     def summary(self) -> dict[str, Any]:
         ok = self.ok.astype(bool)
-        walking = (self.time > 0.25)
+        # the reference README's window: from the end of the first DS to the final DS
+        final = np.array([r.stance == "DS" and t > 0.35 for r, t in zip(self.records, self.time)], dtype=bool)
+        first_final = int(np.argmax(final)) if final.any() else self.n_cycles
+        walking = (self.time > 0.25) & (np.arange(self.n_cycles) < first_final)
         return {
             "cycles": self.n_cycles,
             "final_time_s": float(self.time[-1] + (self.time[1] - self.time[0])) if self.n_cycles > 1 else 0.0,

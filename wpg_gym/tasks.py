@@ -37,6 +37,11 @@ __all__ = [
     "CoPVelocity",
     "CoPPosition",
     "FootstepProposal",
+    "FootstepFix",
+    "TerminalCoPCentre",
+    "DoubleSupportHull",
+    "hull_halfplanes",
+    "feet_corners",
     "TASKS",
     "make_task",
 ]
@@ -61,6 +66,7 @@ class FormContext:
     cycle: int = 0
     plan: Any = None  # the last accepted plan (wpg_gym.mpc.Plan), for linearisations
     obstacles: tuple = ()
+    feet: Any = None  # wpg_gym.gait.Feet, the current foot poses
 
     @property
     def nvar(self) -> int:
@@ -226,18 +232,130 @@ class FootstepProposal(Task):
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         prop = ctx.extra.get("proposal")
         h = ctx.horizon
-        if prop is None or h.M == 0:
+        j = _landing_step(h)
+        if prop is None or j is None:
             return []
         A = np.zeros((2, ctx.nvar))
-        A[0, 2 * h.N] = 1.0
-        A[1, 2 * h.N + 1] = 1.0
+        A[0, 2 * h.N + 2 * j] = 1.0
+        A[1, 2 * h.N + 2 * j + 1] = 1.0
         return [Objective(A, np.asarray(prop, dtype=float)[:2], self.gain)]
+
+
+def _landing_step(h: Horizon) -> int | None:
+    """Index of the variable step that lands into a final stance (the proposal's step)."""
+    for j in range(h.M):
+        if h.is_final[h.step_start[j]]:
+            return j
+    return None
+
+
+class FootstepFix(Task):
+    """Hard: the landing step fixed at ctx.extra["fixed_landing"] (the certified footstep)."""
+
+    name = "FootstepFix"
+    hard = True
+    structural = False
+    bounds_only = True
+
+    def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
+        fix = ctx.extra.get("fixed_landing")
+        h = ctx.horizon
+        j = _landing_step(h)
+        if fix is None or j is None:
+            return []
+        v = np.asarray(fix, dtype=float)[:2]
+        idx = 2 * h.N + 2 * j + np.arange(2)
+        return [Bounds(idx, v, v)]
+
+
+class TerminalCoPCentre(Task):
+    """Hard: a plan that ends in a final stance has its last CoP at the support's centre (Z_N = 0)."""
+
+    name = "TerminalCoPCentre"
+    hard = True
+    bounds_only = True
+
+    def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
+        h = ctx.horizon
+        if not h.is_final[-1]:
+            return []
+        idx = np.array([2 * h.N - 2, 2 * h.N - 1])
+        return [Bounds(idx, np.zeros(2), np.zeros(2))]
+
+
+class DoubleSupportHull(Task):
+    """Hard: in a hull DS the CoP stays in the convex hull of both feet (linear: the feet are fixed)."""
+
+    name = "DoubleSupportHull"
+    hard = True
+    structural = False
+
+    def __init__(self, gain: float = 1.0, foot_length: float = 0.1372, foot_width: float = 0.058) -> None:
+        super().__init__(gain)
+        self.half = np.array([foot_length / 2, foot_width / 2])
+
+    def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
+        h = ctx.horizon
+        ks = np.flatnonzero(h.is_hull)
+        if len(ks) == 0 or ctx.feet is None:
+            return []
+        normals, offs = hull_halfplanes(feet_corners(ctx.feet, self.half))
+        rows_A, rows_ub = [], []
+        for k in ks:
+            # z_k = p0 + R(θ_k) Z_k (a hull DS is the current support: no variable step before it)
+            if h.step_of[k] != 0:
+                raise ValueError("DoubleSupportHull: a hull DS must be the current support")
+            c, s = np.cos(h.yaw[k]), np.sin(h.yaw[k])
+            R = np.array([[c, -s], [s, c]])
+            A = np.zeros((len(normals), ctx.nvar))
+            A[:, 2 * k : 2 * k + 2] = normals @ R
+            rows_A.append(A)
+            rows_ub.append(offs - normals @ ctx.p0)
+        A = np.vstack(rows_A)
+        ub = np.concatenate(rows_ub)
+        return [Rows(A, np.full(len(ub), -np.inf), ub)]
+
+
+def feet_corners(feet: Any, half: np.ndarray) -> np.ndarray:
+    """The 8 corners (8, 2) of both foot rectangles."""
+    pts = []
+    for f in (feet.left, feet.right):
+        c, s = np.cos(f[2]), np.sin(f[2])
+        R = np.array([[c, -s], [s, c]])
+        for sx in (-1, 1):
+            for sy in (-1, 1):
+                pts.append(f[:2] + R @ (half * (sx, sy)))
+    return np.array(pts)
+
+
+def hull_halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Convex hull of 2-D points as half-planes aᵢᵀ z ≤ bᵢ (unit aᵢ), by the monotone chain."""
+    pts = sorted(map(tuple, np.round(points, 15)))
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    lower: list = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    upper: list = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    hull = np.array(lower[:-1] + upper[:-1])  # counter-clockwise
+    edges = np.roll(hull, -1, axis=0) - hull
+    normals = np.stack([edges[:, 1], -edges[:, 0]], 1)  # outward for a CCW polygon
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    offs = np.einsum("ij,ij->i", normals, hull)
+    return normals, offs
 
 
 #: task classes by their config name; add a task here to make it configurable
 TASKS: dict[str, Callable[..., Task]] = {
     cls.name: cls
-    for cls in (CoPBounds, FootstepBounds, TerminalConstraint, CoMVelocity, CoPVelocity, CoPPosition, FootstepProposal)
+    for cls in (CoPBounds, FootstepBounds, TerminalConstraint, CoMVelocity, CoPVelocity, CoPPosition,
+                FootstepProposal, FootstepFix, TerminalCoPCentre, DoubleSupportHull)
 }
 
 

@@ -1,0 +1,163 @@
+"""Shared fixtures: the reference runs of HuMoTo's wpg04 in ``../shared``.
+
+``shared/`` sits beside the repository (``<repo>/../shared``); tests that need
+it are skipped with a clear message when it is absent.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared"
+REFERENCE = SHARED / "reference" / "humoto"
+CONFIGS = REPO / "configs"
+
+#: the two reference runs: name -> file prefix
+REFERENCE_RUNS = {"default": "wpg04_default", "terminal": "wpg04_terminal"}
+
+#: CSV columns that hold text, not numbers
+_TEXT_COLUMNS = {"stance", "stance_next", "var_step_intervals"}
+
+
+class Reference:
+    """One reference run: its per-cycle CSV, its QP solutions and its final JSON.
+
+    ``rows`` is a list of dicts (numbers as float, empty cells NaN);
+    ``col(name)`` is a column as a numpy array; ``solutions`` is a list of
+    the QP solution vectors X (length nvar each); ``final`` the parsed JSON.
+    """
+
+    def __init__(self, prefix: str) -> None:
+        self.prefix = prefix
+        self.rows = _read_csv(REFERENCE / f"{prefix}.csv")
+        sol_rows = _read_csv(REFERENCE / f"{prefix}_qp_solution.csv")
+        self.solutions = []
+        for r in sol_rows:
+            n = int(r["nvar"])
+            self.solutions.append(np.array([r[f"x{i}"] for i in range(n)], dtype=float))
+        self.final = json.loads((REFERENCE / f"{prefix}_final.json").read_text())
+
+    def col(self, name: str) -> np.ndarray:
+        vals = [r[name] for r in self.rows]
+        if name in _TEXT_COLUMNS:
+            return np.array(vals, dtype=object)
+        return np.array(vals, dtype=float)
+
+    def cols(self, *names: str) -> np.ndarray:
+        """Several numeric columns side by side, shape (cycles, len(names))."""
+        return np.column_stack([self.col(n) for n in names])
+
+    @property
+    def n_cycles(self) -> int:
+        return len(self.rows)
+
+    def com(self, prefix: str = "com") -> np.ndarray:
+        """The CoM 6-state [x, ẋ, ẍ, y, ẏ, ÿ] per cycle."""
+        return self.cols(*(f"{prefix}_{s}" for s in ("x", "dx", "ddx", "y", "dy", "ddy")))
+
+    def var_step_intervals(self) -> list[list[int]]:
+        return [[int(t) for t in str(r["var_step_intervals"]).split()] for r in self.rows]
+
+
+def _read_csv(path: Path) -> list[dict[str, Any]]:
+    with open(path, newline="") as f:
+        out = []
+        for raw in csv.DictReader(f):
+            row: dict[str, Any] = {}
+            for k, v in raw.items():
+                if k in _TEXT_COLUMNS:
+                    row[k] = v
+                elif v is None or v == "":
+                    row[k] = math.nan
+                else:
+                    row[k] = float(v)
+            out.append(row)
+    return out
+
+
+@lru_cache(maxsize=None)
+def _load_reference(name: str) -> Reference:
+    return Reference(REFERENCE_RUNS[name])
+
+
+def _require_shared() -> None:
+    if not REFERENCE.is_dir():
+        pytest.skip(
+            f"shared reference data not found at {REFERENCE} "
+            "(expected ../shared beside the repository; see shared/README.md)"
+        )
+
+
+@pytest.fixture(scope="session")
+def shared_dir() -> Path:
+    """The ``shared/`` directory beside the repository (skips if absent)."""
+    if not SHARED.is_dir():
+        pytest.skip(f"shared/ not found at {SHARED} (expected beside the repository)")
+    return SHARED
+
+
+@pytest.fixture(scope="session")
+def reference_dir(shared_dir: Path) -> Path:
+    _require_shared()
+    return REFERENCE
+
+
+@pytest.fixture(scope="session")
+def load_reference(reference_dir: Path):
+    """A loader: ``load_reference("default")`` or ``load_reference("terminal")`` -> :class:`Reference`."""
+    return _load_reference
+
+
+@pytest.fixture(scope="session")
+def ref_default(load_reference) -> Reference:
+    return load_reference("default")
+
+
+@pytest.fixture(scope="session")
+def ref_terminal(load_reference) -> Reference:
+    return load_reference("terminal")
+
+
+# --------------------------------------------------------------------------- configs
+
+#: HuMoTo's "v2": v0 plus the terminal constraint on the hard level
+V2_HIERARCHY = [
+    ["FootstepBounds", "CoPBounds", "TerminalConstraint"],
+    ["CoMVelocity", "CoPVelocity", "CoPPosition"],
+]
+
+
+def build_config(run: str = "default", backend: str = "daqp", **sections: dict[str, Any]):
+    """The config of a reference run ("default" = v0 preset, "terminal" = v2), on a backend.
+
+    ``sections`` are merged into the dict given to ``from_dict`` (e.g.
+    ``walk={"com_velocity": [0.2, 0.0]}``).
+    """
+    from wpg_gym.config import from_dict
+
+    data: dict[str, Any] = {"mpc": {"solver": backend}}
+    if run == "terminal":
+        data["hierarchy"] = V2_HIERARCHY
+    elif run != "default":
+        raise ValueError(run)
+    for k, v in sections.items():
+        if isinstance(v, dict) and isinstance(data.get(k), dict):
+            data[k] = {**data[k], **v}
+        else:
+            data[k] = v
+    return from_dict(data)
+
+
+@pytest.fixture(scope="session")
+def make_config():
+    """``make_config(run, backend, **sections)``: see :func:`build_config`."""
+    return build_config

@@ -1,0 +1,260 @@
+"""A top view of one walk: landed feet, CoM and CoP paths, planned steps, obstacles.
+
+matplotlib is imported inside :func:`plot_walk` (``import wpg_gym`` stays
+fast) and used through :class:`matplotlib.figure.Figure` with the Agg
+canvas, without pyplot: no global figure state, no display needed.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from .config import RobotConfig
+
+__all__ = ["plot_walk", "foot_corners"]
+
+LEFT_COLOUR = "tab:blue"
+RIGHT_COLOUR = "tab:red"
+COM_COLOUR = "black"
+COP_COLOUR = "tab:green"
+PLAN_COLOUR = "0.55"
+OBSTACLE_COLOUR = "tab:purple"
+
+
+def foot_corners(x: float, y: float, yaw: float, length: float, width: float) -> np.ndarray:
+    """The four corners (4×2, counter-clockwise) of a foot centred at (x, y) with heading yaw."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    hl, hw = length / 2.0, width / 2.0
+    local = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]])
+    R = np.array([[c, -s], [s, c]])
+    return local @ R.T + np.array([x, y])
+
+
+def _get(obj: Any, name: str, default: Any = None) -> Any:
+    if isinstance(obj, dict):
+        return obj.get(name, default)
+    return getattr(obj, name, default)
+
+
+def _planned_steps(result: Any) -> np.ndarray:
+    pts = []
+    for rec in getattr(result, "records", ()) or ():
+        plan = getattr(rec, "plan", None)
+        steps = getattr(plan, "steps", None) if plan is not None else None
+        if steps is not None and len(steps):
+            pts.append(np.asarray(steps, dtype=float).reshape(-1, 2))
+    if not pts:
+        return np.zeros((0, 2))
+    allp = np.vstack(pts)
+    allp = allp[np.all(np.isfinite(allp), axis=1)]
+    # many cycles plan the same step; keep each distinct point once
+    return np.unique(np.round(allp, 6), axis=0) if len(allp) else allp
+
+
+def _label_landings(ax: Any, landings: Sequence[tuple[str, np.ndarray]], colour: dict, min_sep: float) -> None:
+    """The landing order at each foot centre; labels that would overlap are merged or left out.
+
+    Feet landing on the same spot share one label ("7,9"); a foot whose label
+    would fall within min_sep of an earlier one (stepping in place) gets none.
+    """
+    placed: list[tuple[np.ndarray, str, list[int]]] = []
+    for k, (side, pose) in enumerate(landings, start=1):
+        p = np.asarray(pose[:2], dtype=float)
+        near = [e for e in placed if float(np.linalg.norm(e[0] - p)) < min_sep]
+        if not near:
+            placed.append((p, side, [k]))
+            continue
+        e = near[0]
+        if e[1] == side and float(np.linalg.norm(e[0] - p)) < 1e-4 and len(e[2]) < 4:
+            e[2].append(k)
+    for p, side, ks in placed:
+        text = ",".join(map(str, ks[:3])) + (",…" if len(ks) > 3 else "")
+        ax.text(p[0], p[1], text, color=colour[side], fontsize=7, ha="center", va="center", zorder=6,
+                bbox=dict(boxstyle="round,pad=0.15", facecolor="white", edgecolor="none", alpha=0.7))
+
+
+def plot_walk(
+    result: Any,
+    path: str | Path,
+    title: str | None = None,
+    obstacles: Iterable[Any] = (),
+    robot: RobotConfig | None = None,
+    dpi: int = 120,
+) -> Path:
+    """Draw a walk from above (x forward, y left, equal aspect) and save it as a PNG.
+
+    result: a :class:`wpg_gym.mpc.WalkResult` (uses ``com``, ``cop``,
+    ``lfoot``/``rfoot``, ``landings``, ``records[i].plan.steps``, ``time``).
+    obstacles: objects or mappings with ``kind`` ("circle" or "wall"),
+    ``center``, ``radius``, ``normal``, optionally ``velocity`` and
+    ``required_distance`` (the distance the CoM must keep: a dashed circle
+    around a circle's centre, a dashed line parallel to a wall). A wall's
+    ``normal`` points to its free side.
+    robot: the foot size comes from it (default :class:`RobotConfig`).
+    Returns the path written.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Circle, Patch, Polygon
+
+    robot = robot if robot is not None else RobotConfig()
+    L, W = robot.foot_length, robot.foot_width
+    path = Path(path)
+
+    com = np.asarray(result.com, dtype=float)
+    cop = np.asarray(result.cop, dtype=float)
+    lfoot = np.asarray(result.lfoot, dtype=float)
+    rfoot = np.asarray(result.rfoot, dtype=float)
+    t_end = float(result.time[-1]) if len(result.time) else 0.0
+    final_com = np.asarray(getattr(result, "final_com", com[-1] if len(com) else np.zeros(6)), dtype=float)
+
+    fig = Figure(figsize=(10, 6), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    pts: list[np.ndarray] = []  # everything drawn, for the limits
+
+    # -- feet: the initial pair outlined, every landing filled
+    colour = {"left": LEFT_COLOUR, "right": RIGHT_COLOUR}
+    if len(lfoot):
+        for side, pose in (("left", lfoot[0]), ("right", rfoot[0])):
+            corners = foot_corners(pose[0], pose[1], pose[2], L, W)
+            ax.add_patch(Polygon(corners, closed=True, fill=False, edgecolor=colour[side],
+                                 linestyle="--", linewidth=1.0, zorder=2))
+            pts.append(corners)
+    counts = {"left": 0, "right": 0}
+    landings = list(getattr(result, "landings", ()) or ())
+    for k, (side, pose) in enumerate(landings, start=1):
+        corners = foot_corners(pose[0], pose[1], pose[2], L, W)
+        ax.add_patch(Polygon(corners, closed=True, facecolor=colour[side], edgecolor="none",
+                             alpha=0.18, zorder=2))
+        ax.add_patch(Polygon(corners, closed=True, fill=False, edgecolor=colour[side],
+                             alpha=0.9, linewidth=1.0, zorder=2))
+        # the landing order at the foot centre, and a tick behind the toe for the heading
+        heading = np.array([math.cos(pose[2]), math.sin(pose[2])])
+        a = np.asarray(pose[:2]) + 0.3 * L * heading
+        b = np.asarray(pose[:2]) + 0.5 * L * heading
+        ax.plot([a[0], b[0]], [a[1], b[1]], color=colour[side], linewidth=1.6, zorder=3)
+        counts[side] += 1
+        pts.append(corners)
+
+    # -- planned footsteps, faint
+    planned = _planned_steps(result)
+    if len(planned):
+        ax.scatter(planned[:, 0], planned[:, 1], s=6, color=PLAN_COLOUR, alpha=0.5,
+                   marker="o", linewidths=0, zorder=1)
+        pts.append(planned)
+
+    # -- CoM and CoP paths
+    if len(com):
+        cx = np.append(com[:, 0], final_com[0])
+        cy = np.append(com[:, 3], final_com[3])
+        ax.plot(cx, cy, color=COM_COLOUR, linewidth=1.6, zorder=5)
+        ax.plot(cx[0], cy[0], marker="o", color=COM_COLOUR, markersize=4, zorder=6)
+        ax.plot(cx[-1], cy[-1], marker="s", color=COM_COLOUR, markersize=4, zorder=6)
+        pts.append(np.column_stack([cx, cy]))
+    good = np.all(np.isfinite(cop), axis=1) if len(cop) else np.zeros(0, bool)
+    if good.any():
+        ax.plot(cop[good, 0], cop[good, 1], color=COP_COLOUR, linewidth=0.9, marker=".",
+                markersize=3, alpha=0.9, zorder=4)
+        pts.append(cop[good])
+
+    # -- obstacles
+    obstacles = list(obstacles or ())
+    walls: list[tuple[np.ndarray, np.ndarray, float | None]] = []
+    has_required = False
+    has_moving = False
+    for ob in obstacles:
+        kind = _get(ob, "kind", "circle")
+        center = np.asarray(_get(ob, "center", (0.0, 0.0)), dtype=float)
+        if kind == "wall":
+            n = np.asarray(_get(ob, "normal", (1.0, 0.0)), dtype=float)
+            n = n / max(float(np.linalg.norm(n)), 1e-12)
+            req = _get(ob, "required_distance", None)
+            req = float(req) if req is not None and float(req) > 0 else None
+            walls.append((center, n, req))
+            pts.append(center[None, :])
+            if req is not None:
+                has_required = True
+                pts.append((center + req * n)[None, :])
+            continue
+        radius = float(_get(ob, "radius", 0.0) or 0.0)
+        ax.add_patch(Circle(center, radius, facecolor=OBSTACLE_COLOUR, edgecolor=OBSTACLE_COLOUR,
+                            alpha=0.35, zorder=3))
+        ax.plot(center[0], center[1], marker="+", color=OBSTACLE_COLOUR, zorder=3)
+        reach = radius
+        req = _get(ob, "required_distance", None)
+        if req is not None and float(req) > 0:
+            has_required = True
+            ax.add_patch(Circle(center, float(req), fill=False, edgecolor=OBSTACLE_COLOUR,
+                                linestyle="--", linewidth=1.0, zorder=3))
+            reach = max(reach, float(req))
+        vel = np.asarray(_get(ob, "velocity", (0.0, 0.0)) or (0.0, 0.0), dtype=float)
+        if np.any(vel != 0) and t_end > 0:
+            has_moving = True
+            end = center + vel * t_end
+            ax.plot([center[0], end[0]], [center[1], end[1]], color=OBSTACLE_COLOUR, linestyle=":",
+                    linewidth=1.0, zorder=3)
+            ax.add_patch(Circle(end, radius, fill=False, edgecolor=OBSTACLE_COLOUR, linestyle=":",
+                                linewidth=1.0, zorder=3))
+            pts.append(np.array([end - reach, end + reach]))
+        pts.append(np.array([center - reach, center + reach]))
+
+    # -- limits (walls are infinite lines: clip them to the view)
+    allpts = np.vstack(pts) if pts else np.zeros((1, 2))
+    lo, hi = allpts.min(axis=0), allpts.max(axis=0)
+    pad = 0.1 * max(float(np.max(hi - lo)), 0.3)
+    lo, hi = lo - pad, hi + pad
+    span = float(np.hypot(*(hi - lo)))
+    for center, n, req in walls:
+        d = np.array([-n[1], n[0]])
+        a, b = center - span * d, center + span * d
+        ax.plot([a[0], b[0]], [a[1], b[1]], color=OBSTACLE_COLOUR, linewidth=2.0, zorder=3)
+        if req is not None:
+            a, b = a + req * n, b + req * n
+            ax.plot([a[0], b[0]], [a[1], b[1]], color=OBSTACLE_COLOUR, linestyle="--", linewidth=1.0, zorder=3)
+        arrow = 0.05 * span
+        ax.annotate("", xy=center + arrow * n, xytext=center,
+                    arrowprops=dict(arrowstyle="->", color=OBSTACLE_COLOUR), zorder=3)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    _label_landings(ax, landings, colour, min_sep=0.025 * float(np.max(hi - lo)))
+    ax.set_aspect("equal", adjustable="box")
+    # a figure of about the data's shape, so the equal-aspect view fills it
+    ratio = float((hi[1] - lo[1]) / max(hi[0] - lo[0], 1e-9))
+    fig.set_size_inches(10.0, min(max(9.0 * ratio + 1.6, 4.0), 12.0))
+    ax.set_xlabel("x (m, forward)")
+    ax.set_ylabel("y (m, left)")
+    ax.grid(True, linewidth=0.4, alpha=0.5)
+
+    # -- legend
+    handles = [
+        Patch(facecolor=LEFT_COLOUR, edgecolor=LEFT_COLOUR, alpha=0.4,
+              label=f"left foot ({counts['left']} landed; n = landing order, tick = toe)"),
+        Patch(facecolor=RIGHT_COLOUR, edgecolor=RIGHT_COLOUR, alpha=0.4, label=f"right foot ({counts['right']} landed)"),
+        Patch(fill=False, edgecolor="0.3", linestyle="--", label="initial feet"),
+        Line2D([], [], color=COM_COLOUR, linewidth=1.6, label="CoM (○ start, □ end)"),
+        Line2D([], [], color=COP_COLOUR, linewidth=0.9, marker=".", markersize=3, label="CoP"),
+    ]
+    if len(planned):
+        handles.append(Line2D([], [], color=PLAN_COLOUR, marker="o", linestyle="", markersize=3,
+                              alpha=0.6, label="planned footsteps"))
+    if any(_get(ob, "kind", "circle") != "wall" for ob in obstacles):
+        handles.append(Patch(facecolor=OBSTACLE_COLOUR, alpha=0.35, label="obstacle"))
+    if has_required:
+        handles.append(Line2D([], [], color=OBSTACLE_COLOUR, linestyle="--", label="required distance"))
+    if has_moving:
+        handles.append(Line2D([], [], color=OBSTACLE_COLOUR, linestyle=":", label="obstacle at end"))
+    if walls:
+        handles.append(Line2D([], [], color=OBSTACLE_COLOUR, linewidth=2.0, label="wall (→ free side)"))
+    # below the axes, so that it never hides a foot
+    fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
+    if title:
+        ax.set_title(title)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi, format="png", bbox_inches="tight")
+    return path
