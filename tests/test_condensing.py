@@ -231,3 +231,34 @@ def test_reference_solutions_through_condensing(pred, default_stances, ref_defau
                 np.testing.assert_allclose(steps[0], step1[k], rtol=0, atol=1e-12)
             if h.M >= 2:
                 np.testing.assert_allclose(steps[1], step2[k], rtol=0, atol=1e-12)
+
+
+def test_horizon_bounds_and_references_follow_section4(default_stances, turning_horizons):
+    """CoP rectangles, step boxes, fixed steps and v_ref of every horizon (§2, §4)."""
+    ss_half, ds_half = [0.0686, 0.029], [0.0686, 0.124]
+    for hs, stances in ((horizons(default_stances), default_stances), (turning_horizons, None)):
+        for (i, e), h in hs:
+            for k in range(h.N):
+                np.testing.assert_allclose(h.cop_half[k], ds_half if h.is_ds[k] else ss_half, rtol=0, atol=1e-15)
+            for j in range(h.M):
+                foot, lb, ub = h.step_foot[j], h.step_lb[j], h.step_ub[j]
+                if h.step_fixed[j]:
+                    np.testing.assert_array_equal(lb, ub)
+                    # the first SS is the standing right foot; the final DS centre beside the last foot
+                    assert foot in ("right", "ds")
+                    assert lb.tolist() in ([0.0, -0.095], [0.0, 0.095])
+                    continue
+                prev_ds = h.step_start[j] > 0 and h.is_ds[h.step_start[j] - 1]
+                assert not prev_ds  # free steps follow a single support in these walks
+                if foot == "left":
+                    np.testing.assert_allclose(lb, [-0.2, 0.19], atol=1e-15)
+                    np.testing.assert_allclose(ub, [0.2, 0.3], atol=1e-15)
+                else:
+                    assert foot == "right"
+                    np.testing.assert_allclose(lb, [-0.2, -0.3], atol=1e-15)
+                    np.testing.assert_allclose(ub, [0.2, -0.19], atol=1e-15)
+            # v_ref = R(θ_support)·(0.1, 0), zero in the final DS and the TDS before it
+            for k in range(h.N):
+                final = h.is_ds[k] and h.owner[k] > 0
+                want = np.zeros(2) if final else rot(h.yaw[k]) @ np.array([0.1, 0.0])
+                np.testing.assert_allclose(h.vref[k], want, rtol=0, atol=1e-15, err_msg=f"{i}+{e} k={k}")

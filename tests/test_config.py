@@ -57,8 +57,6 @@ def test_horizon_must_be_an_integer(N):
         MPCConfig(N=N)
 
 
-@pytest.mark.xfail(strict=True, reason="library bug: _int() accepts 16.0 but __post_init__ keeps the float; "
-                                       "the MPC then fails with TypeError")
 @pytest.mark.parametrize("section,key,value", [("mpc", "N", 16.0), ("walk", "num_steps", 7.0)])
 def test_integral_floats_are_stored_as_int(section, key, value):
     cfg = from_dict({section: {key: value}})

@@ -212,7 +212,6 @@ def test_time_outside_interval_raises(t):
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
-@pytest.mark.xfail(strict=True, reason="library bug: intra_interval_matrices/state_at do not validate T (T=0 gives NaN)")
 @pytest.mark.parametrize("T", [0.0, math.inf])
 def test_intra_interval_bad_period_raises(T):
     with pytest.raises(ValueError):

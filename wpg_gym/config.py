@@ -162,7 +162,7 @@ class MPCConfig:
         _range("mpc.T", self.T, 1e-4, 10.0)
         if not self.T > 0:
             raise ConfigError(f"mpc.T: must be > 0, got {self.T}")
-        _int("mpc.N", self.N, 2, 500)
+        object.__setattr__(self, "N", _int("mpc.N", self.N, 2, 500))
         if self.solver not in ("daqp", "osqp"):
             raise ConfigError(f"mpc.solver: must be one of ['daqp', 'osqp'], got {self.solver!r}")
 
@@ -196,7 +196,7 @@ class WalkConfig:
                 "first_stance_velocity",
                 _vec2("walk.first_stance_velocity", self.first_stance_velocity),
             )
-        _int("walk.num_steps", self.num_steps, 1, 100000)
+        object.__setattr__(self, "num_steps", _int("walk.num_steps", self.num_steps, 1, 100000))
         _range("walk.theta_increment", self.theta_increment, -math.pi / 2, math.pi / 2)
         _positive("walk.ss_duration", self.ss_duration)
         _positive("walk.tds_duration", self.tds_duration)

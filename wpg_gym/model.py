@@ -87,6 +87,8 @@ def intra_interval_matrices(t: float, T: float, w: float) -> tuple[np.ndarray, n
     The CoP ramps from Ddz·ĉ_k to z_{k+1} over the WHOLE interval T, so the
     CoP velocity keeps its 1/T scaling; at t = T this is (A, B).
     """
+    if not (T > 0 and math.isfinite(T)):
+        raise ValueError(f"intra_interval_matrices: T must be finite and > 0, got {T}")
     if not (0.0 <= t <= T):
         raise ValueError(f"intra_interval_matrices: t must lie in [0, T={T}], got {t}")
     adz, bdz = jerk_matrices(t, w)
