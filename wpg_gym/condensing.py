@@ -51,6 +51,10 @@ class Prediction:
     O_x: np.ndarray
     K: np.ndarray
     U2: np.ndarray  # (4·2N × 2N): kron(U_p, I2), kron(U_v, I2), kron(U_a, I2), kron(O_u, I2) stacked
+    Ux: np.ndarray  # U2's columns of the x CoPs (4·2N × N), and of the y CoPs
+    Uy: np.ndarray
+    CUx: np.ndarray  # reverse cumulative sums over the intervals: the response to a step from k on
+    CUy: np.ndarray
 
 
 def prediction_matrices(T: float, w: float, N: int) -> Prediction:
@@ -87,7 +91,10 @@ def prediction_matrices(T: float, w: float, N: int) -> Prediction:
     )
     I2 = np.eye(2)
     U2 = np.vstack([np.kron(U[0], I2), np.kron(U[1], I2), np.kron(U[2], I2), np.kron(O_u, I2)])
-    return Prediction(N, T, w, A, B, U[0], U[1], U[2], Fp, Fv, Fa, O_u, O_x, K, U2)
+    Ux, Uy = np.ascontiguousarray(U2[:, 0::2]), np.ascontiguousarray(U2[:, 1::2])
+    CUx = np.ascontiguousarray(np.cumsum(Ux[:, ::-1], axis=1)[:, ::-1])
+    CUy = np.ascontiguousarray(np.cumsum(Uy[:, ::-1], axis=1)[:, ::-1])
+    return Prediction(N, T, w, A, B, U[0], U[1], U[2], Fp, Fv, Fa, O_u, O_x, K, U2, Ux, Uy, CUx, CUy)
 
 
 def cop_map(h: Horizon) -> np.ndarray:
@@ -100,13 +107,13 @@ def cop_map(h: Horizon) -> np.ndarray:
     Mz[2 * rows, 2 * rows + 1] = -s
     Mz[2 * rows + 1, 2 * rows] = s
     Mz[2 * rows + 1, 2 * rows + 1] = c
-    for j in range(M):
-        R = np.array([[np.cos(h.step_frame_yaw[j]), -np.sin(h.step_frame_yaw[j])],
-                      [np.sin(h.step_frame_yaw[j]), np.cos(h.step_frame_yaw[j])]])
-        k0 = h.step_start[j]
-        col = 2 * N + 2 * j
-        for k in range(k0, N):
-            Mz[2 * k : 2 * k + 2, col : col + 2] = R
+    if M:
+        after = rows[:, None] >= h.step_start[None, :]  # (N, M): interval k lies on or after step j
+        cf, sf = np.cos(h.step_frame_yaw), np.sin(h.step_frame_yaw)
+        Mz[0::2, 2 * N :: 2] = after * cf
+        Mz[0::2, 2 * N + 1 :: 2] = after * -sf
+        Mz[1::2, 2 * N :: 2] = after * sf
+        Mz[1::2, 2 * N + 1 :: 2] = after * cf
     return Mz
 
 
@@ -123,10 +130,28 @@ class Condensed:
 
 
 def condense_structure(pred: Prediction, h: Horizon) -> Condensed:
-    """S_p, S_v, S_a, S_ż and Mz of a horizon."""
+    """S_p, S_v, S_a, S_ż and Mz of a horizon.
+
+    S = U2·Mz is built column block by column block without the product:
+    a Z_k column pair is U2's pair for interval k rotated by R(θ_k); a P_j
+    pair is the sum of U2's pairs from its first interval on (a reverse
+    cumulative sum), rotated by R(θ_{j−1}).
+    """
+    N, M = h.N, h.M
+    n = 2 * N + 2 * M
+    rows = pred.U2.shape[0]
+    S = np.empty((rows, n))
+    c, s = np.cos(h.yaw), np.sin(h.yaw)
+    S[:, 0 : 2 * N : 2] = pred.Ux * c + pred.Uy * s
+    S[:, 1 : 2 * N : 2] = pred.Uy * c - pred.Ux * s
+    if M:
+        k0 = h.step_start
+        cf, sf = np.cos(h.step_frame_yaw), np.sin(h.step_frame_yaw)
+        Cx, Cy = pred.CUx[:, k0], pred.CUy[:, k0]
+        S[:, 2 * N :: 2] = Cx * cf + Cy * sf
+        S[:, 2 * N + 1 :: 2] = Cy * cf - Cx * sf
     Mz = cop_map(h)
-    S = pred.U2 @ Mz
-    n2 = 2 * pred.N
+    n2 = 2 * N
     return Condensed(Mz, S[:n2], S[n2 : 2 * n2], S[2 * n2 : 3 * n2], S[3 * n2 :], S[: 3 * n2])
 
 

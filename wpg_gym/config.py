@@ -30,6 +30,7 @@ __all__ = [
     "TaskSpec",
     "ObstacleSpec",
     "AvoidanceConfig",
+    "FilterConfig",
     "WalkRunConfig",
     "humoto_hrp2",
     "load_config",
@@ -270,6 +271,44 @@ class AvoidanceConfig:
             raise ConfigError(
                 f"avoidance.terminal_normal: must be one of ['segment', 'com'], got {self.terminal_normal!r}"
             )
+
+
+@dataclass(frozen=True)
+class FilterConfig:
+    """The safety filter (formulation §6): schedule, objective weights, standing.
+
+    Weights are in squared-gain form (w = gain², the objective is
+    Σ w/2 · ‖A x − b‖²). ``mode`` "mpc" certifies proposals with the
+    collision-avoidance MPC; "none" lands the clipped proposal as it is.
+    """
+
+    mode: str = "mpc"
+    ss_cycles: int = 7
+    tds_cycles: int = 1
+    start_ds_cycles: int = 6
+    proposal_weight: float = 1000.0
+    com_velocity_weight: float = 0.5
+    cop_velocity_weight: float = 0.05
+    cop_position_weight: float = 10.0
+    standing_gain: float = 1.0
+    intervention_tolerance: float = 1e-3
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("mpc", "none"):
+            raise ConfigError(f"filter.mode: must be one of ['mpc', 'none'], got {self.mode!r}")
+        object.__setattr__(self, "ss_cycles", _int("filter.ss_cycles", self.ss_cycles, 1, 50))
+        object.__setattr__(self, "tds_cycles", _int("filter.tds_cycles", self.tds_cycles, 1, 10))
+        object.__setattr__(self, "start_ds_cycles", _int("filter.start_ds_cycles", self.start_ds_cycles, 1, 50))
+        _positive("filter.proposal_weight", self.proposal_weight)
+        _positive("filter.com_velocity_weight", self.com_velocity_weight)
+        _positive("filter.cop_velocity_weight", self.cop_velocity_weight)
+        if _finite("filter.cop_position_weight", self.cop_position_weight) < 10.0:
+            raise ConfigError(
+                "filter.cop_position_weight: must be >= 10 (below it the capture point ends on the foot's "
+                f"rear edge and the robot steps in place, formulation §6), got {self.cop_position_weight}"
+            )
+        _range("filter.standing_gain", self.standing_gain, 0.05, 20.0)
+        _range("filter.intervention_tolerance", self.intervention_tolerance, 0.0, 1.0)
 
 
 def _default_hierarchy() -> tuple[tuple[TaskSpec, ...], ...]:

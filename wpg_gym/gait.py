@@ -26,6 +26,7 @@ support position) when it forms the QP.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import Enum
@@ -154,6 +155,8 @@ class Horizon:
     step_ub: np.ndarray  # (M, 2)
     step_fixed: np.ndarray  # (M,) bool
     step_foot: list[str] = field(default_factory=list)  # "left", "right" or "ds"
+    step_owner: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))  # stance of P_j (relative)
+    step_prev_owner: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))  # its preceding support
     yaw0: float = 0.0
     owner0: int = 0  # owner of interval 0, relative to the current stance (0, or 1 in a TDS)
     key: tuple = ()
@@ -205,12 +208,53 @@ def _support_kind(st: Stance) -> str:
     return "ds"
 
 
+_SKELETONS: dict[tuple, Horizon] = {}
+
+
 def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: RobotConfig) -> Horizon | None:
     """The preview horizon from stance ``index``, ``elapsed`` samples into it.
 
     Returns None when the stance sequence can no longer fill N intervals
-    (the walk is over).
+    (the walk is over). The structure (which interval belongs to which
+    stance, where steps start, bounds) is built once per pattern of stance
+    types and durations and cached; yaws, velocities and fixed offsets are
+    filled in per call.
     """
+    need = N + elapsed
+    j, total = index, 0
+    while total < need:
+        if j >= len(stances):
+            return None
+        total += stances[j].duration
+        j += 1
+    covered = stances[index : min(j + 1, len(stances))]
+    key = (N, elapsed, robot, tuple((st.type, st.duration, st.fixed is not None, st.final, st.hull) for st in covered))
+    sk = _SKELETONS.get(key)
+    if sk is None:
+        blank = [Stance(st.type, st.duration, (0.0, 0.0), 0.0, None if st.fixed is None else (0.0, 0.0),
+                        st.final, st.hull) for st in covered]
+        sk = _build_preview(blank, 0, elapsed, N, robot)
+        if len(_SKELETONS) > 4096:
+            _SKELETONS.clear()
+        _SKELETONS[key] = sk
+    yaws = np.array([st.yaw for st in covered])
+    vels = np.array([st.velocity for st in covered], dtype=float)
+    yaw = yaws[sk.owner]
+    vref_local = vels[sk.owner]
+    c, s = np.cos(yaw), np.sin(yaw)
+    vref = np.stack([c * vref_local[:, 0] - s * vref_local[:, 1], s * vref_local[:, 0] + c * vref_local[:, 1]], 1)
+    step_lb, step_ub = sk.step_lb, sk.step_ub
+    if sk.step_fixed.any():
+        step_lb, step_ub = step_lb.copy(), step_ub.copy()
+        for jj in np.flatnonzero(sk.step_fixed):
+            step_lb[jj] = step_ub[jj] = covered[sk.step_owner[jj]].fixed
+    return dataclasses.replace(
+        sk, yaw=yaw, vref_local=vref_local, vref=vref, step_frame_yaw=yaws[sk.step_prev_owner],
+        step_lb=step_lb, step_ub=step_ub, yaw0=float(yaw[0]), key=(), cache={},
+    )
+
+
+def _build_preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: RobotConfig) -> Horizon | None:
     idx = []
     i, e = index, elapsed
     while len(idx) < N:
@@ -225,6 +269,8 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
     ds_w2 = (robot.foot_width + robot.feet_dist_default) / 2.0
     step_of = np.zeros(N, dtype=int)
     starts: list[int] = []
+    step_owner: list[int] = []
+    step_prev: list[int] = []
     frame_yaw: list[float] = []
     lbs: list[tuple[float, float]] = []
     ubs: list[tuple[float, float]] = []
@@ -236,6 +282,8 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
             st = stances[owner[k]]
             prev = stances[prev_owner]
             starts.append(k)
+            step_owner.append(int(owner[k]) - index)
+            step_prev.append(int(prev_owner) - index)
             frame_yaw.append(prev.yaw)
             kind = _support_kind(st)
             feet.append(kind)
@@ -289,6 +337,8 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
         step_ub=np.array(ubs, dtype=float).reshape(M, 2),
         step_fixed=np.array(fixed, dtype=bool),
         step_foot=feet,
+        step_owner=np.array(step_owner, dtype=int),
+        step_prev_owner=np.array(step_prev, dtype=int),
         yaw0=float(yaw[0]),
         owner0=int(owner[0] - index),
     )

@@ -41,6 +41,17 @@ from .obstacles import Obstacle, from_spec, trajectory_clearance
 from .qp import make_backend, phase1_slack
 from .tasks import Bounds, FormContext, Objective, Rows, Task, make_task
 
+class _Skipped:
+    """The result of a cycle that did not solve (following the committed plan)."""
+
+    x = None
+    ok = False
+    status = "skipped"
+    iterations = 0
+    solve_time = 0.0
+    phase1_slack = 0.0
+
+
 _NAN2 = np.full(2, np.nan)
 _NAN2.flags.writeable = False
 
@@ -62,6 +73,17 @@ class Plan:
     steps: np.ndarray
     horizon: Horizon
     x: np.ndarray
+
+
+@dataclass
+class PendingCycle:
+    """A formed and solved cycle, not yet applied."""
+
+    horizon: Horizon
+    ctx: FormContext
+    qp: dict
+    result: Any
+    form_time: float
 
 
 @dataclass
@@ -189,6 +211,12 @@ class WalkingMPC:
         self.plan: Plan | None = None
         self.standing = False
 
+    def set_schedule(self, stances: Sequence[Stance], index: int = 0, elapsed: int = 0) -> None:
+        """Follow another stance sequence from here on (the feet, CoM and plan are kept)."""
+        self.stances = list(stances)
+        self.index, self.elapsed = index, elapsed
+        self._position_cache.clear()
+
     @property
     def stance(self) -> Stance:
         return self.stances[self.index]
@@ -240,13 +268,13 @@ class WalkingMPC:
         p0 = self.support_position(self.index + h.owner0)
         s = offsets(self.pred, self.com, p0)
         return FormContext(h, cond, s, self.com, p0, self.omega, self.time, self.extra,
-                           T=self.T, cycle=self.cycle, plan=self.plan, obstacles=self.obstacles)
+                           T=self.T, cycle=self.cycle, plan=self.plan, obstacles=self.obstacles, feet=self.feet)
 
     def _hard_bounds(self, ctx: FormContext) -> tuple[np.ndarray, np.ndarray, list[Rows]]:
         """Simple bounds and general rows of the hard tasks.
 
         Bounds of structural tasks depend on the horizon only and are
-        memoised on it.
+        memoised on it; those of the others are applied every cycle.
         """
         h = ctx.horizon
         cached = h.cache.get("bounds")
@@ -255,27 +283,34 @@ class WalkingMPC:
             n = ctx.nvar
             lb_x = np.full(n, -np.inf)
             ub_x = np.full(n, np.inf)
-            memo = True
             for task in self.hard_tasks:
+                if not task.structural:
+                    continue
                 for item in task.form(ctx):
                     if isinstance(item, Bounds):
                         lb_x[item.index] = np.maximum(lb_x[item.index], item.lb)
                         ub_x[item.index] = np.minimum(ub_x[item.index], item.ub)
-                        memo = memo and task.structural
                     elif isinstance(item, Rows):
                         rows.append(item)
                     else:
                         raise TypeError(f"hard task {task.name} returned an objective")
-            if memo:
-                h.cache["bounds"] = (lb_x, ub_x)
-            return lb_x, ub_x, rows
+            h.cache["bounds"] = cached = (lb_x, ub_x, rows)
+        lb_x, ub_x, rows = cached[0], cached[1], list(cached[2])
+        copied = False
         for task in self.hard_tasks:
-            if task.bounds_only and task.structural:
+            if task.structural:
                 continue
             for item in task.form(ctx):
                 if isinstance(item, Rows):
                     rows.append(item)
-        return cached[0], cached[1], rows
+                elif isinstance(item, Bounds):
+                    if not copied:
+                        lb_x, ub_x, copied = lb_x.copy(), ub_x.copy(), True
+                    lb_x[item.index] = np.maximum(lb_x[item.index], item.lb)
+                    ub_x[item.index] = np.minimum(ub_x[item.index], item.ub)
+                else:
+                    raise TypeError(f"hard task {task.name} returned an objective")
+        return lb_x, ub_x, rows
 
     def form(self, ctx: FormContext) -> dict[str, Any]:
         """The hard rows and the soft levels of this cycle, ready for the solver."""
@@ -321,17 +356,32 @@ class WalkingMPC:
         return out
 
     # ------------------------------------------------------------------ cycle
-    def step(self) -> CycleRecord | None:
-        """Run one MPC cycle; None once the walk is over (the horizon cannot be filled)."""
+    def prepare(self, force_fallback: bool = False) -> "PendingCycle | None":
+        """Form and solve this cycle without applying it (None once the walk is over).
+
+        force_fallback: do not solve; the cycle will follow the committed plan (then stand).
+        """
         t0 = time.perf_counter()
         h = self.horizon()
         if h is None:
             return None
         ctx = self.context(h)
+        if force_fallback:
+            return PendingCycle(h, ctx, {"lb_x": None, "ub_x": None}, _Skipped(), time.perf_counter() - t0)
         qp = self.form(ctx)
         t1 = time.perf_counter()
         res = self.solve(ctx, qp)
-        return self._apply(h, ctx, qp, res, t1 - t0, res.solve_time)
+        return PendingCycle(h, ctx, qp, res, t1 - t0)
+
+    def commit(self, pending: "PendingCycle") -> CycleRecord:
+        """Apply a prepared cycle: the first CoP, the landing, the shift of time."""
+        return self._apply(pending.horizon, pending.ctx, pending.qp, pending.result, pending.form_time,
+                           pending.result.solve_time)
+
+    def step(self, force_fallback: bool = False) -> CycleRecord | None:
+        """Run one MPC cycle; None once the walk is over (the horizon cannot be filled)."""
+        pending = self.prepare(force_fallback)
+        return None if pending is None else self.commit(pending)
 
     def _solve_once(self, ctx: FormContext, qp: dict) -> Any:
         if "H" in qp:
@@ -438,9 +488,10 @@ class WalkingMPC:
         if plan is not None and not self.standing:
             k = self.cycle - plan.cycle
             if k < self.N:
+                # a step that starts at the plan's next interval lands at this transition
                 landing = None
                 for j in range(plan.horizon.M):
-                    if plan.horizon.step_start[j] > k:
+                    if plan.horizon.step_start[j] == k + 1:
                         landing = plan.steps[j]
                         break
                 return plan.cop[k].copy(), landing

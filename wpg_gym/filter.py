@@ -1,0 +1,478 @@
+"""The safety filter: an RL proposal in, the nearest safe footstep out (§6).
+
+A **policy step** is the cycles from the TDS in which the previous swing
+foot lands (it becomes the support) through the following single support
+of that foot (7 cycles): 8 cycles of T. At its start the policy proposes
+where the swing foot lands, a = (Δx, Δy, Δθ) in the frame of the current
+support foot; :meth:`SafetyFilter.certify` projects it onto the footsteps
+from which the robot stays balanced and collision-free, for ever.
+
+How (each rule was found necessary on a prototype, formulation §6):
+
+- **Every plan ends standing.** The preview is: the rest of this step
+  (TDS, SS), one TDS in which the swing foot lands at the variable step
+  P (yaw fixed by the clipped Δθ), then double support held on the landed
+  foot until the end of the horizon, its last CoP at the foot's centre,
+  with the TerminalConstraint: ξ_N = z_N, the robot ends at rest over its
+  new foot. No forced step ever enters the horizon, so the continuation of
+  the committed plan stays feasible at every cycle of the step.
+- **Collision rows** (CollisionAvoidance, hard): normals from the
+  continuation of the committed plan, the segment normal and the stop
+  margin on the terminal and capture-point rows, δ between samples.
+- **Objective**: FootstepProposal pulling P to (Δx, Δy) (weight 1000),
+  CoMVelocity with v_ref from the proposal (the CoM displacement of the
+  step over its duration, see :func:`step_velocity`), CoPVelocity, and
+  CoPPosition ≥ 10. All hard rows in one QP on DAQP.
+- **Commitment**: the footstep certified at the step's first cycle is held
+  (FootstepFix) for the rest of the step, so the certified footstep is the
+  one that lands, and the committed plan's continuation (same footstep)
+  keeps every later QP of the step feasible.
+- **Fallback**: if the QP is infeasible the robot follows the committed
+  plan (its CoPs, its landing), which ends standing, and the report says
+  so, with the phase-1 slack. After the plan, it stands by capture-point
+  feedback z = ξ + k(ξ − ξ_N) (a held CoP diverges).
+- **Start from standing**: 6 DS cycles with the CoP in the convex hull of
+  both (fixed) feet, then TDS and SS, and either foot may swing (the one
+  alternation gives is tried first, then the other, with the proposal
+  mirrored). If no start is feasible the robot stands for the step.
+
+:class:`PassThroughFilter` ("none", the benchmark's baseline) lands the
+proposal clipped to the kinematic box as it is, walked by the same MPC
+with CoMVelocity and the terminal constraint but no collision rows; an
+infeasible balance QP there is a **fall**.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from .avoidance import CollisionAvoidance
+from .config import AvoidanceConfig, FilterConfig, MPCConfig, RobotConfig, WalkRunConfig
+from .gait import Feet, Stance, StanceType, rot
+from .mpc import CycleRecord, Plan, WalkingMPC
+from .obstacles import Obstacle
+from .tasks import (
+    CoMVelocity,
+    CoPBounds,
+    CoPPosition,
+    CoPVelocity,
+    DoubleSupportHull,
+    FootstepBounds,
+    FootstepFix,
+    FootstepProposal,
+    TerminalConstraint,
+    TerminalCoPCentre,
+)
+
+__all__ = [
+    "FilterReport",
+    "RobotState",
+    "StepOutcome",
+    "SafetyFilter",
+    "MPCFilter",
+    "PassThroughFilter",
+    "make_filter",
+    "step_velocity",
+]
+
+_SS = {"left": StanceType.LSS, "right": StanceType.RSS}
+_OTHER = {"left": "right", "right": "left"}
+_LONG = 10**6  # samples: a final stance that outlasts any horizon
+
+
+@dataclass
+class FilterReport:
+    """What the filter did with one proposal.
+
+    proposal / certified: (Δx, Δy, Δθ) in the support frame (certified is
+    NaN when nothing lands); correction: ‖certified − proposal‖ over
+    (Δx, Δy) in metres (0 when nothing lands); intervened: correction above
+    the tolerance, or a fallback; status: the certifying QP's status;
+    solve_time: its solve time (s); step_solve_time: all QPs of the step;
+    phase1_slack: by how much the hard rows failed (when infeasible);
+    fallback: the committed plan was followed; standing: the robot stands at
+    the end of the step; started_from_standing: the step began standing;
+    swing_foot: the foot that stepped (None if none did); fell: the
+    unfiltered mode had no feasible balance plan.
+    """
+
+    proposal: np.ndarray
+    certified: np.ndarray
+    correction: float = 0.0
+    intervened: bool = False
+    status: str = ""
+    solve_time: float = 0.0
+    step_solve_time: float = 0.0
+    phase1_slack: float = 0.0
+    fallback: bool = False
+    standing: bool = False
+    started_from_standing: bool = False
+    swing_foot: str | None = None
+    fell: bool = False
+    cycles: int = 0
+    infeasible_cycles: int = 0
+
+    def as_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["proposal"] = self.proposal.tolist()
+        d["certified"] = self.certified.tolist()
+        return d
+
+
+@dataclass
+class RobotState:
+    """A snapshot of the walking robot at a policy-step boundary."""
+
+    com: np.ndarray
+    feet: Feet
+    support: str  # the foot that landed last (the support of the next step)
+    standing: bool
+    plan: Plan | None
+    cycle: int
+    time: float
+    mpc_standing: bool = False
+    standing_target: np.ndarray | None = None
+
+
+@dataclass
+class StepOutcome:
+    """One executed policy step: the report and the cycles it ran."""
+
+    report: FilterReport
+    records: list[CycleRecord] = field(default_factory=list)
+
+    @property
+    def times(self) -> np.ndarray:
+        return np.array([r.time for r in self.records])
+
+    @property
+    def com(self) -> np.ndarray:
+        return np.array([r.com for r in self.records]).reshape(-1, 6)
+
+    @property
+    def cop(self) -> np.ndarray:
+        return np.array([r.cop for r in self.records]).reshape(-1, 2)
+
+
+def step_velocity(dx: float, dy: float, swing: str, feet_dist: float, duration: float) -> tuple[float, float]:
+    """v_ref of a step, in the support frame: the CoM displacement over its duration.
+
+    The CoM travels about (Δx, Δy ∓ feet_dist) per step: the lateral offset
+    of a foot beside its support is not CoM motion.
+    """
+    side = 1.0 if swing == "left" else -1.0
+    return dx / duration, (dy - side * feet_dist) / duration
+
+
+class SafetyFilter:
+    """Base class: the robot, its MPC, and the policy-step loop.
+
+    Subclasses say whether collision rows are used and whether the
+    proposal may be corrected (:class:`MPCFilter`) or is landed as it is
+    (:class:`PassThroughFilter`).
+    """
+
+    name = "base"
+    certifies = True
+
+    def __init__(
+        self,
+        robot: RobotConfig | None = None,
+        mpc: MPCConfig | None = None,
+        avoidance: AvoidanceConfig | None = None,
+        config: FilterConfig | None = None,
+    ) -> None:
+        self.robot = robot or RobotConfig()
+        self.mpc_config = mpc or MPCConfig()
+        self.avoidance_config = avoidance or AvoidanceConfig()
+        self.config = config or FilterConfig(mode="mpc" if self.certifies else "none")
+        c = self.config
+        need = c.start_ds_cycles + 2 * c.tds_cycles + c.ss_cycles + 1
+        if self.mpc_config.N < need:
+            raise ValueError(
+                f"mpc.N: the filter needs a horizon of at least {need} intervals "
+                f"(start DS + TDS + SS + TDS + 1) to see the landing, got {self.mpc_config.N}"
+            )
+        r = self.robot
+        hard: list[Any] = [
+            FootstepBounds(),
+            CoPBounds(),
+            DoubleSupportHull(foot_length=r.foot_length, foot_width=r.foot_width),
+            TerminalConstraint(),
+            TerminalCoPCentre(),
+            FootstepFix(),
+        ]
+        if self.certifies:
+            a = self.avoidance_config
+            hard.append(
+                CollisionAvoidance(
+                    shift=a.shift, first_cycle_rows=a.first_cycle_rows, delta=a.delta,
+                    stop_margin=a.stop_margin, terminal_normal=a.terminal_normal,
+                    capture_point_row=a.capture_point_row, robot_radius=r.robot_radius,
+                    safety_margin=r.safety_margin,
+                )
+            )
+        soft = [
+            FootstepProposal(math.sqrt(c.proposal_weight)),
+            CoMVelocity(math.sqrt(c.com_velocity_weight)),
+            CoPVelocity(math.sqrt(c.cop_velocity_weight)),
+            CoPPosition(math.sqrt(c.cop_position_weight)),
+        ]
+        cfg = WalkRunConfig(robot=self.robot, mpc=self.mpc_config, avoidance=self.avoidance_config)
+        self.mpc = WalkingMPC(cfg, stances=[Stance(StanceType.DS, _LONG)], levels=[hard, soft])
+        self.step_duration = (c.ss_cycles + c.tds_cycles) * self.mpc_config.T
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self, com: np.ndarray | None = None, feet: Feet | None = None,
+              obstacles: Sequence[Obstacle] = (), support: str = "right") -> None:
+        """A standing robot (CoM at rest over the feet midpoint by default)."""
+        if support not in ("left", "right"):
+            raise ValueError(f"support: must be 'left' or 'right', got {support!r}")
+        self.mpc.reset(com=com, feet=feet)
+        self.mpc.set_obstacles(obstacles)
+        if com is None:
+            mid, _ = self.mpc.feet.midpoint()
+            self.mpc.com[[0, 3]] = mid
+        self.support = support  # the foot that landed last
+        self.standing = True
+        self.mpc.set_schedule(self._stand_schedule())
+
+    def set_obstacles(self, obstacles: Sequence[Obstacle]) -> None:
+        self.mpc.set_obstacles(obstacles)
+
+    @property
+    def obstacles(self) -> tuple[Obstacle, ...]:
+        return self.mpc.obstacles
+
+    @property
+    def feet(self) -> Feet:
+        return self.mpc.feet
+
+    @property
+    def com(self) -> np.ndarray:
+        return self.mpc.com
+
+    @property
+    def time(self) -> float:
+        return self.mpc.time
+
+    def state(self) -> RobotState:
+        m = self.mpc
+        tgt = getattr(m, "_standing_target", None)
+        return RobotState(m.com.copy(), m.feet.copy(), self.support, self.standing, m.plan, m.cycle, m.time,
+                          m.standing, None if tgt is None else tgt.copy())
+
+    def load(self, state: RobotState) -> None:
+        m = self.mpc
+        m.com = state.com.copy()
+        m.feet = state.feet.copy()
+        m.plan = state.plan
+        m.cycle = state.cycle
+        m.time = state.time
+        m.standing = state.mpc_standing
+        m._standing_target = None if state.standing_target is None else state.standing_target.copy()
+        self.support = state.support
+        self.standing = state.standing
+        m.set_schedule(self._stand_schedule() if state.standing else self._step_schedule(0.0, 0.0, 0.0, self.support))
+
+    # ------------------------------------------------------------------ schedules
+    def _stand_schedule(self) -> list[Stance]:
+        foot = self.mpc.feet.of(self.support)
+        return [Stance(_SS[self.support], _LONG, (0.0, 0.0), float(foot[2]), final=True)]
+
+    def _step_schedule(self, dx: float, dy: float, dth: float, support: str, start: bool = False) -> list[Stance]:
+        c = self.config
+        swing = _OTHER[support]
+        foot = self.mpc.feet.of(support)
+        yaw_s = float(foot[2])
+        v = step_velocity(dx, dy, swing, self.robot.feet_dist_default, self.step_duration)
+        sched: list[Stance] = []
+        fixed = None
+        if start:
+            mid, yaw_m = self.mpc.feet.midpoint()
+            sched.append(Stance(StanceType.DS, c.start_ds_cycles, (0.0, 0.0), float(yaw_m), hull=True))
+            off = rot(yaw_m).T @ (foot[:2] - mid)
+            fixed = (float(off[0]), float(off[1]))
+        sched.append(Stance(StanceType.TDS, c.tds_cycles, v, yaw_s))
+        sched.append(Stance(_SS[support], c.ss_cycles, v, yaw_s, fixed))
+        sched.append(Stance(StanceType.TDS, c.tds_cycles, (0.0, 0.0), yaw_s + dth))
+        sched.append(Stance(_SS[swing], _LONG, (0.0, 0.0), yaw_s + dth, final=True))
+        return sched
+
+    # ------------------------------------------------------------------ proposals
+    def clip(self, proposal: Sequence[float], swing: str) -> np.ndarray:
+        """The proposal clipped to the kinematic box of the swing foot and the yaw bound."""
+        r = self.robot
+        p = np.asarray(proposal, dtype=float)
+        if p.shape != (3,):
+            raise ValueError(f"proposal: expected (dx, dy, dtheta), got shape {p.shape}")
+        if not np.all(np.isfinite(p)):
+            raise ValueError(f"proposal: must be finite, got {p.tolist()}")
+        y_lo, y_hi = (r.step_y_min, r.step_y_max) if swing == "left" else (-r.step_y_max, -r.step_y_min)
+        return np.array([
+            min(max(p[0], r.step_x_min), r.step_x_max),
+            min(max(p[1], y_lo), y_hi),
+            min(max(p[2], -r.step_yaw_max), r.step_yaw_max),
+        ])
+
+    def _options(self, proposal: np.ndarray) -> list[tuple[str, np.ndarray]]:
+        """(support, proposal for it) to try, in order."""
+        first = [(self.support, proposal)]
+        if self.standing and self.certifies:
+            mirrored = np.array([proposal[0], -proposal[1], -proposal[2]])
+            first.append((_OTHER[self.support], mirrored))
+        return first
+
+    def _try(self, support: str, prop: np.ndarray, start: bool) -> Any:
+        swing = _OTHER[support]
+        clipped = self.clip(prop, swing)
+        self.mpc.set_schedule(self._step_schedule(clipped[0], clipped[1], clipped[2], support, start))
+        self.mpc.extra = {"proposal": clipped[:2]}
+        if not self.certifies:
+            self.mpc.extra["fixed_landing"] = clipped[:2]
+        return self.mpc.prepare(), clipped
+
+    # ------------------------------------------------------------------ API
+    def certify(self, state: RobotState | None, proposal: Sequence[float]) -> tuple[np.ndarray, FilterReport]:
+        """The certified next footstep (Δx, Δy, Δθ) for a proposal, and the report.
+
+        Does not move the robot: the state (the filter's own when None) is
+        restored afterwards. NaN footstep when no step can be certified (the
+        robot would follow its committed plan and stand).
+        """
+        saved = self.state()
+        if state is not None:
+            self.load(state)
+        try:
+            pending, report, _ = self._certify(proposal)
+        finally:
+            self.load(saved)
+        return report.certified.copy(), report
+
+    def _certify(self, proposal: Sequence[float]) -> tuple[Any, FilterReport, tuple | None]:
+        prop = np.asarray(proposal, dtype=float)
+        if prop.shape != (3,) or not np.all(np.isfinite(prop)):
+            raise ValueError(f"proposal: expected 3 finite numbers (dx, dy, dtheta), got {prop.tolist()}")
+        start = self.standing
+        report = FilterReport(proposal=prop.copy(), certified=np.full(3, np.nan), started_from_standing=start)
+        total = 0.0
+        chosen = None
+        first_status, first_slack = "", 0.0
+        for support, p in self._options(prop):
+            pending, clipped = self._try(support, p, start)
+            res = pending.result
+            total += res.solve_time
+            if not first_status:
+                first_status, first_slack = res.status, float(getattr(res, "phase1_slack", 0.0) or 0.0)
+            if res.ok:
+                chosen = (support, clipped, pending)
+                break
+        report.solve_time = total
+        if chosen is None:
+            report.status = first_status
+            report.phase1_slack = first_slack
+            report.fallback = True
+            report.intervened = True
+            if not self.certifies:
+                report.fell = True
+            return None, report, None
+        support, clipped, pending = chosen
+        h = pending.horizon
+        x = pending.result.x
+        j = next(j for j in range(h.M) if h.is_final[h.step_start[j]])
+        land = x[2 * h.N + 2 * j : 2 * h.N + 2 * j + 2]
+        cert = np.array([land[0], land[1], clipped[2]])
+        if support != self.support:  # express it as the proposal was: mirrored
+            cert_for_policy = np.array([cert[0], -cert[1], -cert[2]])
+        else:
+            cert_for_policy = cert
+        report.status = pending.result.status
+        report.certified = cert_for_policy
+        report.correction = float(np.hypot(*(cert_for_policy[:2] - prop[:2])))
+        report.intervened = report.correction > self.config.intervention_tolerance
+        report.swing_foot = _OTHER[support]
+        return pending, report, (support, cert)
+
+    def step(self, proposal: Sequence[float]) -> StepOutcome:
+        """Certify a proposal and walk the policy step; never raises for a failed QP."""
+        pending, report, chosen = self._certify(proposal)
+        records: list[CycleRecord] = []
+        c = self.config
+        step_solve = report.solve_time
+        if chosen is None:
+            # follow the committed plan (it ends standing), then stand; nothing lands
+            self.mpc.set_schedule(self._stand_schedule())
+            self.mpc.extra = {}
+            for _ in range(c.ss_cycles + c.tds_cycles):
+                rec = self.mpc.step(force_fallback=True)
+                records.append(rec)
+            self.standing = True
+            report.standing = True
+            report.cycles = len(records)
+            report.step_solve_time = step_solve
+            return StepOutcome(report, records)
+        support, cert = chosen
+        self.support = support
+        self.mpc.extra = {"proposal": cert[:2], "fixed_landing": cert[:2]}
+        rec = self.mpc.commit(pending)
+        records.append(rec)
+        swing = _OTHER[support]
+        landed = False
+        infeasible = 0
+        fallback = False
+        while not landed:
+            rec = self.mpc.step()
+            if rec is None:  # pragma: no cover - the final stance outlasts any horizon
+                break
+            records.append(rec)
+            step_solve += rec.solve_time
+            if not rec.ok:
+                infeasible += 1
+                fallback = True
+                if not self.certifies:
+                    report.fell = True
+                    break
+            landed = rec.landed is not None
+        report.infeasible_cycles = infeasible
+        report.fallback = report.fallback or fallback
+        report.cycles = len(records)
+        report.step_solve_time = step_solve
+        if landed:
+            self.support = swing  # the landed foot supports the next step
+            self.standing = bool(fallback)
+        else:
+            self.standing = True
+        if self.standing:
+            self.mpc.set_schedule(self._stand_schedule())
+        report.standing = self.standing
+        return StepOutcome(report, records)
+
+
+class MPCFilter(SafetyFilter):
+    """The collision-avoidance MPC as a safety filter (formulation §6)."""
+
+    name = "mpc"
+    certifies = True
+
+
+class PassThroughFilter(SafetyFilter):
+    """No filter: the clipped proposal lands as it is (§6's unfiltered mode)."""
+
+    name = "none"
+    certifies = False
+
+
+def make_filter(name: str, **kwargs: Any) -> SafetyFilter:
+    """A filter by name: "mpc" or "none"."""
+    if name == "mpc":
+        return MPCFilter(**kwargs)
+    if name == "none":
+        return PassThroughFilter(**kwargs)
+    raise ValueError(f"safety_filter: must be one of ['mpc', 'none'], got {name!r}")
