@@ -117,16 +117,31 @@ def cop_map(h: Horizon) -> np.ndarray:
     return Mz
 
 
-@dataclass(frozen=True)
 class Condensed:
-    """The structural part of the condensed preview (depends on the horizon only)."""
+    """The structural part of the condensed preview (depends on the horizon only).
 
-    Mz: np.ndarray  # (2N × n) CoP map
-    S_p: np.ndarray  # (2N × n)
-    S_v: np.ndarray
-    S_a: np.ndarray
-    S_zd: np.ndarray
-    S_com: np.ndarray  # (3·2N × n): S_p, S_v, S_a stacked, for the predicted CoM
+    S_p, S_v, S_a, S_zd: (2N × n) each; S_com: S_p, S_v, S_a stacked; Mz,
+    the CoP map, is built on first use (the MPC computes CoPs directly).
+    """
+
+    __slots__ = ("S_p", "S_v", "S_a", "S_zd", "S_com", "S_px", "S_py", "_h", "_Mz")
+
+    def __init__(self, S: np.ndarray, n2: int, h: Horizon) -> None:
+        self.S_com = S[: 3 * n2]
+        self.S_p = S[:n2]
+        self.S_v = S[n2 : 2 * n2]
+        self.S_a = S[2 * n2 : 3 * n2]
+        self.S_zd = S[3 * n2 :]
+        self.S_px = S[0:n2:2]  # x rows of the positions (N × n)
+        self.S_py = S[1:n2:2]
+        self._h = h
+        self._Mz = None
+
+    @property
+    def Mz(self) -> np.ndarray:
+        if self._Mz is None:
+            self._Mz = cop_map(self._h)
+        return self._Mz
 
 
 def condense_structure(pred: Prediction, h: Horizon) -> Condensed:
@@ -150,9 +165,7 @@ def condense_structure(pred: Prediction, h: Horizon) -> Condensed:
         Cx, Cy = pred.CUx[:, k0], pred.CUy[:, k0]
         S[:, 2 * N :: 2] = Cx * cf + Cy * sf
         S[:, 2 * N + 1 :: 2] = Cy * cf - Cx * sf
-    Mz = cop_map(h)
-    n2 = 2 * N
-    return Condensed(Mz, S[:n2], S[n2 : 2 * n2], S[2 * n2 : 3 * n2], S[3 * n2 :], S[: 3 * n2])
+    return Condensed(S, 2 * N, h)
 
 
 def offsets(pred: Prediction, c0: np.ndarray, p0: np.ndarray) -> np.ndarray:

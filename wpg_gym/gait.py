@@ -171,7 +171,10 @@ class Horizon:
         return 2 * self.N + 2 * self.M
 
     def signature(self) -> tuple:
-        """What the condensed matrices and the Hessian depend on (computed once)."""
+        """What the condensed matrices and the Hessian depend on (computed once).
+
+        preview() sets it from the skeleton and the covered stances' yaws.
+        """
         if not self.key:
             self.key = (
                 self.N,
@@ -180,6 +183,20 @@ class Horizon:
                 tuple(np.round(self.step_frame_yaw, 12).tolist()),
             )
         return self.key
+
+    @property
+    def cos_yaw(self) -> np.ndarray:
+        v = self.cache.get("cos")
+        if v is None:
+            v = self.cache["cos"] = np.cos(self.yaw)
+        return v
+
+    @property
+    def sin_yaw(self) -> np.ndarray:
+        v = self.cache.get("sin")
+        if v is None:
+            v = self.cache["sin"] = np.sin(self.yaw)
+        return v
 
     @property
     def step_rot(self) -> np.ndarray:
@@ -209,6 +226,7 @@ def _support_kind(st: Stance) -> str:
 
 
 _SKELETONS: dict[tuple, Horizon] = {}
+_SERIAL = [0]  # a unique number per skeleton, part of the horizons' signatures
 
 
 def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: RobotConfig) -> Horizon | None:
@@ -236,8 +254,11 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
         sk = _build_preview(blank, 0, elapsed, N, robot)
         if len(_SKELETONS) > 4096:
             _SKELETONS.clear()
+        _SERIAL[0] += 1
+        sk.cache["serial"] = _SERIAL[0]
         _SKELETONS[key] = sk
-    yaws = np.array([st.yaw for st in covered])
+    yaw_t = tuple(st.yaw for st in covered)
+    yaws = np.array(yaw_t)
     vels = np.array([st.velocity for st in covered], dtype=float)
     yaw = yaws[sk.owner]
     vref_local = vels[sk.owner]
@@ -250,7 +271,7 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
             step_lb[jj] = step_ub[jj] = covered[sk.step_owner[jj]].fixed
     return dataclasses.replace(
         sk, yaw=yaw, vref_local=vref_local, vref=vref, step_frame_yaw=yaws[sk.step_prev_owner],
-        step_lb=step_lb, step_ub=step_ub, yaw0=float(yaw[0]), key=(), cache={},
+        step_lb=step_lb, step_ub=step_ub, yaw0=float(yaw[0]), key=(sk.cache["serial"], yaw_t), cache={},
     )
 
 

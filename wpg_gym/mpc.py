@@ -433,18 +433,27 @@ class WalkingMPC:
 
     def _plan_from(self, h: Horizon, ctx: FormContext, x: np.ndarray) -> Plan:
         cond = ctx.cond
-        N = h.N
-        z = ctx.p0 + (cond.Mz @ x).reshape(N, 2)
+        N, M = h.N, h.M
         pva = (cond.S_com @ x + ctx.s[:3].ravel()).reshape(3, N, 2)
         com = np.empty((N, 6))
         com[:, 0:3] = pva[:, :, 0].T
         com[:, 3:6] = pva[:, :, 1].T
-        if h.M:
-            rel = x[2 * N :].reshape(h.M, 2)
-            steps = ctx.p0 + np.cumsum(np.einsum("jab,jb->ja", h.step_rot, rel), axis=0)
-        else:
-            steps = np.zeros((0, 2))
-        return Plan(self.cycle, z, com, steps, h, x)
+        # footsteps p_j = p_{j-1} + R(θ_{j-1}) P_j, and the CoPs z_k = p_{step(k)} + R(θ_k) Z_k
+        base = np.empty((M + 1, 2))
+        base[0] = ctx.p0
+        px, py = float(ctx.p0[0]), float(ctx.p0[1])
+        for j in range(M):
+            th = float(h.step_frame_yaw[j])
+            c, s = math.cos(th), math.sin(th)
+            rx, ry = float(x[2 * N + 2 * j]), float(x[2 * N + 2 * j + 1])
+            px, py = px + c * rx - s * ry, py + s * rx + c * ry
+            base[j + 1, 0], base[j + 1, 1] = px, py
+        Z = x[: 2 * N].reshape(N, 2)
+        c, s = h.cos_yaw, h.sin_yaw
+        z = base[h.step_of]
+        z[:, 0] += c * Z[:, 0] - s * Z[:, 1]
+        z[:, 1] += s * Z[:, 0] + c * Z[:, 1]
+        return Plan(self.cycle, z, com, base[1:], h, x)
 
     def support_rectangle(self) -> tuple[np.ndarray, float, np.ndarray]:
         """(centre, yaw, half-sizes) of the current support's CoP rectangle."""
