@@ -185,6 +185,13 @@ class Horizon:
         return self.key
 
     @property
+    def step_start_list(self) -> list[int]:
+        v = self.cache.get("starts")
+        if v is None:
+            v = self.cache["starts"] = self.step_start.tolist()
+        return v
+
+    @property
     def cos_yaw(self) -> np.ndarray:
         v = self.cache.get("cos")
         if v is None:

@@ -107,11 +107,11 @@ class CycleRecord:
     p0: np.ndarray
     lfoot: np.ndarray
     rfoot: np.ndarray
-    com_next: np.ndarray = field(default_factory=lambda: np.full(6, np.nan))
+    com_next: np.ndarray | None = None
     stance_next: str = ""
-    p0_next: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
-    lfoot_next: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
-    rfoot_next: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
+    p0_next: np.ndarray | None = None
+    lfoot_next: np.ndarray | None = None
+    rfoot_next: np.ndarray | None = None
     status: str = "solved"
     ok: bool = True
     iterations: int = 0
@@ -524,7 +524,7 @@ class WalkingMPC:
             stance_duration_ms=int(round(st.duration * self.T * 1000)),
             nvar=h.nvar,
             n_var_steps=h.M,
-            var_step_intervals=h.step_start.tolist(),
+            var_step_intervals=h.step_start_list,
             com=self.com.copy(),
             cop=_NAN2,
             cop_local=_NAN2,
@@ -558,8 +558,12 @@ class WalkingMPC:
                 landing = plan.steps[0]
             if h.M >= 2:
                 rec.step2 = plan.steps[1]
-            lb_x, ub_x = qp["lb_x"], qp["ub_x"]
-            rec.max_bound_violation = max(0.0, float(np.max(lb_x - x)), float(np.max(x - ub_x)))
+            # the backend measured the worst violation of every hard bound and row on x
+            viol = getattr(res, "max_violation", None)
+            if viol is None:
+                lb_x, ub_x = qp["lb_x"], qp["ub_x"]
+                viol = max(0.0, float(np.max(lb_x - x)), float(np.max(x - ub_x)))
+            rec.max_bound_violation = float(viol)
         else:
             rec.fallback = True
             z1, landing = self._fallback()
@@ -574,6 +578,8 @@ class WalkingMPC:
         if self.index < len(self.stances):
             rec.stance_next = self.stance.type.value
             rec.p0_next = self.support_position()
+        else:
+            rec.p0_next = _NAN2
         rec.lfoot_next = self.feet.left
         rec.rfoot_next = self.feet.right
         return rec

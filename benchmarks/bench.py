@@ -1,0 +1,138 @@
+"""Benchmarks (run on demand, never in the test suite).
+
+    python benchmarks/bench.py mpc        # default walk: time per MPC cycle, form and solve, per backend
+    python benchmarks/bench.py obstacles  # time per cycle with 0, 5, 10, 20 obstacles, per backend
+    python benchmarks/bench.py env        # env steps per second per id and filter, QP share, rates
+    python benchmarks/bench.py all
+
+Medians and p90 in microseconds, measured in one run; the machines are
+shared and noisy, so compare ratios within a run rather than across runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import dataclasses
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from wpg_gym.config import from_dict, humoto_hrp2  # noqa: E402
+from wpg_gym.mpc import WalkingMPC  # noqa: E402
+
+
+def _stats(a) -> str:
+    a = np.asarray(a) * 1e6
+    return f"median {np.median(a):7.1f}  p90 {np.percentile(a, 90):7.1f}"
+
+
+def _walk_times(mpc: WalkingMPC, reps: int):
+    cycle, form, solve = [], [], []
+    statuses: collections.Counter = collections.Counter()
+    for _ in range(reps):
+        mpc.reset()
+        while True:
+            t0 = time.perf_counter()
+            rec = mpc.step()
+            t1 = time.perf_counter()
+            if rec is None:
+                break
+            cycle.append(t1 - t0)
+            form.append(rec.form_time)
+            solve.append(rec.solve_time)
+            statuses[rec.status] += 1
+    return cycle, form, solve, statuses
+
+
+def bench_mpc(reps: int) -> None:
+    print(f"== default walk (HuMoTo wpg04 v0, 74 cycles) x {reps}, time per MPC cycle (us)")
+    for solver in ("daqp", "osqp"):
+        cfg = humoto_hrp2()
+        cfg = dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, solver=solver))
+        mpc = WalkingMPC(cfg)
+        mpc.run()  # warm the caches (and OSQP's problem objects)
+        cycle, form, solve, st = _walk_times(mpc, reps)
+        print(f"{solver:5s} cycle {_stats(cycle)} | form {_stats(form)} | solve {_stats(solve)} | {dict(st)}")
+
+
+def _obstacle_config(n: int, solver: str):
+    rng = np.random.default_rng(n)
+    obs = []
+    while len(obs) < n:
+        c = rng.uniform([0.8, -2.0], [6.0, 2.0])
+        if abs(c[1]) > 0.6 or c[0] > 3.0:  # keep the corridor ahead passable
+            obs.append({"center": [float(c[0]), float(c[1])], "radius": float(rng.uniform(0.05, 0.2))})
+    return from_dict({
+        "mpc": {"solver": solver},
+        "walk": {"com_velocity": [0.15, 0.0], "num_steps": 20},
+        "hierarchy": [["FootstepBounds", "CoPBounds", "TerminalConstraint", "CollisionAvoidance"],
+                      ["CoMVelocity", "CoPVelocity", "CoPPosition"]],
+        "obstacles": obs,
+    })
+
+
+def bench_obstacles(reps: int) -> None:
+    print(f"== 20-step walk with obstacles x {reps}, time per MPC cycle (us)")
+    for solver in ("daqp", "osqp"):
+        for n in (0, 5, 10, 20):
+            mpc = WalkingMPC(_obstacle_config(n, solver))
+            mpc.run()
+            cycle, form, solve, st = _walk_times(mpc, reps)
+            print(f"{solver:5s} {n:2d} obstacles  cycle {_stats(cycle)} | form {_stats(form)} | "
+                  f"solve {_stats(solve)} | {dict(st)}")
+
+
+def bench_env(steps: int) -> None:
+    import gymnasium as gym
+
+    import wpg_gym
+
+    print(f"== env steps per second (one env, random actions, no learning), {steps} steps each")
+    for env_id in wpg_gym.ENV_IDS:
+        for filt in ("mpc", "none"):
+            env = gym.make(env_id, safety_filter=filt)
+            rng = np.random.default_rng(0)
+            env.reset(seed=0)
+            n = interventions = fallbacks = standing = collisions = 0
+            qp = 0.0
+            t0 = time.perf_counter()
+            while n < steps:
+                _, _, term, trunc, info = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
+                n += 1
+                f = info["filter"]
+                qp += f["step_solve_time"]
+                interventions += f["intervened"]
+                fallbacks += f["fallback"]
+                standing += f["standing"]
+                collisions += info["cost"] > 0
+                if term or trunc:
+                    env.reset()
+            el = time.perf_counter() - t0
+            print(f"{env_id:22s} {filt:4s} {n / el:6.0f} steps/s  QP share {qp / el:5.1%}  "
+                  f"interventions {interventions / n:5.1%}  fallbacks {fallbacks / n:5.1%}  "
+                  f"standing {standing / n:5.1%}  collisions {collisions / n:5.1%}")
+            env.close()
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("what", choices=["mpc", "obstacles", "env", "all"])
+    ap.add_argument("--reps", type=int, default=100, help="walk repetitions (mpc, obstacles)")
+    ap.add_argument("--steps", type=int, default=1000, help="env steps per id and filter")
+    a = ap.parse_args()
+    if a.what in ("mpc", "all"):
+        bench_mpc(a.reps)
+    if a.what in ("obstacles", "all"):
+        bench_obstacles(max(1, a.reps // 10))
+    if a.what in ("env", "all"):
+        bench_env(a.steps)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
