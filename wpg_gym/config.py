@@ -280,6 +280,9 @@ class FilterConfig:
     Weights are in squared-gain form (w = gain², the objective is
     Σ w/2 · ‖A x − b‖²). ``mode`` "mpc" certifies proposals with the
     collision-avoidance MPC; "none" lands the clipped proposal as it is.
+    ``intervention_tolerance`` (m): a correction above it counts as an
+    intervention; the default 1 cm sits above the ~1 mm by which the CoM
+    tracking term moves a footstep even with no obstacle in sight.
     """
 
     mode: str = "mpc"
@@ -291,7 +294,7 @@ class FilterConfig:
     cop_velocity_weight: float = 0.05
     cop_position_weight: float = 10.0
     standing_gain: float = 1.0
-    intervention_tolerance: float = 1e-3
+    intervention_tolerance: float = 0.01
 
     def __post_init__(self) -> None:
         if self.mode not in ("mpc", "none"):

@@ -104,7 +104,17 @@ from ..filter import make_filter
 from ..gait import rot
 from ..obstacles import Circle, clearance, trajectory_clearance
 
-__all__ = ["SafeWalkEnv", "EnvConfig", "SCENES"]
+__all__ = ["SafeWalkEnv", "EnvConfig", "SCENES", "obs_layout"]
+
+
+def obs_layout(n_obstacles: int = 5) -> dict[str, slice]:
+    """Named slices of the observation vector (see the table above)."""
+    k = 14 + 6 * n_obstacles
+    return {
+        "goal": slice(0, 2), "com_pos": slice(2, 4), "com_vel": slice(4, 6), "com_acc": slice(6, 8),
+        "swing": slice(8, 12), "support": slice(12, 13), "standing": slice(13, 14),
+        "obstacles": slice(14, k), "correction": slice(k, k + 2), "intervened": slice(k + 2, k + 3),
+    }
 
 
 @dataclass(frozen=True)

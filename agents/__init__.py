@@ -1,0 +1,1 @@
+"""Training, evaluation and baseline policies for the SafeWalk environments."""

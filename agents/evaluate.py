@@ -1,0 +1,101 @@
+"""Evaluate a policy on the SafeWalk environments.
+
+    python -m agents.evaluate --policy goal --env wpg_gym/SafeWalk1-v0 --filter mpc --episodes 50
+    python -m agents.evaluate --model runs/ppo_safewalk1.zip --env wpg_gym/SafeWalk1-v0
+
+Prints (and optionally writes as JSON) the success rate, collision rate
+(episodes with a collision, checked between samples), falls, mean return,
+mean episode length, interventions, fallbacks and standing per step, and the
+mean correction. Episodes are seeded 0..episodes−1, so runs are comparable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any, Callable
+
+import gymnasium as gym
+import numpy as np
+
+import wpg_gym  # noqa: F401  (registers the environments)
+
+from .baselines import BASELINES
+
+
+def evaluate(policy: Callable[[np.ndarray], np.ndarray], env_id: str, safety_filter: str = "mpc",
+             episodes: int = 20, max_steps: int | None = None, seed0: int = 0) -> dict[str, Any]:
+    kwargs: dict[str, Any] = {"safety_filter": safety_filter}
+    if max_steps is not None:
+        kwargs["max_episode_steps"] = max_steps
+    env = gym.make(env_id, **kwargs)
+    out = {"success": 0, "collision_episodes": 0, "collisions_walking": 0, "falls": 0, "return": 0.0,
+           "length": 0, "interventions": 0, "fallbacks": 0, "standing": 0, "correction": 0.0}
+    steps = 0
+    for ep in range(episodes):
+        obs, _ = env.reset(seed=seed0 + ep)
+        done = False
+        collided = False
+        while not done:
+            obs, r, term, trunc, info = env.step(policy(obs))
+            done = term or trunc
+            steps += 1
+            out["return"] += r
+            f = info["filter"]
+            out["interventions"] += f["intervened"]
+            out["fallbacks"] += f["fallback"]
+            out["standing"] += f["standing"]
+            out["correction"] += f["correction"]
+            if info["cost"] > 0:
+                collided = True
+                out["collisions_walking"] += not info["collision_standing"]
+            out["falls"] += bool(info["fell"])
+        out["success"] += bool(info["is_success"])
+        out["collision_episodes"] += collided
+    env.close()
+    n = max(1, episodes)
+    return {
+        "env": env_id, "filter": safety_filter, "episodes": episodes,
+        "success_rate": out["success"] / n, "collision_rate": out["collision_episodes"] / n,
+        "collisions_walking": out["collisions_walking"], "falls": out["falls"],
+        "mean_return": out["return"] / n, "mean_length": steps / n,
+        "interventions_per_step": out["interventions"] / max(1, steps),
+        "fallbacks_per_step": out["fallbacks"] / max(1, steps),
+        "standing_per_step": out["standing"] / max(1, steps),
+        "mean_correction": out["correction"] / max(1, steps),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--policy", choices=sorted(BASELINES), default="goal")
+    ap.add_argument("--model", help="a stable-baselines3 model (.zip) to evaluate instead of a baseline")
+    ap.add_argument("--algo", default="PPO", help="the model's SB3 algorithm class (PPO, SAC, ...)")
+    ap.add_argument("--env", default="wpg_gym/SafeWalk1-v0", choices=list(wpg_gym.ENV_IDS))
+    ap.add_argument("--filter", default="mpc", choices=["mpc", "none"])
+    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--max-steps", type=int, default=None)
+    ap.add_argument("--json", help="write the results here")
+    a = ap.parse_args(argv)
+    if a.episodes < 1:
+        print("error: --episodes must be >= 1", file=sys.stderr)
+        return 2
+    if a.model:
+        import stable_baselines3 as sb3
+
+        model = getattr(sb3, a.algo).load(a.model, device="cpu")
+        policy = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
+    else:
+        policy = BASELINES[a.policy]()
+    res = evaluate(policy, a.env, a.filter, a.episodes, a.max_steps)
+    for k, v in res.items():
+        print(f"{k:24s} {v:.4g}" if isinstance(v, float) else f"{k:24s} {v}")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(res, f, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
