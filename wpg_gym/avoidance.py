@@ -117,6 +117,20 @@ class CollisionAvoidance(Task):
     def required(self, ob: Obstacle) -> float:
         return ob.required(self.robot_radius, self.safety_margin)
 
+    def _arrays(self, obstacles: tuple) -> tuple:
+        """Per-obstacle arrays, cached for the current obstacle set."""
+        cached = getattr(self, "_cache", None)
+        if cached is not None and cached[0] is obstacles:
+            return cached[1]
+        centers = np.array([ob.center for ob in obstacles], dtype=float)
+        vels = np.array([ob.velocity for ob in obstacles], dtype=float)
+        d = np.array([self.required(ob) for ob in obstacles])
+        wall = np.array([ob.kind == "wall" for ob in obstacles])
+        wn = np.array([ob.normal if ob.kind == "wall" else (0.0, 0.0) for ob in obstacles], dtype=float)
+        arrays = (centers, vels, d, wall, wn, bool(wall.any()), bool(np.any(vels)))
+        self._cache = (obstacles, arrays)
+        return arrays
+
     def form(self, ctx: FormContext) -> list[Any]:
         obstacles = ctx.obstacles
         if not obstacles:
@@ -126,57 +140,66 @@ class CollisionAvoidance(Task):
         ref, xi_ref = reference_positions(ctx, self.shift)
         h, cond, w = ctx.horizon, ctx.cond, ctx.omega
         N = h.N
-        times = ctx.time + ctx.T * np.arange(1, N + 1)
-        K = len(obstacles)
-        # obstacle positions m (K, N, 2), normals n (K, N, 2), required distances d (K,)
-        centers = np.array([ob.center for ob in obstacles], dtype=float)
-        vels = np.array([ob.velocity for ob in obstacles], dtype=float)
-        d = np.array([self.required(ob) for ob in obstacles])
-        wall = np.array([ob.kind == "wall" for ob in obstacles])
-        m = centers[:, None, :] + times[None, :, None] * vels[:, None, :]
+        centers, vels, d, wall, wn, any_wall, any_moving = self._arrays(obstacles)
+        K = len(centers)
+        # obstacle positions m (K, N, 2) at the absolute sample times
+        if any_moving:
+            times = ctx.time + ctx.T * np.arange(1, N + 1)
+            m = centers[:, None, :] + times[None, :, None] * vels[:, None, :]
+        else:
+            m = np.broadcast_to(centers[:, None, :], (K, N, 2))
         diff = ref[None] - m
         dist = np.sqrt(np.einsum("knc,knc->kn", diff, diff))
-        n = np.where((dist > 1e-12)[..., None], diff / np.maximum(dist, 1e-300)[..., None], DEGENERATE_NORMAL)
+        if dist.min() > 1e-12:
+            n = diff / dist[..., None]
+        else:
+            n = np.where((dist > 1e-12)[..., None], diff / np.maximum(dist, 1e-300)[..., None], DEGENERATE_NORMAL)
         clear = dist - d[:, None]
-        if wall.any():
-            wn = np.array([ob.normal if ob.kind == "wall" else (0.0, 0.0) for ob in obstacles])
+        if any_wall:
             n[wall] = wn[wall][:, None, :]
             clear[wall] = np.einsum("knc,kc->kn", diff[wall], wn[wall]) - d[wall, None]
         # one normal for c_N and ξ_N (segment: at the point of [c_N, ξ_N] nearest the obstacle)
+        mN = m[:, -1, :]
         if self.terminal_normal == "segment":
             seg = xi_ref - ref[-1]
             L = float(seg @ seg)
-            mN = m[:, -1, :]
             if L > 1e-24:
                 tt = np.clip((mN - ref[-1]) @ seg / L, 0.0, 1.0)
+                q = ref[-1] + tt[:, None] * seg - mN
             else:
-                tt = np.zeros(K)
-            q = ref[-1] + tt[:, None] * seg - mN
-            qn = np.linalg.norm(q, axis=1)
-            n_term = np.where((qn > 1e-12)[:, None], q / np.maximum(qn, 1e-300)[:, None], DEGENERATE_NORMAL)
-            n_term[wall] = n[wall, -1, :]
+                q = ref[-1] - mN
+            qn = np.sqrt(np.einsum("kc,kc->k", q, q))
+            if qn.min() > 1e-12:
+                n_term = q / qn[:, None]
+            else:
+                n_term = np.where((qn > 1e-12)[:, None], q / np.maximum(qn, 1e-300)[:, None], DEGENERATE_NORMAL)
+            if any_wall:
+                n_term[wall] = wn[wall]
             n[:, -1, :] = n_term
         else:
             n_term = n[:, -1, :]
-        Spx, Spy = cond.S_p[0::2], cond.S_p[1::2]
         sp = ctx.s_p.reshape(N, 2)
-        A = n[..., 0:1] * Spx[None] + n[..., 1:2] * Spy[None]  # (K, N, nvar)
-        lb = d[:, None] + self.delta + np.einsum("knc,knc->kn", n, m - sp[None])
+        A = n[..., 0:1] * cond.S_px + n[..., 1:2] * cond.S_py  # (K, N, nvar)
+        lb = np.einsum("knc,knc->kn", n, m - sp)
+        lb += (d + self.delta)[:, None]
         lb[:, -1] += self.stop_margin
         if self.capture_point_row:
-            Sxi = cond.S_p[-2:] + cond.S_v[-2:] / w
-            sxi = ctx.s_p[-2:] + ctx.s_v[-2:] / w
+            Sxi = cond.S_p[-2:] + cond.S_v[-2:] * (1.0 / w)
+            sxi = ctx.s_p[-2:] + ctx.s_v[-2:] * (1.0 / w)
             A = np.concatenate([A, (n_term @ Sxi)[:, None, :]], axis=1)
-            lb_cp = d + self.stop_margin + np.einsum("kc,kc->k", n_term, m[:, -1, :] - sxi)
+            lb_cp = np.einsum("kc,kc->k", n_term, mN - sxi) + d + self.stop_margin
             lb = np.concatenate([lb, lb_cp[:, None]], axis=1)
         near = clear.min(axis=1) <= self.screen_distance
-        out: list[Any] = []
         nv = A.shape[2]
+        if near.all():
+            lbb = lb.ravel()
+            return [Rows(A.reshape(-1, nv), lbb, np.full(lbb.shape[0], np.inf), label=self.name)]
+        out: list[Any] = []
         for mask, lazy in ((near, False), (~near, True)):
             if mask.any():
-                Ab = A[mask].reshape(-1, nv)
                 lbb = lb[mask].ravel()
-                out.append(Rows(Ab, lbb, np.full(len(lbb), np.inf), lazy=lazy, label=self.name))
+                out.append(Rows(A[mask].reshape(-1, nv), lbb, np.full(lbb.shape[0], np.inf), lazy=lazy,
+                                label=self.name))
         return out
 
 
