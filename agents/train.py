@@ -1,10 +1,10 @@
 """Train a stable-baselines3 agent on a SafeWalk environment.
 
-    python -m agents.train --config configs/train_ppo.yaml
-    python -m agents.train --config configs/train_ppo.yaml --timesteps 2048 --out runs/smoke
+    python -m agents.train --config configs/train/ppo_safewalk1.yaml
+    python -m agents.train --config configs/train/ppo_safewalk1.yaml --timesteps 2048 --out runs/smoke
 
 The YAML file names the environment, the safety filter, the algorithm and
-its hyper-parameters (see configs/train_ppo.yaml); command-line flags
+its hyper-parameters (see configs/train/ppo_safewalk1.yaml); command-line flags
 override the budget and the output folder. The model is saved as
 ``OUT/model.zip`` and evaluated on seeded episodes (``OUT/eval.json``).
 """
@@ -104,7 +104,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--config", default=None, help="YAML training config (configs/train_ppo.yaml)")
+    ap.add_argument("--config", default=None, help="YAML training config (configs/train/ppo_safewalk1.yaml)")
     ap.add_argument("--timesteps", type=int, default=None, help="override total_timesteps")
     ap.add_argument("--out", default=None, help="override the output folder")
     ap.add_argument("--eval-episodes", type=int, default=None)

@@ -1,5 +1,5 @@
 # PPO on SafeWalk1 (static obstacles) through the MPC safety filter.
-# python -m agents.train --config configs/train_ppo.yaml
+# python -m agents.train --config configs/train/ppo_safewalk1.yaml
 env_id: wpg_gym/SafeWalk1-v0
 safety_filter: mpc
 algo: PPO
