@@ -236,7 +236,8 @@ def test_reference_solutions_through_condensing(pred, default_stances, ref_defau
 def test_horizon_bounds_and_references_follow_section4(default_stances, turning_horizons):
     """CoP rectangles, step boxes, fixed steps and v_ref of every horizon (§2, §4)."""
     ss_half, ds_half = [0.0686, 0.029], [0.0686, 0.124]
-    for hs, stances in ((horizons(default_stances), default_stances), (turning_horizons, None)):
+    turning = walk_stances(WalkConfig(theta_increment=0.1), ROBOT, T)
+    for hs, stances in ((horizons(default_stances), default_stances), (turning_horizons, turning)):
         for (i, e), h in hs:
             for k in range(h.N):
                 np.testing.assert_allclose(h.cop_half[k], ds_half if h.is_ds[k] else ss_half, rtol=0, atol=1e-15)
@@ -259,6 +260,7 @@ def test_horizon_bounds_and_references_follow_section4(default_stances, turning_
                     np.testing.assert_allclose(ub, [0.2, -0.19], atol=1e-15)
             # v_ref = R(θ_support)·(0.1, 0), zero in the final DS and the TDS before it
             for k in range(h.N):
-                final = h.is_ds[k] and h.owner[k] > 0
+                final = stances[i + h.owner[k]].final  # owner is relative to the current stance
+                assert final == (h.is_ds[k] and i + h.owner[k] > 0)
                 want = np.zeros(2) if final else rot(h.yaw[k]) @ np.array([0.1, 0.0])
                 np.testing.assert_allclose(h.vref[k], want, rtol=0, atol=1e-15, err_msg=f"{i}+{e} k={k}")

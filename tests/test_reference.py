@@ -15,7 +15,14 @@ import pytest
 
 from conftest import CONFIGS, build_config
 from wpg_gym.config import humoto_hrp2, load_config
-from wpg_gym.mpc import run_walk
+from wpg_gym.mpc import WalkingMPC
+
+#: a cap on the cycles, so that a regression (a robot standing for ever) fails instead of hanging
+MAX_CYCLES = 200
+
+
+def run_walk(cfg):
+    return WalkingMPC(cfg).run(max_cycles=MAX_CYCLES)
 
 BACKENDS = ["daqp", "osqp"]
 RUNS = ["default", "terminal"]

@@ -16,7 +16,14 @@ import pytest
 
 from conftest import CONFIGS, build_config
 from wpg_gym.config import load_config
-from wpg_gym.mpc import run_walk
+from wpg_gym.mpc import WalkingMPC
+
+#: a cap on the cycles, so that a regression (a robot standing for ever) fails instead of hanging
+MAX_CYCLES = 300
+
+
+def run_walk(cfg):
+    return WalkingMPC(cfg).run(max_cycles=MAX_CYCLES)
 
 TOL = 1e-9
 

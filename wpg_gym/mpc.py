@@ -619,8 +619,16 @@ class WalkingMPC:
 
     # ------------------------------------------------------------------ run
     def run(self, max_cycles: int | None = None) -> "WalkResult":
+        """Run until the walk is over, or ``max_cycles``.
+
+        The default cap is twice the stance sequence's length (+100 cycles):
+        a robot that stands (every QP infeasible) waits with its stance
+        sequence frozen and would otherwise never finish.
+        """
+        if max_cycles is None:
+            max_cycles = 2 * sum(min(st.duration, 10**5) for st in self.stances) + 100
         records: list[CycleRecord] = []
-        while max_cycles is None or len(records) < max_cycles:
+        while len(records) < max_cycles:
             rec = self.step()
             if rec is None:
                 break
