@@ -233,6 +233,8 @@ class WalkingMPC:
                 h = self._horizon_cache.get(key)
                 if h is None:
                     h = preview(self.stances, self.index, self.elapsed, self.N, self.config.robot)
+                    if len(self._horizon_cache) > 4096:
+                        self._horizon_cache.clear()
                     self._horizon_cache[key] = h
             if len(self._position_cache) > 100000:
                 self._position_cache.clear()
@@ -259,6 +261,8 @@ class WalkingMPC:
             cond = self._struct_cache.get(key)
             if cond is None:
                 cond = condense_structure(self.pred, h)
+                if len(self._struct_cache) > 4096:  # bounded: turning walks never repeat a key
+                    self._struct_cache.clear()
                 self._struct_cache[key] = cond
             h.cache["cond"] = cond
         return cond
@@ -343,15 +347,24 @@ class WalkingMPC:
                 H = self._hess_cache.get(key) if cacheable else None
                 if H is None:
                     H = np.zeros((n, n))
+                    diag = H.reshape(-1)[:: n + 1]  # a view of the diagonal
                     for o in objs:
-                        H += (o.gain * o.gain) * (o.A.T @ o.A)
+                        if o.select is not None:
+                            diag[o.select] += o.gain * o.gain
+                        else:
+                            H += (o.gain * o.gain) * (o.A.T @ o.A)
                     if cacheable:
+                        if len(self._hess_cache) > 4096:  # bounded: turning walks never repeat a key
+                            self._hess_cache.clear()
                         self._hess_cache[key] = H
                 if cacheable:
                     ctx.horizon.cache["H"] = H
-            g = -(objs[0].gain ** 2) * (objs[0].b @ objs[0].A)
-            for o in objs[1:]:
-                g -= (o.gain * o.gain) * (o.b @ o.A)
+            g = np.zeros(n)
+            for o in objs:
+                if o.select is not None:
+                    g[o.select] -= (o.gain * o.gain) * o.b
+                else:
+                    g -= (o.gain * o.gain) * (o.b @ o.A)
             out["H"], out["g"] = H, g
         return out
 

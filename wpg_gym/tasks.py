@@ -116,11 +116,16 @@ class Rows:
 
 @dataclass
 class Objective:
-    """Minimise gain²/2 · ‖A X − b‖²."""
+    """Minimise gain²/2 · ‖A X − b‖².
+
+    select: when A is a row selection of the identity (A = I[select]), its
+    indices; the Hessian and gradient then add to those entries directly.
+    """
 
     A: np.ndarray
     b: np.ndarray
     gain: float
+    select: np.ndarray | None = None
 
 
 class Task:
@@ -221,7 +226,10 @@ class CoPPosition(Task):
             A = np.zeros((N2, n))
             A[:, :N2] = np.eye(N2)
             self._cache[n] = A
-        return [Objective(A, np.zeros(N2), self.gain)]
+        return [Objective(A, np.zeros(N2), self.gain, self._select(N2))]
+
+    def _select(self, N2: int) -> np.ndarray:
+        return np.arange(N2)
 
 
 class FootstepProposal(Task):
@@ -238,7 +246,8 @@ class FootstepProposal(Task):
         A = np.zeros((2, ctx.nvar))
         A[0, 2 * h.N + 2 * j] = 1.0
         A[1, 2 * h.N + 2 * j + 1] = 1.0
-        return [Objective(A, np.asarray(prop, dtype=float)[:2], self.gain)]
+        sel = np.array([2 * h.N + 2 * j, 2 * h.N + 2 * j + 1])
+        return [Objective(A, np.asarray(prop, dtype=float)[:2], self.gain, sel)]
 
 
 def _landing_step(h: Horizon) -> int | None:
