@@ -160,7 +160,9 @@ class CollisionAvoidance(Task):
             clear[wall] = np.einsum("knc,kc->kn", diff[wall], wn[wall]) - d[wall, None]
         # one normal for c_N and ξ_N (segment: at the point of [c_N, ξ_N] nearest the obstacle)
         mN = m[:, -1, :]
-        if self.terminal_normal == "segment":
+        # the segment normal needs the capture-point row: without it ξ_N is free and
+        # the segment [c_N, ξ_N] of the reference plan carries no guarantee
+        if self.terminal_normal == "segment" and self.capture_point_row:
             seg = xi_ref - ref[-1]
             L = float(seg @ seg)
             if L > 1e-24:
@@ -187,7 +189,7 @@ class CollisionAvoidance(Task):
             Sxi = cond.S_p[-2:] + cond.S_v[-2:] * (1.0 / w)
             sxi = ctx.s_p[-2:] + ctx.s_v[-2:] * (1.0 / w)
             A = np.concatenate([A, (n_term @ Sxi)[:, None, :]], axis=1)
-            lb_cp = np.einsum("kc,kc->k", n_term, mN - sxi) + d + self.stop_margin
+            lb_cp = np.einsum("kc,kc->k", n_term, mN - sxi) + d + self.delta + self.stop_margin
             lb = np.concatenate([lb, lb_cp[:, None]], axis=1)
         near = clear.min(axis=1) <= self.screen_distance
         nv = A.shape[2]

@@ -35,13 +35,14 @@ held value).  If a level's normalised ``H`` is still not safely positive
 definite (Cholesky fails or a pivot is below ``1e-10``) then ``1e-9 * I`` (in
 normalised units, i.e. ``1e-9 * max(diag(H))``) is added: DAQP requires a
 positive-definite ``H`` (its pivot threshold is ``~4e-11``).  The level is then
-solved twice: once with the added term, and once more with the same ``H`` and
-the regulariser re-centred at the first answer (``g - 1e-9 * x_1``), i.e. one
-proximal-point step.  The first solve is off the level's optimum by
-``O(1e-9 |x|)``; the step shrinks that bias by a further factor ``~1e-9`` (for
-the directions the level cares about), so the level's optimal value -- and the
-image that is held for the lower levels -- is kept to rounding error while the
-free directions stay near the first answer.  The amount added is reported in
+re-solved with the same ``H`` and the regulariser re-centred at the last answer
+(``g - 1e-9 * x_k``): proximal-point steps, at most ``PROX_MAX_STEPS``, until a
+step moves ``x`` by less than ``1e-12 (1 + |x|)``.  The first solve is off the
+level's optimum by ``O(1e-9 |x| / sigma^2)`` along a direction with (normalised)
+curvature ``sigma^2``; each step shrinks that by ``1e-9 / (sigma^2 + 1e-9)``, so
+the level's optimal value -- and the image that is held for the lower levels --
+is kept to rounding error while the free directions stay near the first
+answer.  The amount added is reported in
 :attr:`LevelResult.added_regularization`.
 
 Failures never raise.  If the first QP (hard rows + level 1) is infeasible,
@@ -80,6 +81,10 @@ __all__ = [
 PIVOT_TOL = 1e-10
 #: Regularisation (relative to max(diag H)) added to a singular level.
 SINGULAR_REG = 1e-9
+#: Proximal-point steps after regularising a singular level: at most this many,
+#: stopping once a step moves x by less than PROX_TOL * (1 + |x|_inf).
+PROX_MAX_STEPS = 6
+PROX_TOL = 1e-12
 #: Relative singular-value threshold for the row space of a held level.
 RANK_TOL = 1e-10
 
@@ -355,16 +360,20 @@ def solve_hierarchy(n: int, hard, lb_x, ub_x, soft_levels: Sequence[Sequence[Obj
             A_k, lb_k, ub_k = A_h, lb_h, ub_h
         res = be.solve(QP(Hn, gn, A_k, lb_k, ub_k, lb_x, ub_x))
         if res.ok and singular:
-            # H was singular and got SINGULAR_REG * I: one proximal-point step
-            # (same H, regulariser centred at the first answer) removes the
+            # H was singular and got SINGULAR_REG * I: proximal-point steps
+            # (same H, regulariser re-centred at the last answer) remove the
             # bias of the regulariser on the level's optimal value.
-            first = res
-            res = be.solve(QP(Hn, gn - SINGULAR_REG * first.x, A_k, lb_k, ub_k, lb_x, ub_x))
-            if res.ok:
-                res.iterations += first.iterations
-                res.solve_time += first.solve_time
-            else:
-                res = first
+            for _ in range(PROX_MAX_STEPS):
+                prev = res
+                res = be.solve(QP(Hn, gn - SINGULAR_REG * prev.x, A_k, lb_k, ub_k, lb_x, ub_x))
+                if not res.ok:
+                    res = prev
+                    break
+                res.iterations += prev.iterations
+                res.solve_time += prev.solve_time
+                step = float(np.max(np.abs(res.x - prev.x)))
+                if step <= PROX_TOL * (1.0 + float(np.max(np.abs(res.x)))):
+                    break
         iterations += res.iterations
         status = res.status
         note = ""

@@ -39,7 +39,8 @@ from .hierarchy import solve_hierarchy, solve_qp_level
 from .model import omega
 from .obstacles import Obstacle, from_spec, trajectory_clearance
 from .qp import make_backend, phase1_slack
-from .tasks import Bounds, FormContext, Objective, Rows, Task, make_task
+from .tasks import (Bounds, FormContext, Objective, Rows, Task, convex_hull, feet_corners, make_task,
+                    project_to_polygon)
 
 class _Skipped:
     """The result of a cycle that did not solve (following the committed plan)."""
@@ -479,8 +480,23 @@ class WalkingMPC:
         mid, yaw = self.feet.midpoint()
         return mid, yaw, np.array([r.foot_length / 2, (r.foot_width + r.feet_dist_default) / 2])
 
+    def both_feet_down(self) -> bool:
+        """Both feet on the ground: a DS, or a final stance (a plan that ended standing)."""
+        owner = self.index + 1 if self.stance.type == StanceType.TDS else self.index
+        st = self.stances[owner]
+        return st.type == StanceType.DS or st.final
+
     def clip_to_support(self, z: np.ndarray) -> np.ndarray:
-        """The point of the current support rectangle nearest to z."""
+        """The point of the current support nearest to z.
+
+        In single support the foot's rectangle; with both feet down the
+        convex hull of both feet (an aligned DS rectangle would not be the
+        support of feet that are not side by side).
+        """
+        if self.both_feet_down():
+            r = self.config.robot
+            half = np.array([r.foot_length / 2, r.foot_width / 2])
+            return project_to_polygon(z, convex_hull(feet_corners(self.feet, half)))
         c, yaw, half = self.support_rectangle()
         R = rot(yaw)
         local = np.clip(R.T @ (np.asarray(z) - c), -half, half)
@@ -521,8 +537,8 @@ class WalkingMPC:
             self.standing = True
             if plan is not None:
                 target = plan.com[-1][[0, 3]] + plan.com[-1][[1, 4]] / w
-            else:
-                target = self.support_position()
+            else:  # no plan yet: hold the capture point where it is
+                target = np.array([self.com[0] + self.com[1] / w, self.com[3] + self.com[4] / w])
             self._standing_target = self.clip_to_support(target)
         return self.standing_cop(self._standing_target), None
 

@@ -39,6 +39,17 @@ check instead and returns ``status="nonfinite_input"`` (``ok=False``, solver
 not called) when ``H``, ``g`` or ``A`` holds ``NaN``/``inf`` or a bound holds
 ``NaN``: the solvers never see ``NaN``.  Crossed bounds (``lb > ub``) are
 reported as ``"infeasible"`` without calling the solver.
+
+Backends
+--------
+* :class:`DaqpBackend` (``"daqp"``): dense active set, one ``daqp.solve`` call
+  per QP, needs a positive-definite ``H`` (a singular ``H`` is reported as
+  ``"numerical_error"``; :mod:`wpg_gym.hierarchy` regularises such levels).
+* :class:`OsqpBackend` (``"osqp"``): ADMM + polishing, one cached solver per
+  problem structure, values updated in place and warm started.
+
+:func:`make_backend` builds one by name; :func:`phase1_slack` measures by how
+much infeasible hard rows are infeasible.
 """
 
 from __future__ import annotations
@@ -237,9 +248,18 @@ def _fail(status: str, backend: str, raw: str, x=None, iterations: int = 0,
 
 
 class _NullWriter:
-    """Text sink used to swallow OSQP's prints (see :class:`OsqpBackend`)."""
+    """Text sink used to swallow OSQP's prints (see :class:`OsqpBackend`).
+
+    ``written`` records whether anything but white space arrived since it was
+    last cleared: with ``verbose=False`` OSQP only prints from ``update`` when
+    the update failed (its return code is dropped by the Python wrapper).
+    """
+
+    written = False
 
     def write(self, s: str) -> int:
+        if s and not s.isspace():
+            self.written = True
         return len(s)
 
     def flush(self) -> None:
@@ -446,8 +466,9 @@ _OSQP_STATUS = {
     10: "numerical_error",  # OSQP_SIGINT
     11: "numerical_error",  # OSQP_UNSOLVED
 }
-# OSQP polish status: 1 success, 2 no active set (ADMM point kept, not an error),
-# 0 not performed, -1 failed, -2 linear-system error.
+# OSQP polish status: 1 success, 2 no active set (polish skipped, not an error;
+# see OsqpBackend._unconstrained_step), 0 not performed, -1 failed,
+# -2 linear-system error.
 _POLISH_OK = (1, 2)
 
 
@@ -469,9 +490,19 @@ class OsqpBackend(Backend):
       ``Px``/``Ax`` only when they changed, since a matrix update refactors the
       KKT system) and OSQP warm-starts from its previous iterate
       (``warm_starting``).  A new set-up for an already seen ``(n, m)`` is warm
-      started from the last solution.  After a failed solve the iterate is
-      reset to zero; after a non-convexity error the solver is dropped.
-      Counters: ``setups`` (solver set-ups) and ``reuses`` (cache hits).
+      started from the last solution.  If a reused solver fails, the problem
+      is solved once more from a cold set-up (a reused solver keeps the
+      scaling, ``rho`` and iterate of earlier data).  An update that OSQP
+      rejects (e.g. a new ``P`` making the KKT matrix not quasi-definite; the
+      wrapper drops that return code, OSQP prints an error instead, which is
+      how it is detected) leads to a fresh set-up, never to a solve of stale
+      data.  After a failed solve the iterate is reset to zero; after a
+      non-convexity error the solver is dropped.  A "max_iter" or
+      "inaccurate" failure is retried once more with the ``fallback`` settings
+      (default ``{"rho": 1.0}``; OSQP 1.1.3's adaptive rho was seen to stall
+      for good on small degenerate problems that this solves at once).
+      Counters: ``setups`` (solver set-ups), ``reuses`` (successful value
+      updates) and ``retries``.
     * **Silence.**  With ``verbose=False`` OSQP 1.1.3 still prints, e.g.
       "Polishing not needed - no active set detected at optimal point" during
       ``solve`` and "ERROR in ..." lines on set-up/update failures.  These go
@@ -481,7 +512,10 @@ class OsqpBackend(Backend):
       (process-wide for that instant: another thread printing at the same
       moment would lose its output).
     * **Accuracy.**  ``eps_abs``/``eps_rel`` drive ADMM; polishing (on by
-      default) is what brings the hard rows to ``1e-9``.  If the polish status
+      default) is what brings the hard rows to ``1e-9``.  When polishing finds
+      no active constraint (``status_polish == 2``) the unconstrained
+      minimiser ``-H^{-1} g`` replaces the ``eps``-accurate ADMM point if it is
+      feasible and stationary (then it is the exact optimum).  If the polish status
       is a failure and the violation exceeds ``feas_tol`` the result is
       ``"inaccurate"``; a violation above ``feas_tol`` is always ``"inaccurate"``.
     """
@@ -490,7 +524,7 @@ class OsqpBackend(Backend):
 
     def __init__(self, eps_abs: float = 1e-7, eps_rel: float = 1e-7, polish: bool = True,
                  max_iter: int = 20000, warm_start: bool = True, feas_tol: float = FEAS_TOL,
-                 max_cached: int = 8, **settings) -> None:
+                 max_cached: int = 8, fallback: Optional[dict] = None, **settings) -> None:
         import osqp  # imported lazily
 
         self._osqp = osqp
@@ -501,10 +535,15 @@ class OsqpBackend(Backend):
         self.settings = dict(verbose=False, eps_abs=float(eps_abs), eps_rel=float(eps_rel),
                              polishing=self.polish, max_iter=int(max_iter),
                              warm_starting=self.warm_start, **settings)
+        # settings of the last-resort retry (see solve); {} or False disables it
+        if fallback is None:
+            fallback = {} if "rho" in settings else {"rho": 1.0}
+        self.fallback = dict(fallback) if fallback else {}
         self._cache: "OrderedDict[tuple, _OsqpEntry]" = OrderedDict()
         self._last: dict = {}  # (n, m) -> (x, y) of the last successful solve
         self.setups = 0
         self.reuses = 0
+        self.retries = 0
 
     def clear_cache(self) -> None:
         """Forget all cached solvers (counters are kept)."""
@@ -512,13 +551,14 @@ class OsqpBackend(Backend):
         self._last.clear()
 
     # -- internals ---------------------------------------------------------
-    def _setup(self, key, H, A, g, l, u, base, warm):
+    def _setup(self, key, H, A, g, l, u, base, warm, extra=None):
         e = _build_pattern(H, A, base)
         solver = self._osqp.OSQP()
+        settings = {**self.settings, **extra} if extra else self.settings
         out = sys.stdout
         sys.stdout = _SINK
         try:
-            solver.setup(e.P, g, e.C, l, u, **self.settings)
+            solver.setup(e.P, g, e.C, l, u, **settings)
             if warm and self.warm_start and key in self._last:
                 xw, yw = self._last[key]
                 solver.warm_start(x=xw, y=yw)
@@ -532,8 +572,8 @@ class OsqpBackend(Backend):
             self._cache.popitem(last=False)
         return e
 
-    def _update(self, e: _OsqpEntry, H, A, g, l, u) -> None:
-        self.reuses += 1
+    def _update(self, e: _OsqpEntry, H, A, g, l, u) -> bool:
+        """Update values in place; False if OSQP rejected the update."""
         kw = {"q": g, "l": l, "u": u}
         px = np.take(H, e.h_flat)
         if not np.array_equal(px, e.last_px):
@@ -546,10 +586,17 @@ class OsqpBackend(Backend):
             e.last_ax = ax
         out = sys.stdout
         sys.stdout = _SINK
+        _SINK.written = False
         try:
             e.solver.update(**kw)
         finally:
             sys.stdout = out
+        if _SINK.written:
+            # e.g. "new KKT matrix is not quasidefinite": the solver kept its
+            # old data, so solving now would answer the previous problem.
+            return False
+        self.reuses += 1
+        return True
 
     def solve(self, qp: QP) -> QPResult:
         H = qp.H
@@ -566,26 +613,46 @@ class OsqpBackend(Backend):
         key = (g.shape[0], A.shape[0])
         e = self._cache.get(key)
         reuse = e is not None and not (np.take(H, e.h_comp).any() or np.take(A, e.a_comp).any())
+        warm_used = reuse or (self.warm_start and key in self._last)
         res = self._run(key, e, reuse, H, A, g, l, u, warm=True)
-        if reuse and not res.ok:
-            # A reused solver keeps the Ruiz scaling, rho and iterate of an
-            # earlier problem; when that fails, retry once from a cold set-up
-            # (same pattern) before reporting failure.
+        if res.ok:
+            return res
+        # Retries (rare path):
+        # 1. a reused solver keeps the Ruiz scaling, rho and iterate of an
+        #    earlier problem, and a new set-up is warm started from the last
+        #    solution of that size; when that fails (a false "dual infeasible"
+        #    was observed for nearly flat directions) retry from a cold set-up;
+        # 2. OSQP 1.1.3's adaptive rho was observed to stall for good (max_iter,
+        #    far from the optimum) on small problems with fixed variables and
+        #    equality rows, which the same set-up with rho=1 solves at once:
+        #    retry a "max_iter"/"inaccurate" failure with ``fallback`` settings
+        #    (never a non-convexity error: a larger rho can make the KKT matrix
+        #    of a non-convex P factorisable and hide it).
+        attempts = []
+        if warm_used:
+            attempts.append({})
+        if self.fallback:
+            attempts.append(self.fallback)
+        for extra in attempts:
+            if extra and res.status not in ("max_iter", "inaccurate"):
+                break
             first = res
+            self.retries += 1
             self._cache.pop(key, None)
-            res = self._run(key, e, False, H, A, g, l, u, warm=False)
+            res = self._run(key, e, False, H, A, g, l, u, warm=False, extra=extra)
             res.solve_time += first.solve_time
             res.iterations += first.iterations
+            if res.ok:
+                break
         return res
 
-    def _run(self, key, e, reuse, H, A, g, l, u, warm) -> QPResult:
+    def _run(self, key, e, reuse, H, A, g, l, u, warm, extra=None) -> QPResult:
         n, m = key
         t0 = _perf_counter()
         try:
-            if reuse:
-                self._update(e, H, A, g, l, u)
-            else:
-                e = self._setup(key, H, A, g, l, u, e, warm)
+            if not (reuse and self._update(e, H, A, g, l, u)):
+                self._cache.pop(key, None)
+                e = self._setup(key, H, A, g, l, u, e, warm, extra)
             out = sys.stdout
             sys.stdout = _SINK
             try:
@@ -606,6 +673,8 @@ class OsqpBackend(Backend):
         raw = str(info.status)
         if status == "solved":
             x = np.array(res.x)
+            if int(info.status_polish) == 2:
+                x = self._unconstrained_step(H, g, A, l, u, x)
             viol = _violation(x, A, l, u)
             if viol <= self.feas_tol:
                 if self.warm_start:
@@ -624,6 +693,26 @@ class OsqpBackend(Backend):
             x = np.array(res.x)
             return _fail(status, self.name, raw, x, iters, dt, _violation(x, A, l, u))
         return _fail(status, self.name, raw, None, iters, dt)
+
+    def _unconstrained_step(self, H, g, A, l, u, x_admm):
+        """Exact answer when OSQP's polish found no active constraint.
+
+        Polishing is then skipped and the ADMM point is only ``eps``-accurate.
+        If the unconstrained minimiser ``-H^{-1} g`` is feasible (to
+        ``feas_tol``) and stationary (``|Hx + g| <= 1e-9 (1 + |g|)``), it *is*
+        the constrained optimum; otherwise the ADMM point is kept.
+        """
+        try:
+            xu = np.linalg.solve(H, -g)
+        except np.linalg.LinAlgError:
+            return x_admm
+        if not np.isfinite(xu).all():
+            return x_admm
+        gscale = 1.0 + float(np.max(np.abs(g), initial=0.0))
+        if (float(np.max(np.abs(H @ xu + g), initial=0.0)) > 1e-9 * gscale
+                or _violation(xu, A, l, u) > self.feas_tol):
+            return x_admm
+        return xu
 
     def _reset(self, e: _OsqpEntry, n: int, m: int) -> None:
         """Zero the iterate after a failure so it does not poison the next warm start."""
@@ -651,14 +740,20 @@ def make_backend(name: str, **kwargs) -> Backend:
     return cls(**kwargs)
 
 
-def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-9):
+def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-6, prox_steps: int = 2):
     """Minimum total (L1) violation needed to make ``lb <= A x <= ub`` feasible.
 
     Simple bounds ``lb_x <= x <= ub_x`` stay hard.  Every finite row side gets
     its own slack ``s >= 0`` (``A_i x + s_lo >= lb_i``, ``A_i x - s_up <= ub_i``)
-    and the QP ``min sum(s) + eps/2 (|x|^2 + |s|^2)`` is solved; the tiny
-    ``eps`` makes ``H`` positive definite (the answer's total exceeds the true
-    minimum by at most ``eps/2 |(x*, s*)|^2``).
+    and ``min sum(s)`` is solved as a QP with the small quadratic term
+    ``eps/2 |z - z_c|^2`` (``z = (x, s)``) that makes ``H = eps I`` positive
+    definite.  The centre ``z_c`` starts at 0 and is then moved to the last
+    answer for ``prox_steps`` proximal-point steps, which removes the bias of
+    the quadratic term (an LP is solved exactly by a few proximal steps; the
+    first answer is off by at most ``eps/2 |z*|^2``).  ``eps`` is not taken
+    tiny on purpose: with ``eps = 1e-9`` DAQP was observed to fail (cycling,
+    undocumented exit flag 4) on MPC-sized phase-1 problems, with ``1e-6`` and
+    one proximal step it matched an LP solver (HiGHS) to ~1e-14.
 
     Returns ``(total, per_row)``: ``per_row[i]`` is the violation of row ``i``
     at the phase-1 point, ``max(lb_i - A_i x, 0) + max(A_i x - ub_i, 0)``
@@ -667,7 +762,11 @@ def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-9):
     the split between rows, which the L1 objective leaves free; use
     ``per_row.max()`` for the worst single row).  Returns ``(inf, nan...)`` when
     the box itself is empty (``lb_x > ub_x``) and ``(nan, nan...)`` if the
-    phase-1 QP fails (it never raises for a solver failure).
+    phase-1 QP fails (it never raises for a solver failure).  The measure is
+    taken at the phase-1 point clipped to the box; an ``"inaccurate"`` phase-1
+    answer (e.g. OSQP's polishing failing on this degenerate, LP-like problem)
+    is still used, since any box point gives an upper bound that is tight up
+    to the solver's accuracy.
     """
     A = np.atleast_2d(np.asarray(A, dtype=np.float64))
     m, n = A.shape
@@ -691,12 +790,31 @@ def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-9):
     Ap[lo_rows.size + np.arange(up_rows.size), n + lo_rows.size + np.arange(up_rows.size)] = -1.0
     plb = np.concatenate((lb[lo_rows], np.full(up_rows.size, -np.inf)))
     pub = np.concatenate((np.full(lo_rows.size, np.inf), ub[up_rows]))
-    qp = QP(H=eps * np.eye(N), g=np.concatenate((np.zeros(n), np.ones(k))), A=Ap,
-            lb=plb, ub=pub,
-            lb_x=np.concatenate((lb_x, np.zeros(k))), ub_x=np.concatenate((ub_x, np.full(k, np.inf))))
-    res = backend.solve(qp)
-    if res.x is None or not res.ok:
+    zlb = np.concatenate((lb_x, np.zeros(k)))
+    zub = np.concatenate((ub_x, np.full(k, np.inf)))
+    H = eps * np.eye(N)
+    c = np.concatenate((np.zeros(n), np.ones(k)))
+
+    best = None
+    z = None
+    for step in range(1 + max(0, int(prox_steps))):
+        g = c if z is None else c - eps * z
+        res = backend.solve(QP(H, g, Ap, plb, pub, zlb, zub))
+        if res.x is None or res.status not in ("solved", "inaccurate"):
+            break
+        z = res.x
+        # The phase-1 QP is LP-like and often degenerate (OSQP's polishing may
+        # then fail and leave ~1e-8 errors).  Any point of the box gives an
+        # upper bound on the minimal violation: clip to the hard box, measure.
+        x = np.minimum(np.maximum(z[:n], lb_x), ub_x)
+        ax = A @ x
+        per_row = np.maximum(lb - ax, 0.0) + np.maximum(ax - ub, 0.0)
+        total = float(per_row.sum())
+        converged = best is not None and best[0] - total <= 1e-12 * (1.0 + total)
+        if best is None or total < best[0]:
+            best = (total, per_row)
+        if converged:
+            break
+    if best is None:
         return math.nan, np.full(m, np.nan)
-    ax = A @ res.x[:n]
-    per_row = np.maximum(lb - ax, 0.0) + np.maximum(ax - ub, 0.0)
-    return float(per_row.sum()), per_row
+    return best

@@ -41,6 +41,8 @@ __all__ = [
     "TerminalCoPCentre",
     "DoubleSupportHull",
     "hull_halfplanes",
+    "convex_hull",
+    "project_to_polygon",
     "feet_corners",
     "TASKS",
     "make_task",
@@ -337,11 +339,13 @@ def feet_corners(feet: Any, half: np.ndarray) -> np.ndarray:
     return np.array(pts)
 
 
-def hull_halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Convex hull of 2-D points as half-planes aᵢᵀ z ≤ bᵢ (unit aᵢ), by the monotone chain."""
-    pts = sorted(map(tuple, np.round(points, 15)))
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Vertices (counter-clockwise) of the convex hull of 2-D points, by the monotone chain."""
+    pts = sorted(map(tuple, np.round(np.asarray(points, dtype=float), 15)))
+
     def cross(o, a, b):
         return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
     lower: list = []
     for p in pts:
         while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
@@ -352,12 +356,30 @@ def hull_halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
             upper.pop()
         upper.append(p)
-    hull = np.array(lower[:-1] + upper[:-1])  # counter-clockwise
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def hull_halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Convex hull of 2-D points as half-planes aᵢᵀ z ≤ bᵢ (unit, outward aᵢ)."""
+    hull = convex_hull(points)
     edges = np.roll(hull, -1, axis=0) - hull
     normals = np.stack([edges[:, 1], -edges[:, 0]], 1)  # outward for a CCW polygon
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     offs = np.einsum("ij,ij->i", normals, hull)
     return normals, offs
+
+
+def project_to_polygon(z: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """The point of a convex polygon (CCW vertices) nearest to z."""
+    z = np.asarray(z, dtype=float)
+    a = vertices
+    b = np.roll(vertices, -1, axis=0)
+    e = b - a
+    if np.all(e[:, 0] * (z[1] - a[:, 1]) - e[:, 1] * (z[0] - a[:, 0]) >= 0):
+        return z.copy()  # inside (left of every edge)
+    t = np.clip(np.einsum("ij,ij->i", z - a, e) / np.maximum(np.einsum("ij,ij->i", e, e), 1e-300), 0.0, 1.0)
+    q = a + t[:, None] * e
+    return q[int(np.argmin(np.einsum("ij,ij->i", q - z, q - z)))]
 
 
 #: task classes by their config name; add a task here to make it configurable
