@@ -64,10 +64,17 @@ def reference_positions(ctx: FormContext, shift: bool) -> tuple[np.ndarray, np.n
         return np.tile(c, (N, 1)), xi
     com = plan.com
     off = max(0, ctx.cycle - plan.cycle) if shift else 0
-    idx = np.minimum(np.arange(N) + off, len(com) - 1)
-    ref = com[idx][:, [0, 3]]
-    last = com[idx[-1]]
-    return ref, last[[0, 3]] + last[[1, 4]] / w
+    L = len(com)
+    if off == 0:
+        ref = com[:N, 0::3]
+    elif off < L:
+        ref = np.empty((N, 2))
+        ref[: L - off] = com[off:, 0::3]
+        ref[L - off :] = com[-1, 0::3]
+    else:
+        ref = np.repeat(com[-1:, 0::3], N, axis=0)
+    last = com[min(N - 1 + off, L - 1)]
+    return ref, last[0::3] + last[1::3] / w
 
 
 def _normals(ref: np.ndarray, m: np.ndarray) -> np.ndarray:
@@ -131,6 +138,14 @@ class CollisionAvoidance(Task):
         self._cache = (obstacles, arrays)
         return arrays
 
+    def _static_m(self, obstacles: tuple, centers: np.ndarray, N: int) -> np.ndarray:
+        cached = getattr(self, "_m_cache", None)
+        if cached is not None and cached[0] is obstacles and cached[1].shape[1] == N:
+            return cached[1]
+        m = np.repeat(centers[:, None, :], N, axis=1)
+        self._m_cache = (obstacles, m)
+        return m
+
     def form(self, ctx: FormContext) -> list[Any]:
         obstacles = ctx.obstacles
         if not obstacles:
@@ -147,7 +162,7 @@ class CollisionAvoidance(Task):
             times = ctx.time + ctx.T * np.arange(1, N + 1)
             m = centers[:, None, :] + times[None, :, None] * vels[:, None, :]
         else:
-            m = np.broadcast_to(centers[:, None, :], (K, N, 2))
+            m = self._static_m(obstacles, centers, N)
         diff = ref[None] - m
         dist = np.sqrt(np.einsum("knc,knc->kn", diff, diff))
         if dist.min() > 1e-12:
@@ -181,7 +196,7 @@ class CollisionAvoidance(Task):
         else:
             n_term = n[:, -1, :]
         sp = ctx.s_p.reshape(N, 2)
-        A = n[..., 0:1] * cond.S_px + n[..., 1:2] * cond.S_py  # (K, N, nvar)
+        A = np.einsum("knc,cnv->knv", n, cond.S_pxy)  # (K, N, nvar): n_kᵀ S_p,k
         lb = np.einsum("knc,knc->kn", n, m - sp)
         lb += (d + self.delta)[:, None]
         lb[:, -1] += self.stop_margin

@@ -124,7 +124,7 @@ class Condensed:
     the CoP map, is built on first use (the MPC computes CoPs directly).
     """
 
-    __slots__ = ("S_p", "S_v", "S_a", "S_zd", "S_com", "S_px", "S_py", "_h", "_Mz")
+    __slots__ = ("S_p", "S_v", "S_a", "S_zd", "S_com", "S_px", "S_py", "_h", "_Mz", "_pxy")
 
     def __init__(self, S: np.ndarray, n2: int, h: Horizon) -> None:
         self.S_com = S[: 3 * n2]
@@ -136,6 +136,14 @@ class Condensed:
         self.S_py = S[1:n2:2]
         self._h = h
         self._Mz = None
+        self._pxy = None
+
+    @property
+    def S_pxy(self) -> np.ndarray:
+        """(2, N, n): the x and y position rows, stacked."""
+        if self._pxy is None:
+            self._pxy = np.stack([self.S_px, self.S_py])
+        return self._pxy
 
     @property
     def Mz(self) -> np.ndarray:
