@@ -241,7 +241,7 @@ def test_varied_walk_is_collision_free(varied_walk):
     from wpg_gym.obstacles import trajectory_clearance
 
     f, walk = varied_walk
-    req = [o.required(f.robot.robot_radius, f.robot.safety_margin) for o in f.obstacles]
+    req = [ob.required(f.robot.robot_radius, f.robot.safety_margin) for ob in f.obstacles]
     for _, _, _, o in walk:
         _, between = trajectory_clearance(f.obstacles, req, o.times, o.com, o.cop, f.mpc.T, f.mpc.omega)
         assert between.min() >= -1e-9
@@ -303,7 +303,7 @@ def test_fallback_robot_ends_standing_at_rest():
     # standing never collides with the obstacle that appeared beside it
     from wpg_gym.obstacles import trajectory_clearance
 
-    req = [o.required(f.robot.robot_radius, f.robot.safety_margin) for o in f.obstacles]
+    req = [ob.required(f.robot.robot_radius, f.robot.safety_margin) for ob in f.obstacles]
     for o in outs:
         _, between = trajectory_clearance(f.obstacles, req, o.times, o.com, o.cop, f.mpc.T, f.mpc.omega)
         assert between.min() >= 0.0
@@ -392,11 +392,14 @@ def test_standing_start_first_option_failing_uses_the_other_foot(monkeypatch):
     assert landing(o)[0] == "right"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "library bug: a standing start that cannot be certified before any plan exists (right after reset) "
-    "stands with capture-point feedback clipped to the single support foot's rectangle, while the robot "
-    "stands in double support with its CoM between the feet: the CoM diverges (0.38 m, 1.5 m/s in 0.8 s)"))
 def test_infeasible_start_at_reset_stands_still():
+    """No start can be certified before any plan exists: the robot stands still between its feet.
+
+    (Regression: standing feedback once clipped the CoP to the single support foot while the robot
+    stood on both feet, and the CoM diverged, 0.38 m at 1.5 m/s in 0.8 s, into the obstacle.)
+    """
+    from wpg_gym.obstacles import trajectory_clearance
+
     f = MPCFilter()
     # both sides closed in: clearance 0.05 at the start, no start plan is feasible
     f.reset(obstacles=[Circle((0.0, 0.8), 0.4), Circle((0.0, -0.8), 0.4)])
@@ -404,6 +407,9 @@ def test_infeasible_start_at_reset_stands_still():
     assert o.report.fallback and o.report.standing and o.report.started_from_standing
     assert np.abs(f.com[[1, 4]]).max() < 1e-3, f.com
     assert np.abs(f.com[[0, 3]]).max() < 1e-2, f.com
+    req = [ob.required(f.robot.robot_radius, f.robot.safety_margin) for ob in f.obstacles]
+    _, between = trajectory_clearance(f.obstacles, req, o.times, o.com, o.cop, f.mpc.T, f.mpc.omega)
+    assert between.min() >= 0.0
 
 
 # --------------------------------------------------------------------------- unfiltered mode
