@@ -105,7 +105,7 @@ def bench_env(steps: int) -> None:
                 _, _, term, trunc, info = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
                 n += 1
                 f = info["filter"]
-                qp += f["step_solve_time"]
+                qp += env.unwrapped.last_report.step_solve_time
                 interventions += f["intervened"]
                 fallbacks += f["fallback"]
                 standing += f["standing"]

@@ -110,9 +110,6 @@ def test_env_checkers_pass(env_id, safety_filter):
     env.close()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "library bug: info['filter'] holds wall-clock solve_time / step_solve_time, so two identical runs give "
-    "different info and gymnasium's check_env (check_step_determinism) fails"))
 def test_check_env_on_the_raw_env():
     from gymnasium.utils.env_checker import check_env
 
@@ -190,9 +187,6 @@ def test_same_seed_same_run():
         assert same(strip_timings(ia), strip_timings(ib))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "library bug: info['filter']['solve_time'] and ['step_solve_time'] are wall-clock times, "
-    "so the info of two identical runs differs"))
 def test_info_is_deterministic():
     a = rollout(gym.make("wpg_gym/SafeWalk2-v0"), seed=11, n=5, action_seed=5)
     b = rollout(gym.make("wpg_gym/SafeWalk2-v0"), seed=11, n=5, action_seed=5)
@@ -326,7 +320,7 @@ def test_goal_seeking_heuristic_reaches_the_goal(seed):
     assert te and not tr and info["is_success"]
     assert info["rewards"]["goal"] == env.unwrapped.cfg.goal_bonus
     assert info["distance_to_goal"] < env.unwrapped.cfg.goal_radius
-    ep = info["episode"]
+    ep = info["episode_stats"]
     assert set(ep) == EPISODE_KEYS
     assert ep["length"] == k + 1 and ep["return"] == pytest.approx(total, abs=1e-9)
     assert ep["collisions"] == 0 and ep["fallbacks"] == 0
@@ -345,13 +339,13 @@ def test_info_contents():
         assert r == pytest.approx(sum(info["rewards"].values()), abs=1e-12)
         assert info["cost"] in (0.0, 1.0) and (info["cost"] == 1.0) == info["collision"]
         assert isinstance(info["min_clearance"], float) and math.isfinite(info["min_clearance"])
-        assert set(info["filter"]) == fields
+        assert set(info["filter"]) == fields - set(TIMING_KEYS)
         assert isinstance(info["is_success"], bool) and isinstance(info["standing"], bool)
         assert info["rewards"]["step"] == -env.unwrapped.cfg.step_cost
         assert info["rewards"]["correction"] == pytest.approx(-info["filter"]["correction"])
+        assert set(info["episode_stats"]) == EPISODE_KEYS and info["episode_stats"]["length"] == k + 1
         if te or tr:
             break
-        assert "episode" not in info
     assert tr or te
 
 
@@ -362,19 +356,16 @@ def test_episode_totals_on_termination():
         _, _, te, tr, info = env.step(np.array([1.0, -1.0, 0.0], dtype=np.float32))
         if te or tr:
             break
-    assert te and info["is_success"] and set(info["episode"]) == EPISODE_KEYS
+    assert te and info["is_success"] and set(info["episode_stats"]) == EPISODE_KEYS
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "library gap: info['episode'] is added only on termination; on truncation (TimeLimit) the last step "
-    "has no episode totals"))
 def test_episode_totals_on_truncation():
     env = gym.make("wpg_gym/SafeWalk0-v0", max_episode_steps=3)
     env.reset(seed=0)
     for _ in range(3):
         _, _, te, tr, info = env.step(np.array([0.0, -1.0, 0.0], dtype=np.float32))
     assert tr and not te
-    assert "episode" in info
+    assert "episode_stats" in info
 
 
 # --------------------------------------------------------------------------- bad input

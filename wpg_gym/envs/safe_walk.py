@@ -84,8 +84,13 @@ truncated by the registered time limit (120 policy steps).
 ``collision_standing`` (the robot stood still at that collision: passive
 safety allows those with moving obstacles), ``min_clearance`` (over the
 step, between samples), ``filter`` (the report as a dict), ``is_success``,
-``standing``, and on the last step ``episode`` totals (return, length,
-collisions, interventions, fallbacks, standing steps, mean correction).
+``standing``, and ``episode_stats``: the episode's running totals (return,
+length, collisions, interventions, fallbacks, standing steps, mean
+correction), so the last step carries the episode's whether it terminated
+or was truncated (not ``episode``, which Gymnasium's and SB3's
+episode-statistics wrappers own). The report's
+wall-clock solve times are left out of info (identical runs must give
+identical infos); ``env.unwrapped.last_report`` holds the full report.
 """
 
 from __future__ import annotations
@@ -105,6 +110,9 @@ from ..gait import rot
 from ..obstacles import Circle, clearance, trajectory_clearance
 
 __all__ = ["SafeWalkEnv", "EnvConfig", "SCENES", "obs_layout"]
+
+#: report fields left out of info (wall-clock): read them from ``env.unwrapped.last_report``
+_TIMING_KEYS = ("solve_time", "step_solve_time")
 
 
 def obs_layout(n_obstacles: int = 5) -> dict[str, slice]:
@@ -233,6 +241,7 @@ class SafeWalkEnv(gym.Env):
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
         self._renderer = None
+        self.last_report = None  # the filter's full report of the last step (with its solve times)
         self.goal = np.zeros(2)
         self.obstacles: tuple[Circle, ...] = ()
         self.required: np.ndarray = np.zeros(0)
@@ -385,20 +394,25 @@ class SafeWalkEnv(gym.Env):
                       "correction": np.clip(correction, -1, 1), "intervened": report.intervened,
                       "collided": collided}
         self._trail.extend(outcome.com[:, [0, 3]])
+        self.last_report = report
+        filt = report.as_dict()
+        for k in _TIMING_KEYS:  # wall-clock times would make identical runs differ: see last_report
+            filt.pop(k)
         info = {
             "rewards": rewards,
             "cost": 1.0 if collided else 0.0,
             "collision": collided,
             "collision_standing": collision_standing,
             "min_clearance": min_clear,
-            "filter": report.as_dict(),
+            "filter": filt,
             "is_success": bool(reached),
             "standing": bool(report.standing),
             "fell": bool(report.fell),
             "distance_to_goal": dist,
         }
-        if terminated:
-            info["episode"] = self._episode_totals()
+        # running totals: on the last step (terminated, or truncated by a TimeLimit wrapper the
+        # env cannot see) they are the episode's
+        info["episode_stats"] = self._episode_totals()
         if self.render_mode == "human":
             self.render()
         return self._obs(), reward, terminated, False, info
@@ -454,14 +468,18 @@ class SafeWalkEnv(gym.Env):
         report = last.get("report")
         sup_name = last.get("support")
         if last.get("proposal") is not None and sup_name is not None:
-            # poses relative to the support foot of that step (it is the other foot now, unless it stood)
-            ref = f.feet.of(sup_name) if report is None or report.standing else f.feet.of(
-                "left" if f.support == "right" else "right")
+            p = np.asarray(last["proposal"], dtype=float)
+            c = None if report is None or np.isnan(report.certified).any() else np.asarray(report.certified)
+            used = sup_name
+            if report is not None and report.swing_foot is not None:
+                used = "left" if report.swing_foot == "right" else "right"
+            if used != sup_name:  # a mirrored standing start: the report speaks in the proposal's frame
+                p = p * (1.0, -1.0, -1.0)
+                c = None if c is None else c * (1.0, -1.0, -1.0)
+            ref = f.feet.of(used)  # the support foot did not move during the step
             R = rot(float(ref[2]))
-            p = last["proposal"]
             proposal = np.array([*(ref[:2] + R @ p[:2]), ref[2] + p[2]])
-            if report is not None and not np.isnan(report.certified).any():
-                c = report.certified
+            if c is not None:
                 certified = np.array([*(ref[:2] + R @ c[:2]), ref[2] + c[2]])
         plan = f.mpc.plan
         text = [f"t = {f.time:5.1f} s   filter: {self.safety_filter}",
