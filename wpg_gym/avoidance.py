@@ -102,7 +102,7 @@ class CollisionAvoidance(Task):
         capture_point_row: bool = True,
         robot_radius: float = 0.3,
         safety_margin: float = 0.05,
-        screen_distance: float = 1.0,
+        screen_distance: float = 0.3,
     ) -> None:
         super().__init__(gain)
         if terminal_normal not in ("segment", "com"):
@@ -181,7 +181,7 @@ class CollisionAvoidance(Task):
             seg = xi_ref - ref[-1]
             L = float(seg @ seg)
             if L > 1e-24:
-                tt = np.clip((mN - ref[-1]) @ seg / L, 0.0, 1.0)
+                tt = np.minimum(np.maximum((mN - ref[-1]) @ seg * (1.0 / L), 0.0), 1.0)
                 q = ref[-1] + tt[:, None] * seg - mN
             else:
                 q = ref[-1] - mN
@@ -196,7 +196,8 @@ class CollisionAvoidance(Task):
         else:
             n_term = n[:, -1, :]
         sp = ctx.s_p.reshape(N, 2)
-        A = np.einsum("knc,cnv->knv", n, cond.S_pxy)  # (K, N, nvar): n_kᵀ S_p,k
+        # (K, N, nvar): row k of obstacle i is n_ikᵀ S_p,k (one batched matmul over the samples)
+        A = np.matmul(n.transpose(1, 0, 2), cond.S_pxy_batched).transpose(1, 0, 2)
         lb = np.einsum("knc,knc->kn", n, m - sp)
         lb += (d + self.delta)[:, None]
         lb[:, -1] += self.stop_margin

@@ -124,7 +124,7 @@ class Condensed:
     the CoP map, is built on first use (the MPC computes CoPs directly).
     """
 
-    __slots__ = ("S_p", "S_v", "S_a", "S_zd", "S_com", "S_px", "S_py", "_h", "_Mz", "_pxy")
+    __slots__ = ("S_p", "S_v", "S_a", "S_zd", "S_com", "S_px", "S_py", "_h", "_Mz", "_pxy", "_pxyb")
 
     def __init__(self, S: np.ndarray, n2: int, h: Horizon) -> None:
         self.S_com = S[: 3 * n2]
@@ -137,6 +137,14 @@ class Condensed:
         self._h = h
         self._Mz = None
         self._pxy = None
+        self._pxyb = None
+
+    @property
+    def S_pxy_batched(self) -> np.ndarray:
+        """(N, 2, n): per sample, its x and y position rows."""
+        if self._pxyb is None:
+            self._pxyb = self.S_p.reshape(-1, 2, self.S_p.shape[1])
+        return self._pxyb
 
     @property
     def S_pxy(self) -> np.ndarray:
