@@ -26,7 +26,7 @@ support position) when it forms the QP.
 
 from __future__ import annotations
 
-import dataclasses
+import copy
 import math
 from dataclasses import dataclass, field
 from enum import Enum
@@ -276,10 +276,14 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
         step_lb, step_ub = step_lb.copy(), step_ub.copy()
         for jj in np.flatnonzero(sk.step_fixed):
             step_lb[jj] = step_ub[jj] = covered[sk.step_owner[jj]].fixed
-    return dataclasses.replace(
-        sk, yaw=yaw, vref_local=vref_local, vref=vref, step_frame_yaw=yaws[sk.step_prev_owner],
-        step_lb=step_lb, step_ub=step_ub, yaw0=float(yaw[0]), key=(sk.cache["serial"], yaw_t), cache={},
-    )
+    h = copy.copy(sk)  # a shallow copy shares the skeleton's structural arrays
+    h.yaw, h.vref_local, h.vref = yaw, vref_local, vref
+    h.step_frame_yaw = yaws[sk.step_prev_owner]
+    h.step_lb, h.step_ub = step_lb, step_ub
+    h.yaw0 = float(yaw[0])
+    h.key = (sk.cache["serial"], yaw_t)
+    h.cache = {}
+    return h
 
 
 def _build_preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: RobotConfig) -> Horizon | None:
