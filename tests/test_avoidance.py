@@ -334,60 +334,41 @@ def _reference_values(mpc: WalkingMPC, av: CollisionAvoidance):
 def test_previous_plan_satisfies_next_rows(name):
     """§5: n_k from the previous plan's ĉ_k, so n_kᵀ(ĉ_k − m_k) = ‖ĉ_k − m_k‖ ≥ d there.
 
-    Checked at every cycle whose previous cycle was accepted: the sample
-    rows 1..N−1 hold with their full bound d + δ; with the capture-point row
-    on, every row (c_N and ξ_N included) holds at the required distance d.
-    (The full bound of the c_N row, and the c_N row without a capture-point
-    row, are known failures: see test_previous_plan_satisfies_terminal_row.)
-    Moving obstacles: the held last sample is not the plan's, so only the
-    rows 1..N−1 are checked.
+    Checked at every cycle whose previous cycle was accepted, on the next
+    cycle's rows with their full bounds: static obstacles, every row (d + δ
+    at the samples, + stop_margin at c_N and ξ_N; the terminal normal keeps
+    the reference segment [c_N, ξ_N] in one half-plane); moving obstacles,
+    the rows 1..N−1 (the held last sample is not the plan's).
     """
     mpc = _mpc_at(name, screen_distance=1e9)
     av, N = mpc.avoidance, mpc.N
     checked = 0
-    while True:
-        if mpc.horizon() is None:
-            break
+    while mpc.horizon() is not None:
         if mpc.plan is not None and mpc.plan.cycle == mpc.cycle - 1:
             vals, clear = _reference_values(mpc, av)
             for i, ob in enumerate(mpc.obstacles):
-                rows = slice(0, N - 1)
+                rows = slice(0, N - 1) if ob.moving else slice(None)
                 assert np.all(vals[i, rows] >= -TOL), (mpc.cycle, i, vals[i, rows].min())
-                if not ob.moving and av.capture_point_row:
-                    assert np.all(clear[i] >= -TOL), (mpc.cycle, i, clear[i].min())
+                assert np.all(clear[i, rows] >= -TOL), (mpc.cycle, i, clear[i, rows].min())
             checked += 1
         rec = mpc.step()
         assert rec.ok, (rec.iteration, rec.status)
     assert checked > 200
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: the c_N row (d + δ + stop_margin, segment normal) is not implied "
-                   "by the previous plan: its capture-point row only guarantees d + stop_margin, and without a "
-                   "capture-point row ξ_N is unconstrained (see the report)")
-@pytest.mark.parametrize("name", ["dead_ahead", "obstacles_ours"])
-def test_previous_plan_satisfies_terminal_row(name):
-    mpc = _mpc_at(name, screen_distance=1e9)
+def test_segment_normal_needs_the_capture_point_row():
+    """Without the capture-point row (obstacles_ours) the terminal row uses the normal at c_N."""
+    mpc = _mpc_at("obstacles_ours", cycles=60, screen_distance=1e9)
     av, N = mpc.avoidance, mpc.N
-    worst = np.inf
-    while mpc.horizon() is not None:
-        if mpc.plan is not None and mpc.plan.cycle == mpc.cycle - 1:
-            vals, _ = _reference_values(mpc, av)
-            worst = min(worst, float(vals[:, N - 1].min()))
-        assert mpc.step().ok
-    assert worst >= -TOL  # measured: −0.45 mm (dead_ahead), −4.9 mm (obstacles_ours)
-
-
-def test_previous_plan_satisfies_every_row_with_com_terminal_normal():
-    """With the c_N normal the previous plan satisfies all of the next rows (static obstacles)."""
-    mpc = _mpc_at("obstacles_ours", terminal_normal="com", screen_distance=1e9)
-    checked = 0
-    while mpc.horizon() is not None:
-        if mpc.plan is not None and mpc.plan.cycle == mpc.cycle - 1:
-            vals, _ = _reference_values(mpc, mpc.avoidance)
-            assert vals.min() >= -TOL, (mpc.cycle, vals.min())
-            checked += 1
-        assert mpc.step().ok
-    assert checked > 400
+    assert av.terminal_normal == "segment" and not av.capture_point_row
+    ctx = mpc.context(mpc.horizon())
+    A, lb, _ = stacked(av.form(ctx))
+    assert A.shape[0] == 2 * N
+    ref = mpc.plan.com[np.minimum(np.arange(N) + 1, N - 1)][:, [0, 3]]
+    for i, ob in enumerate(ctx.obstacles):
+        n, _ = row_geometry(ctx, A[i * N : (i + 1) * N], lb[i * N : (i + 1) * N], N)
+        d = ref[-1] - np.asarray(ob.center)
+        np.testing.assert_allclose(n[-1], d / np.linalg.norm(d), rtol=0, atol=1e-9)
 
 
 def test_degenerate_normal_on_the_centre():
@@ -446,7 +427,7 @@ def test_wall_rows_use_the_wall_normal(cycles):
         wp = np.asarray(ob.normal) @ np.asarray(ob.point)
         expected = np.full(per, wp + d + av.delta)
         expected[N - 1] += av.stop_margin  # c_N
-        expected[N] = wp + d + av.stop_margin  # ξ_N
+        expected[N] = wp + d + av.delta + av.stop_margin  # ξ_N: the same margins as c_N
         np.testing.assert_allclose(b, expected, rtol=0, atol=1e-12)
     np.testing.assert_allclose(walls[0].normal, [0.0, -1.0])
 
@@ -491,11 +472,11 @@ def test_far_obstacle_is_lazy_and_changes_nothing():
     cfg = load_config(CONFIGS / "obstacles_ours.yaml")
     far = Circle((10.0, 0.0), 0.0)
     mpc = WalkingMPC(cfg)
-    mpc.set_obstacles(mpc.obstacles + (far,))
+    base = mpc.obstacles
+    mpc.set_obstacles((far,))
     rows = mpc.avoidance.form(mpc.context(mpc.horizon()))
-    assert sorted(r.lazy for r in rows) == [False, True]
-    lazy = [r for r in rows if r.lazy][0]
-    assert lazy.A.shape[0] == mpc.N  # one obstacle's rows (no capture-point row in this config)
+    assert [(r.lazy, r.A.shape[0]) for r in rows] == [(True, mpc.N)]  # no capture-point row in this config
+    mpc.set_obstacles(base + (far,))
     with_far = mpc.run()
     _, without = scenario("obstacles_ours")
     assert with_far.n_cycles == without.n_cycles
@@ -545,8 +526,11 @@ def test_lazy_rows_violated_are_added(name):
     assert solves[0.0] > lazy.n_cycles + 10  # rows were violated and added
     assert np.all(lazy.clearance_between >= 0.0)
     assert np.all(lazy.clearance >= cfg.avoidance.delta - TOL)
-    np.testing.assert_allclose(lazy.com, full.com, rtol=0, atol=1e-9)
+    # the same QP optimum, to the solver's accuracy: positions and CoPs to 1e-9 (the
+    # accelerations, ~1 m/s², to 1e-9 relative)
+    np.testing.assert_allclose(lazy.com[:, [0, 3]], full.com[:, [0, 3]], rtol=0, atol=1e-9)
     np.testing.assert_allclose(lazy.cop, full.cop, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(lazy.com, full.com, rtol=0, atol=1e-9 * max(1.0, np.abs(full.com).max()))
 
 
 # =========================================================================== 5. fallback
@@ -595,10 +579,10 @@ def test_obstacle_spawned_on_the_robot_mid_walk():
             assert r.standing
             assert r.landed is None
     assert sum(r.standing for r in after) == len(after) - (N - 1)
-    # the phase-1 slack measures the infeasibility (never 0, never negative; NaN is a known bug, see below)
+    # the phase-1 slack measures the infeasibility on every cycle, standing or not
     slack = np.array([r.phase1_slack for r in after])
-    assert slack[0] > 1.0 and math.isfinite(slack[0])
-    assert not np.any(slack <= 0.0)
+    assert slack[0] > 1.0
+    assert np.all(np.isfinite(slack) & (slack > 0.0)), slack
     # it comes to rest where the plan stopped (terminal constraint: ξ_N reached and held;
     # the CoM converges to it with e^{−ωt})
     w = mpc.omega
@@ -606,14 +590,6 @@ def test_obstacle_spawned_on_the_robot_mid_walk():
     np.testing.assert_allclose(mpc.com[[0, 3]] + mpc.com[[1, 4]] / w, xi_N, rtol=0, atol=1e-9)
     np.testing.assert_allclose(mpc.com[[0, 3]], xi_N, rtol=0, atol=1e-4)
     assert np.all(np.abs(mpc.com[[1, 4]]) < 1e-4)
-
-
-@pytest.mark.xfail(strict=True, reason="BUG: phase1_slack is NaN on some infeasible cycles (from cycle 44 "
-                   "on: the phase-1 QP, eps 1e-9, makes DAQP report 'cycling'); see the report")
-def test_phase1_slack_measured_on_every_infeasible_cycle():
-    _, _, _, after = _spawn_mid_walk()
-    slack = np.array([r.phase1_slack for r in after])
-    assert np.all(np.isfinite(slack) & (slack > 0)), slack
 
 
 def test_failed_solve_mid_walk_follows_the_plan():
@@ -710,3 +686,81 @@ def test_standing_controller_converges_after_the_plan_runs_out():
     assert np.all(np.diff(window) < 0), window
     assert errs[-1] < 1e-6 * errs[0]
     assert np.all(np.abs(mpc.com[[1, 4]]) < 1e-6)
+
+
+def _plan_end_before_a_tds(ref, N: int, after: int = 40) -> int:
+    """A cycle P whose plan's horizon (cycles P..P+N−1) ends just before a TDS: the swing foot lands at P+N."""
+    return next(p for p in range(after, ref.n_cycles - N) if ref.records[p + N].stance == "TDS")
+
+
+def test_standing_after_a_plan_that_ends_mid_step():
+    """Control for the test below: a plan ending inside a step, then standing, holds ξ_N."""
+    cfg = load_config(CONFIGS / "dead_ahead.yaml")
+    _, ref = scenario("dead_ahead")
+    N = cfg.mpc.N
+    P = _plan_end_before_a_tds(ref, N) + 2
+    mpc = WalkingMPC(cfg)
+    fail_solves(mpc, lambda c: c > P)
+    res = mpc.run(max_cycles=P + N + 60)
+    plan = res.records[P].plan
+    w = mpc.omega
+    xi_N = plan.com[-1][[0, 3]] + plan.com[-1][[1, 4]] / w
+    np.testing.assert_allclose(res.final_com[[0, 3]] + res.final_com[[1, 4]] / w, xi_N, rtol=0, atol=1e-9)
+    assert np.all(res.clearance_between >= 0.0)
+
+
+@pytest.mark.xfail(strict=True, reason="BUG: when the committed plan ends just before a landing, the fallback "
+                   "lands the swing foot beside the support foot (no planned step) and freezes standing in that "
+                   "TDS, whose CoP support is the new foot only; ξ_N lies at the other foot and the CoM diverges "
+                   "(|y| ~ 1e8 m after 6 s)")
+def test_standing_after_a_plan_that_ends_at_a_landing():
+    """dead_ahead, every solve failing after cycle 43: the plan of cycle 43 covers cycles 43..58.
+
+    At cycle 58 (its last CoP, on the right foot) the left swing foot lands,
+    "aligned beside" the right one since the plan has no step there; the
+    robot then stands in the TDS (owner LSS): the CoP is clipped into the
+    left foot while ξ_N sits at the right one, and the capture point
+    diverges. Expected: the robot stands on a support that contains ξ_N
+    (e.g. both feet, or no landing the plan did not make) and ξ → ξ_N.
+    """
+    cfg = load_config(CONFIGS / "dead_ahead.yaml")
+    _, ref = scenario("dead_ahead")
+    N = cfg.mpc.N
+    P = _plan_end_before_a_tds(ref, N)  # 43: plan covers cycles 43..58, the left foot lands at 59
+    mpc = WalkingMPC(cfg)
+    fail_solves(mpc, lambda c: c > P)
+    res = mpc.run(max_cycles=P + N + 60)
+    assert all(r.standing for r in res.records[P + N + 1 :])
+    plan = res.records[P].plan
+    w = mpc.omega
+    xi_N = plan.com[-1][[0, 3]] + plan.com[-1][[1, 4]] / w
+    xi_end = res.final_com[[0, 3]] + res.final_com[[1, 4]] / w
+    assert np.all(np.isfinite(res.final_com))
+    assert np.linalg.norm(xi_end - xi_N) < 1e-6, (xi_end, xi_N)
+
+
+@pytest.mark.skipif(not hasattr(__import__("signal"), "setitimer"), reason="needs signal.setitimer")
+def test_run_is_capped_when_standing_for_ever():
+    import signal
+
+    class Timeout(Exception):
+        pass
+
+    def alarm(signum, frame):
+        raise Timeout
+
+    cfg = load_config(CONFIGS / "dead_ahead.yaml")
+    mpc = WalkingMPC(cfg)
+    mpc.set_obstacles([Circle((0.0, 0.0), 0.2)])
+    old = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, 3.0)
+    try:
+        res = mpc.run()
+    except Timeout:
+        pytest.fail("run() still running after 3 s (a normal walk of this config takes ~0.1 s)")
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, old)
+    assert res.fallback.all() and all(r.standing for r in res.records)
+    # capped at twice the stance sequence's length, + 100 cycles
+    assert res.n_cycles == 2 * sum(st.duration for st in mpc.stances) + 100

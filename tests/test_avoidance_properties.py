@@ -22,12 +22,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, event, given, settings, target
 from hypothesis import strategies as st
 
 from wpg_gym.config import from_dict
 from wpg_gym.mpc import WalkingMPC, WalkResult
-from wpg_gym.obstacles import Circle
+from wpg_gym.qp import QPResult
 
 TOL = 1e-9
 ROBOT_RADIUS, MARGIN = 0.3, 0.05  # the defaults (§7)
@@ -42,7 +42,7 @@ layouts = st.lists(circle, min_size=1, max_size=4)
 vref = st.tuples(st.floats(0.0, 0.25), st.floats(-0.05, 0.05))
 start_velocity = st.tuples(st.floats(-0.05, 0.05), st.floats(-0.05, 0.05))
 
-PROPERTY = settings(deadline=None, max_examples=20, derandomize=True, database=None,
+PROPERTY = settings(deadline=None, max_examples=25, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 
 
@@ -64,10 +64,13 @@ def support(cfg, rec, owner: str):
     return centre, yaw, np.array([r.foot_length / 2, (r.foot_width + r.feet_dist_default) / 2])
 
 
-def run_recorded(mpc: WalkingMPC) -> tuple[WalkResult, list[str]]:
-    """Run a walk cycle by cycle; also the owner stance of each cycle (a TDS belongs to the next stance)."""
+def run_recorded(mpc: WalkingMPC, max_cycles: int = 200) -> tuple[WalkResult, list[str]]:
+    """Run a walk cycle by cycle; also the owner stance of each cycle (a TDS belongs to the next stance).
+
+    At most ``max_cycles``: a robot that stands never reaches the end of its stance sequence.
+    """
     records, owners = [], []
-    while True:
+    while len(records) < max_cycles:
         h = mpc.horizon()
         if h is None:
             break
@@ -103,7 +106,8 @@ def landing_violations(cfg, res: WalkResult) -> list[str]:
     return bad
 
 
-def walk_among(circles, v, v0):
+def walk_among(circles, v, v0, fail=None):
+    """A 12-step walk among circles from a CoM moving at v0; solves fail on the cycles where ``fail(cycle)``."""
     cfg = from_dict({
         "walk": {"com_velocity": list(v), "num_steps": 12},
         "hierarchy": HIERARCHY,
@@ -113,6 +117,16 @@ def walk_among(circles, v, v0):
     com = np.zeros(6)
     com[1], com[4] = v0
     mpc.reset(com=com)
+    if fail is not None:
+        orig = mpc.backend.solve
+
+        def solve(qp):
+            if fail(mpc.cycle):
+                return QPResult(x=None, status="numerical_error", ok=False, iterations=0, solve_time=0.0,
+                                max_violation=math.inf, backend="test")
+            return orig(qp)
+
+        mpc.backend.solve = solve
     res, owners = run_recorded(mpc)
     return cfg, res, owners
 
@@ -139,29 +153,51 @@ def test_random_static_layouts_are_safe(circles, v, v0):
     for i, (cx, cy, rad) in enumerate(circles):
         dist = np.hypot(p[:, 0] - cx, p[:, 1] - cy)
         assert np.all(dist >= rad + ROBOT_RADIUS + MARGIN - TOL)
+    assert np.all(np.isfinite(res.com)) and np.all(np.isfinite(res.cop))
     for i, rec in enumerate(res.records):
-        if rec.fallback:
-            continue
-        assert rec.ok and rec.status == "solved"
+        if not rec.fallback:
+            assert rec.ok and rec.status == "solved"
+        # accepted cycles apply the plan's CoP, fallback cycles the committed plan's or the standing
+        # controller's: inside the support either way
         centre, yaw, half = support(cfg, rec, owners[i])
         local = _rot(yaw).T @ (rec.cop - centre)
         assert np.all(np.abs(local) <= half + TOL), (i, owners[i], local, half)
     assert landing_violations(cfg, res) == []
     # with δ on, between the samples too, for the whole run (fallback cycles included)
     assert np.all(res.clearance_between >= -TOL), res.clearance_between.min()
+    target(-float(res.clearance_between.min()), label="closeness")  # steer towards close passes
+    # the rows were binding (the stop margin keeps c_N 0.1 m beyond d + δ): shown with --hypothesis-show-statistics
+    event("avoidance engaged" if res.clearance_between.min() < 0.15 else "free walk")
+
+
+failure_window = st.tuples(st.integers(1, 100), st.integers(1, 6))
 
 
 @PROPERTY
-@given(layouts, vref, start_velocity)
-def test_random_layouts_fallback_cycles_stay_in_support(circles, v, v0):
-    """Fallback cycles (if any) apply a CoP inside the current support too, and nothing is NaN."""
+@given(layouts, vref, start_velocity, failure_window)
+def test_failed_solves_follow_the_committed_plan_safely(circles, v, v0, window):
+    """Solves fail on cycles [c0, c0 + L) (L ≤ 6): the robot follows the committed plan, then walks on.
+
+    Passive safety (§5): the committed plan kept its rows, so the fallback
+    cycles keep the clearance too (≥ δ at the samples, ≥ 0 between them).
+    """
     assume(_admissible(circles))
-    cfg, res, owners = walk_among(circles, v, v0)
-    assert np.all(np.isfinite(res.com)) and np.all(np.isfinite(res.cop))
+    c0, L = window
+    cfg, res, owners = walk_among(circles, v, v0, fail=lambda c: c0 <= c < c0 + L)
+    fb = res.fallback.astype(bool)
+    injected = np.array([c0 <= r.iteration < c0 + L for r in res.records])
+    np.testing.assert_array_equal(fb, injected)  # no other cycle failed: the walk resumed
+    assert res.n_cycles == 3 + 8 * 12 + 1 + (29 - 16 + 1)
+    last = None
     for i, rec in enumerate(res.records):
-        if not rec.fallback:
+        if rec.plan is not None:
+            last = rec.plan
             continue
-        assert not rec.ok
+        assert rec.status == "numerical_error" and not rec.standing
+        np.testing.assert_array_equal(rec.cop, last.cop[rec.iteration - last.cycle])
         centre, yaw, half = support(cfg, rec, owners[i])
         local = _rot(yaw).T @ (rec.cop - centre)
         assert np.all(np.abs(local) <= half + TOL), (i, owners[i], local, half)
+    assert np.all(res.clearance >= cfg.avoidance.delta - TOL), res.clearance.min()
+    assert np.all(res.clearance_between >= -TOL), res.clearance_between.min()
+    assert landing_violations(cfg, res) == []
