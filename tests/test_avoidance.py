@@ -709,10 +709,6 @@ def test_standing_after_a_plan_that_ends_mid_step():
     assert np.all(res.clearance_between >= 0.0)
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: when the committed plan ends just before a landing, the fallback "
-                   "lands the swing foot beside the support foot (no planned step) and freezes standing in that "
-                   "TDS, whose CoP support is the new foot only; ξ_N lies at the other foot and the CoM diverges "
-                   "(|y| ~ 1e8 m after 6 s)")
 def test_standing_after_a_plan_that_ends_at_a_landing():
     """dead_ahead, every solve failing after cycle 43: the plan of cycle 43 covers cycles 43..58.
 

@@ -481,10 +481,10 @@ class WalkingMPC:
         return mid, yaw, np.array([r.foot_length / 2, (r.foot_width + r.feet_dist_default) / 2])
 
     def both_feet_down(self) -> bool:
-        """Both feet on the ground: a DS, or a final stance (a plan that ended standing)."""
-        owner = self.index + 1 if self.stance.type == StanceType.TDS else self.index
-        st = self.stances[owner]
-        return st.type == StanceType.DS or st.final
+        """Both feet on the ground: a DS or a TDS, or a final stance (a plan that ended standing)."""
+        if self.stance.type in (StanceType.DS, StanceType.TDS):
+            return True
+        return self.stance.final
 
     def clip_to_support(self, z: np.ndarray) -> np.ndarray:
         """The point of the current support nearest to z.
