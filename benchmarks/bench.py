@@ -77,6 +77,17 @@ def _obstacle_config(n: int, solver: str):
 
 
 def bench_obstacles(reps: int) -> None:
+    from wpg_gym.config import load_config
+
+    root = Path(__file__).resolve().parents[1]
+    print(f"== HuMoTo's obstacle test (configs/obstacles_humoto.yaml, 2 circles, 498 cycles) x {reps}")
+    for solver in ("daqp", "osqp"):
+        cfg = load_config(root / "configs" / "obstacles_humoto.yaml")
+        cfg = dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, solver=solver))
+        mpc = WalkingMPC(cfg)
+        mpc.run()
+        cycle, form, solve, st = _walk_times(mpc, reps)
+        print(f"{solver:5s} cycle {_stats(cycle)} | form {_stats(form)} | solve {_stats(solve)} | {dict(st)}")
     print(f"== 20-step walk with obstacles x {reps}, time per MPC cycle (us)")
     for solver in ("daqp", "osqp"):
         for n in (0, 5, 10, 20):

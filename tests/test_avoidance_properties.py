@@ -22,6 +22,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from test_walks import support_of
 from hypothesis import HealthCheck, assume, event, given, settings, target
 from hypothesis import strategies as st
 
@@ -52,16 +54,8 @@ def _rot(yaw: float) -> np.ndarray:
 
 
 def support(cfg, rec, owner: str):
-    """(centre, yaw, half-sizes) of the CoP support of stance type ``owner`` from the record's feet."""
-    r = cfg.robot
-    if owner == "LSS":
-        return rec.lfoot[:2], rec.lfoot[2], np.array([r.foot_length / 2, r.foot_width / 2])
-    if owner == "RSS":
-        return rec.rfoot[:2], rec.rfoot[2], np.array([r.foot_length / 2, r.foot_width / 2])
-    assert owner == "DS", owner
-    centre = 0.5 * (rec.lfoot[:2] + rec.rfoot[:2])
-    yaw = 0.5 * (rec.lfoot[2] + rec.rfoot[2])
-    return centre, yaw, np.array([r.foot_length / 2, (r.foot_width + r.feet_dist_default) / 2])
+    """(centre, yaw, half-sizes) of the CoP support of stance type ``owner`` (shared with test_walks)."""
+    return support_of(cfg, rec, owner)
 
 
 def run_recorded(mpc: WalkingMPC, max_cycles: int = 200) -> tuple[WalkResult, list[str]]:

@@ -242,6 +242,21 @@ def _bounds_problem(bl: np.ndarray, bu: np.ndarray) -> Optional[str]:
     return "infeasible"
 
 
+def _checked_input(qp: "QP", backend: str):
+    """(lower, upper) bounds stacked [simple; rows], or the failed result for bad input.
+
+    Non-finite H, g or A and NaN or crossed bounds never reach a solver.
+    """
+    if _nonfinite_data(qp.H, qp.g, qp.A):
+        return _fail("nonfinite_input", backend, "H, g or A is not finite")
+    bl = np.concatenate((qp.lb_x, qp.lb))
+    bu = np.concatenate((qp.ub_x, qp.ub))
+    if not (bl <= bu).all():
+        status = _bounds_problem(bl, bu)
+        return _fail(status, backend, "NaN bound" if status == "nonfinite_input" else "crossed bounds (lb > ub)")
+    return bl, bu
+
+
 def _fail(status: str, backend: str, raw: str, x=None, iterations: int = 0,
           solve_time: float = 0.0, viol: float = math.inf) -> QPResult:
     return QPResult(x, status, False, iterations, solve_time, viol, backend, raw)
@@ -357,14 +372,10 @@ class DaqpBackend(Backend):
         H = qp.H
         g = qp.g
         A = qp.A
-        if _nonfinite_data(H, g, A):
-            return _fail("nonfinite_input", self.name, "H, g or A is not finite")
-        bu = np.concatenate((qp.ub_x, qp.ub))
-        bl = np.concatenate((qp.lb_x, qp.lb))
-        if not (bl <= bu).all():
-            status = _bounds_problem(bl, bu)
-            return _fail(status, self.name, "NaN bound" if status == "nonfinite_input"
-                         else "crossed bounds (lb > ub)")
+        checked = _checked_input(qp, self.name)
+        if isinstance(checked, QPResult):
+            return checked
+        bl, bu = checked
         np.minimum(bu, DAQP_INF, out=bu)
         np.maximum(bl, -DAQP_INF, out=bl)
         eq = bl == bu
@@ -602,14 +613,10 @@ class OsqpBackend(Backend):
         H = qp.H
         g = qp.g
         A = qp.A
-        if _nonfinite_data(H, g, A):
-            return _fail("nonfinite_input", self.name, "H, g or A is not finite")
-        l = np.concatenate((qp.lb_x, qp.lb))
-        u = np.concatenate((qp.ub_x, qp.ub))
-        if not (l <= u).all():
-            status = _bounds_problem(l, u)
-            return _fail(status, self.name, "NaN bound" if status == "nonfinite_input"
-                         else "crossed bounds (lb > ub)")
+        checked = _checked_input(qp, self.name)
+        if isinstance(checked, QPResult):
+            return checked
+        l, u = checked
         key = (g.shape[0], A.shape[0])
         e = self._cache.get(key)
         reuse = e is not None and not (np.take(H, e.h_comp).any() or np.take(A, e.a_comp).any())
