@@ -31,12 +31,12 @@ def _stats(a) -> str:
     return f"median {np.median(a):7.1f}  p90 {np.percentile(a, 90):7.1f}"
 
 
-def _walk_times(mpc: WalkingMPC, reps: int):
+def _walk_times(mpc: WalkingMPC, reps: int, max_cycles: int | None = None):
     cycle, form, solve = [], [], []
     statuses: collections.Counter = collections.Counter()
     for _ in range(reps):
         mpc.reset()
-        while True:
+        for _ in range(max_cycles or 10**9):
             t0 = time.perf_counter()
             rec = mpc.step()
             t1 = time.perf_counter()
@@ -80,14 +80,16 @@ def bench_obstacles(reps: int) -> None:
     from wpg_gym.config import load_config
 
     root = Path(__file__).resolve().parents[1]
-    print(f"== HuMoTo's obstacle test (configs/obstacles_humoto.yaml, 2 circles, 498 cycles) x {reps}")
+    print("== HuMoTo's obstacle test (configs/obstacles_humoto.yaml, 2 circles, 498 cycles)")
     for solver in ("daqp", "osqp"):
         cfg = load_config(root / "configs" / "obstacles_humoto.yaml")
         cfg = dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, solver=solver))
         mpc = WalkingMPC(cfg)
-        mpc.run()
-        cycle, form, solve, st = _walk_times(mpc, reps)
-        print(f"{solver:5s} cycle {_stats(cycle)} | form {_stats(form)} | solve {_stats(solve)} | {dict(st)}")
+        # OSQP needs thousands of iterations per cycle here (seconds while the robot waits): its first 150 cycles
+        n, cap = (reps, None) if solver == "daqp" else (1, 150)
+        cycle, form, solve, st = _walk_times(mpc, n, cap)
+        label = f"{solver} x{n}" + ("" if cap is None else f", first {cap} cycles")
+        print(f"{label:24s} cycle {_stats(cycle)} | form {_stats(form)} | solve {_stats(solve)} | {dict(st)}")
     print(f"== 20-step walk with obstacles x {reps}, time per MPC cycle (us)")
     for solver in ("daqp", "osqp"):
         for n in (0, 5, 10, 20):
