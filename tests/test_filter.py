@@ -376,7 +376,13 @@ def test_standing_start_swings_the_other_foot_when_alternation_is_blocked(suppor
     # the report is in the proposal's frame: mirror it to get the landed pose beside the other foot
     rel = in_frame(pose, feet0.of(blocked))
     np.testing.assert_allclose(rel, [r.certified[0], -r.certified[1], -r.certified[2]], atol=TOL, rtol=0)
-    assert r.correction == pytest.approx(float(np.hypot(*(r.certified[:2] - np.asarray(prop[:2])))), abs=1e-12)
+    # a swapped foot is an intervention; the correction is the proposed-to-actual landing distance
+    assert r.swapped_foot and r.intervened
+    ps = feet0.of(support)
+    c, s_ = math.cos(ps[2]), math.sin(ps[2])
+    proposed = ps[:2] + np.array([c * prop[0] - s_ * prop[1], s_ * prop[0] + c * prop[1]])
+    assert r.correction == pytest.approx(float(np.hypot(*(pose[:2] - proposed))), abs=1e-9)
+    assert r.correction > 0.1
 
 
 def test_standing_start_first_option_failing_uses_the_other_foot(monkeypatch):
@@ -456,3 +462,52 @@ def test_non_finite_proposal_raises(cls, bad):
     assert_same_state(before, f.state())
     # the filter still works afterwards
     assert not f.step(proposal_for(f, 0.1)).report.fallback
+
+
+# --------------------------------------------------------------------------- review findings
+def test_state_round_trip_restores_schedule_and_extra():
+    f = MPCFilter()
+    f.reset()
+    for _ in range(3):
+        f.step(proposal_for(f, 0.1))
+    s0 = f.state()
+    f.certify(None, proposal_for(f, 0.15))
+    s1 = f.state()
+    assert (s1.index, s1.elapsed, s1.schedule) == (s0.index, s0.elapsed, s0.schedule)
+    assert s1.extra.keys() == s0.extra.keys()
+    for k in s0.extra:
+        np.testing.assert_array_equal(s1.extra[k], s0.extra[k])
+
+
+def test_failure_inside_a_step_is_reported_as_an_intervention(monkeypatch):
+    f = MPCFilter()
+    f.reset()
+    f.step(proposal_for(f, 0.1))
+    orig = f.mpc.backend.solve
+    calls = {"n": 0}
+
+    def failing(qp):
+        calls["n"] += 1
+        if calls["n"] == 3:  # the third QP of the step: inside it, after certification
+            from wpg_gym.qp import QPResult
+
+            return QPResult(None, "numerical_error", False, 0, 0.0, math.inf, "test")
+        return orig(qp)
+
+    monkeypatch.setattr(f.mpc.backend, "solve", failing)
+    r = f.step(proposal_for(f, 0.1)).report
+    assert r.fallback and r.intervened and r.infeasible_cycles == 1
+    assert r.status == "numerical_error"
+    assert r.swing_foot is not None  # the committed plan still lands its footstep
+
+
+def test_standing_gain_reaches_the_controller():
+    from wpg_gym.config import FilterConfig
+
+    f = MPCFilter(config=FilterConfig(standing_gain=2.5))
+    assert f.mpc.standing_gain == 2.5
+    f.reset()
+    xi = f.com[[0, 3]] + f.com[[1, 4]] / f.mpc.omega
+    target = xi + np.array([0.01, 0.0])
+    z = f.mpc.standing_cop(target)
+    np.testing.assert_allclose(z, f.mpc.clip_to_support(xi + 2.5 * (xi - target)), atol=1e-15)

@@ -95,11 +95,17 @@ class FilterReport:
     (Δx, Δy) in metres (0 when nothing lands); intervened: correction above
     the tolerance, or a fallback; status: the certifying QP's status;
     solve_time: its solve time (s); step_solve_time: all QPs of the step;
-    phase1_slack: by how much the hard rows failed (when infeasible);
-    fallback: the committed plan was followed; standing: the robot stands at
-    the end of the step; started_from_standing: the step began standing;
-    swing_foot: the foot that stepped (None if none did); fell: the
-    unfiltered mode had no feasible balance plan.
+    phase1_slack: by how much the hard rows failed (when infeasible, the
+    largest over the step's cycles); fallback: the committed plan was
+    followed (at the step's start or inside it); standing: the robot ends
+    the step in standing mode — both feet down, on its stop plan or held by
+    capture-point feedback (the CoM may still be settling); the next step
+    starts from standing; started_from_standing: the step began standing;
+    swing_foot: the foot that stepped (None if none did); swapped_foot: a
+    start from standing swung the other foot than the proposal's (then
+    certified is mirrored back into the proposal's frame, and correction is
+    the distance between the proposed and the actual landing point in the
+    world); fell: the unfiltered mode had no feasible balance plan.
     """
 
     proposal: np.ndarray
@@ -114,6 +120,7 @@ class FilterReport:
     standing: bool = False
     started_from_standing: bool = False
     swing_foot: str | None = None
+    swapped_foot: bool = False
     fell: bool = False
     cycles: int = 0
     infeasible_cycles: int = 0
@@ -138,6 +145,10 @@ class RobotState:
     time: float
     mpc_standing: bool = False
     standing_target: np.ndarray | None = None
+    schedule: tuple = ()
+    index: int = 0
+    elapsed: int = 0
+    extra: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -226,6 +237,7 @@ class SafetyFilter:
         ]
         cfg = WalkRunConfig(robot=self.robot, mpc=self.mpc_config, avoidance=self.avoidance_config)
         self.mpc = WalkingMPC(cfg, stances=[Stance(StanceType.DS, _LONG)], levels=[hard, soft])
+        self.mpc.standing_gain = c.standing_gain
         self.step_duration = (c.ss_cycles + c.tds_cycles) * self.mpc_config.T
         self.reset()
 
@@ -267,7 +279,8 @@ class SafetyFilter:
         m = self.mpc
         tgt = getattr(m, "_standing_target", None)
         return RobotState(m.com.copy(), m.feet.copy(), self.support, self.standing, m.plan, m.cycle, m.time,
-                          m.standing, None if tgt is None else tgt.copy())
+                          m.standing, None if tgt is None else tgt.copy(), tuple(m.stances), m.index, m.elapsed,
+                          {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in m.extra.items()})
 
     def load(self, state: RobotState) -> None:
         m = self.mpc
@@ -280,7 +293,11 @@ class SafetyFilter:
         m._standing_target = None if state.standing_target is None else state.standing_target.copy()
         self.support = state.support
         self.standing = state.standing
-        m.set_schedule(self._stand_schedule() if state.standing else self._step_schedule(0.0, 0.0, 0.0, self.support))
+        if state.schedule:
+            m.set_schedule(state.schedule, state.index, state.elapsed)
+        else:
+            m.set_schedule(self._stand_schedule())
+        m.extra = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in state.extra.items()}
 
     # ------------------------------------------------------------------ schedules
     def _stand_schedule(self) -> list[Stance]:
@@ -389,14 +406,21 @@ class SafetyFilter:
         j = next(j for j in range(h.M) if h.is_final[h.step_start[j]])
         land = x[2 * h.N + 2 * j : 2 * h.N + 2 * j + 2]
         cert = np.array([land[0], land[1], clipped[2]])
-        if support != self.support:  # express it as the proposal was: mirrored
-            cert_for_policy = np.array([cert[0], -cert[1], -cert[2]])
-        else:
-            cert_for_policy = cert
         report.status = pending.result.status
-        report.certified = cert_for_policy
-        report.correction = float(np.hypot(*(cert_for_policy[:2] - prop[:2])))
-        report.intervened = report.correction > self.config.intervention_tolerance
+        if support != self.support:
+            # the other foot swings: express the landing as the proposal was (mirrored), and
+            # measure the correction between the proposed and the actual landing points
+            report.certified = np.array([cert[0], -cert[1], -cert[2]])
+            report.swapped_foot = True
+            ps, ss = self.mpc.feet.of(self.support), self.mpc.feet.of(support)
+            proposed = ps[:2] + rot(float(ps[2])) @ prop[:2]
+            actual = ss[:2] + rot(float(ss[2])) @ cert[:2]
+            report.correction = float(np.hypot(*(actual - proposed)))
+            report.intervened = True
+        else:
+            report.certified = cert
+            report.correction = float(np.hypot(*(cert[:2] - prop[:2])))
+            report.intervened = report.correction > self.config.intervention_tolerance
         report.swing_foot = _OTHER[support]
         return pending, report, (support, cert)
 
@@ -427,7 +451,9 @@ class SafetyFilter:
         landed = False
         infeasible = 0
         fallback = False
-        while not landed:
+        # a step lands after at most start DS + TDS + SS cycles; the cap only guards the loop
+        cap = c.start_ds_cycles + c.tds_cycles + c.ss_cycles + 1
+        while not landed and len(records) < cap:
             rec = self.mpc.step()
             if rec is None:  # pragma: no cover - the final stance outlasts any horizon
                 break
@@ -435,13 +461,17 @@ class SafetyFilter:
             step_solve += rec.solve_time
             if not rec.ok:
                 infeasible += 1
+                if not fallback:
+                    report.status = rec.status
                 fallback = True
+                report.phase1_slack = max(report.phase1_slack, float(rec.phase1_slack or 0.0))
                 if not self.certifies:
                     report.fell = True
                     break
             landed = rec.landed is not None
         report.infeasible_cycles = infeasible
         report.fallback = report.fallback or fallback
+        report.intervened = report.intervened or fallback
         report.cycles = len(records)
         report.step_solve_time = step_solve
         if landed:

@@ -345,7 +345,9 @@ def _build_preview(stances: list[Stance], index: int, elapsed: int, N: int, robo
     is_hull = np.array([stances[o].hull for o in owner])
     cop_half = np.where(is_ds[:, None], [[l2, ds_w2]], [[l2, w2]])
     # a hull DS is boxed loosely by CoPBounds (the hull rows bind): feet up to the step box apart
-    hull_half = [l2 + max(abs(robot.step_x_min), abs(robot.step_x_max)) / 2, w2 + robot.step_y_max / 2]
+    # generous: the hull of two feet a whole step box apart, whatever their yaws
+    reach = math.hypot(max(abs(robot.step_x_min), abs(robot.step_x_max)), robot.step_y_max)
+    hull_half = [reach + l2 + w2, reach + l2 + w2]
     cop_half = np.where(is_hull[:, None], [hull_half], cop_half)
     vref_local = np.array([stances[o].velocity for o in owner], dtype=float)
     c, s = np.cos(yaw), np.sin(yaw)

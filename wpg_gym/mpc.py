@@ -416,7 +416,8 @@ class WalkingMPC:
             x = res.x
             added, remaining = [], []
             for r in lazy:
-                bad = r.A @ x < r.lb - 1e-12
+                v = r.A @ x
+                bad = (v < r.lb - 1e-12) | (v > r.ub + 1e-12)
                 if bad.any():
                     added.append((r.A[bad], r.lb[bad], r.ub[bad]))
                     if not bad.all():
@@ -502,7 +503,10 @@ class WalkingMPC:
         local = np.clip(R.T @ (np.asarray(z) - c), -half, half)
         return c + R @ local
 
-    def standing_cop(self, target: np.ndarray, gain: float = 1.0) -> np.ndarray:
+    #: gain k of the standing controller z = ξ + k(ξ − ξ_target)
+    standing_gain = 1.0
+
+    def standing_cop(self, target: np.ndarray, gain: float | None = None) -> np.ndarray:
         """Capture-point feedback z = ξ + k(ξ − ξ_target), inside the support.
 
         Holding the CoP still at ξ_target is an unstable equilibrium (the
@@ -510,8 +514,9 @@ class WalkingMPC:
         32× per second); this feedback makes ξ converge to the target.
         """
         w = self.omega
+        k = self.standing_gain if gain is None else gain
         xi = np.array([self.com[0] + self.com[1] / w, self.com[3] + self.com[4] / w])
-        return self.clip_to_support(xi + gain * (xi - target))
+        return self.clip_to_support(xi + k * (xi - target))
 
     def _fallback(self) -> tuple[np.ndarray, np.ndarray | None]:
         """(CoP, landing) when the QP failed: the rest of the last plan, then standing.
