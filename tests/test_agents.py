@@ -1,0 +1,55 @@
+"""The agents: baselines, evaluation and a short SB3 training run."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from agents.baselines import BASELINES
+from agents.evaluate import evaluate
+from agents.evaluate import main as evaluate_main
+from agents.train import TrainConfig, load_train_config, train
+from wpg_gym.config import ConfigError
+
+
+def test_goal_baseline_reaches_the_goal_on_safewalk0():
+    res = evaluate(BASELINES["goal"](), "wpg_gym/SafeWalk0-v0", "mpc", episodes=2)
+    assert res["success_rate"] == 1.0 and res["collision_rate"] == 0.0 and res["falls"] == 0
+
+
+@pytest.mark.parametrize("name", sorted(BASELINES))
+def test_baselines_return_valid_actions(name):
+    import gymnasium as gym
+
+    env = gym.make("wpg_gym/SafeWalk1-v0")
+    obs, _ = env.reset(seed=0)
+    a = np.asarray(BASELINES[name]()(obs))
+    assert a.shape == (3,) and env.action_space.contains(a.astype(np.float32))
+
+
+def test_evaluate_cli_writes_json(tmp_path, capsys):
+    out = tmp_path / "eval.json"
+    assert evaluate_main(["--policy", "forward", "--env", "wpg_gym/SafeWalk0-v0", "--episodes", "1",
+                          "--max-steps", "5", "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["episodes"] == 1 and res["mean_length"] == 5
+    assert evaluate_main(["--episodes", "0"]) == 2
+
+
+def test_train_config_is_validated(tmp_path):
+    with pytest.raises(ConfigError, match="train.algo"):
+        TrainConfig(algo="DQN")
+    p = tmp_path / "t.yaml"
+    p.write_text("bogus: 1\n")
+    with pytest.raises(ConfigError, match="bogus"):
+        load_train_config(str(p))
+
+
+def test_short_ppo_run_saves_and_evaluates(tmp_path):
+    cfg = TrainConfig(total_timesteps=128, n_envs=1, vec_env="dummy", max_episode_steps=20, eval_episodes=1,
+                      out=str(tmp_path / "run"), hyperparameters={"n_steps": 64, "batch_size": 32, "n_epochs": 1})
+    res = train(cfg)
+    assert (tmp_path / "run" / "model.zip").is_file()
+    assert res["eval"]["episodes"] == 1 and res["eval"]["collision_rate"] == 0.0
