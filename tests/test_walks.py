@@ -245,3 +245,17 @@ def test_turning_walk_yaw_and_heading():
     assert np.all(np.diff(headings) > 0)
     assert headings[0] < 0.15 and headings[-1] > 0.6
     assert t.final_com[3] > 0.1  # it curved to the left
+
+
+def test_reset_refuses_non_finite_states():
+    import math as _m
+
+    from wpg_gym.config import humoto_hrp2
+    from wpg_gym.gait import Feet
+    from wpg_gym.mpc import WalkingMPC
+
+    mpc = WalkingMPC(humoto_hrp2())
+    with pytest.raises(ValueError, match="com"):
+        mpc.reset(com=[0, 0, _m.nan, 0, 0, 0])
+    with pytest.raises(ValueError, match="feet.left"):
+        mpc.reset(feet=Feet(np.array([0.0, _m.inf, 0.0]), np.array([0.0, -0.095, 0.0])))

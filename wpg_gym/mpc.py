@@ -204,7 +204,13 @@ class WalkingMPC:
         """Back to the start: CoM at rest at the origin, feet at (0, ±feet_dist/2)."""
         half = self.config.robot.feet_dist_default / 2.0
         self.com = np.zeros(6) if com is None else np.asarray(com, dtype=float).copy()
+        if self.com.shape != (6,) or not np.all(np.isfinite(self.com)):
+            raise ValueError(f"com: expected 6 finite numbers [x, dx, ddx, y, dy, ddy], got {self.com.tolist()}")
         self.feet = feet.copy() if feet is not None else Feet(np.array([0.0, half, 0.0]), np.array([0.0, -half, 0.0]))
+        for name in ("left", "right"):
+            pose = np.asarray(getattr(self.feet, name), dtype=float)
+            if pose.shape != (3,) or not np.all(np.isfinite(pose)):
+                raise ValueError(f"feet.{name}: expected a finite pose (x, y, yaw), got {pose.tolist()}")
         self.index = 0
         self.elapsed = 0
         self.cycle = 0
