@@ -77,13 +77,6 @@ def reference_positions(ctx: FormContext, shift: bool) -> tuple[np.ndarray, np.n
     return ref, last[0::3] + last[1::3] / w
 
 
-def _normals(ref: np.ndarray, m: np.ndarray) -> np.ndarray:
-    d = ref - m
-    n = np.linalg.norm(d, axis=-1, keepdims=True)
-    out = np.where(n > 1e-12, d / np.maximum(n, 1e-300), DEGENERATE_NORMAL)
-    return out
-
-
 class CollisionAvoidance(Task):
     """Per obstacle, N linearised rows on the CoM, plus the capture-point row."""
 
@@ -219,12 +212,3 @@ class CollisionAvoidance(Task):
                 out.append(Rows(A[mask].reshape(-1, nv), lbb, np.full(lbb.shape[0], np.inf), lazy=lazy,
                                 label=self.name))
         return out
-
-
-def _nearest_on_segment(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
-    ab = b - a
-    L = float(ab @ ab)
-    if L < 1e-24:
-        return a
-    t = min(1.0, max(0.0, float((p - a) @ ab) / L))
-    return a + t * ab

@@ -205,16 +205,6 @@ class Horizon:
             v = self.cache["sin"] = np.sin(self.yaw)
         return v
 
-    @property
-    def step_rot(self) -> np.ndarray:
-        """(M, 2, 2) rotations R(θ_{j−1}) of the frames of P_j."""
-        R = self.cache.get("step_rot")
-        if R is None:
-            c, s = np.cos(self.step_frame_yaw), np.sin(self.step_frame_yaw)
-            R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], 1).reshape(-1, 2, 2)
-            self.cache["step_rot"] = R
-        return R
-
 
 def _owner(stances: list[Stance], i: int) -> int:
     if stances[i].type == StanceType.TDS:

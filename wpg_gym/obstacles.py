@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import Sequence
 
 import numpy as np
 
@@ -145,9 +145,3 @@ def trajectory_clearance(
         at[:, i] = cl[:, -1]
         between[:, i] = cl.min(axis=1)
     return at, between
-
-
-def nearest_first(obstacles: Iterable[Obstacle], point: np.ndarray) -> list[Obstacle]:
-    """Obstacles sorted by the distance of their boundary to a point."""
-    point = np.asarray(point, dtype=float)
-    return sorted(obstacles, key=lambda ob: float(clearance(ob, point, 0.0, 0.0)))
