@@ -505,7 +505,7 @@ class SafeWalkEnv(gym.Env):
         from ..rendering import Renderer
 
         if self._renderer is None:
-            self._renderer = Renderer()
+            self._renderer = Renderer(view=2.0)
         scene = self._scene()
         if self.render_mode == "rgb_array":
             return self._renderer.rgb_array(scene)
