@@ -11,6 +11,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -259,3 +261,19 @@ def test_reset_refuses_non_finite_states():
         mpc.reset(com=[0, 0, _m.nan, 0, 0, 0])
     with pytest.raises(ValueError, match="feet.left"):
         mpc.reset(feet=Feet(np.array([0.0, _m.inf, 0.0]), np.array([0.0, -0.095, 0.0])))
+
+
+def test_hessian_cache_by_relative_yaw_changes_nothing():
+    """The turning walk reuses Hessians across steps (relative yaws repeat) and matches a run without reuse."""
+    from wpg_gym.config import load_config
+    from wpg_gym.mpc import WalkingMPC
+
+    cfg = load_config(Path(__file__).resolve().parents[1] / "configs" / "walk_turning.yaml")
+    a = WalkingMPC(cfg)
+    ra = a.run()
+    b = WalkingMPC(cfg)
+    b._soft_invariant = False  # key the cache by absolute yaws: no reuse across steps
+    rb = b.run()
+    assert len(a._hess_cache) < len(b._hess_cache)
+    np.testing.assert_allclose(ra.com, rb.com, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ra.cop, rb.cop, rtol=0, atol=1e-12)

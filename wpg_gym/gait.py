@@ -184,6 +184,19 @@ class Horizon:
             )
         return self.key
 
+    def relative_signature(self) -> tuple:
+        """The signature with the yaws taken relative to the first covered stance's."""
+        v = self.cache.get("relsig")
+        if v is None:
+            if len(self.key) == 2 and isinstance(self.key[1], tuple):  # set by preview()
+                y = self.key[1]
+                v = (self.key[0], tuple(round(a - y[0], 12) for a in y))
+            else:  # a horizon built by hand: rotate its arrays
+                v = (self.N, tuple(self.step_of.tolist()), tuple(np.round(self.yaw - self.yaw[0], 12).tolist()),
+                     tuple(np.round(self.step_frame_yaw - self.yaw[0], 12).tolist()))
+            self.cache["relsig"] = v
+        return v
+
     @property
     def step_start_list(self) -> list[int]:
         v = self.cache.get("starts")

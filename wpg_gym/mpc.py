@@ -161,6 +161,8 @@ class WalkingMPC:
         self.backend = make_backend(m.solver)
         # a level's Hessian can be cached when every objective matrix is structural
         self._soft_structural = len(self.soft_levels) == 1 and all(t.structural for t in self.soft_levels[0])
+        self._soft_invariant = self._soft_structural and all(
+            getattr(t, "rotation_invariant", False) for t in self.soft_levels[0])
         self._horizon_cache: dict[tuple, Horizon] = {}
         self._position_cache: dict[tuple[int, int], Horizon | None] = {}
         self._struct_cache: dict[tuple, Condensed] = {}
@@ -350,7 +352,10 @@ class WalkingMPC:
             cacheable = self._soft_structural
             H = ctx.horizon.cache.get("H") if cacheable else None
             if H is None:
-                key = (ctx.horizon.signature(), tuple(o.A.shape[0] for o in objs))
+                # the Hessian of rotation-invariant objectives depends on the yaws relative to the
+                # first interval's only: turning walks and repeated Δθ reuse it
+                sig = ctx.horizon.relative_signature() if self._soft_invariant else ctx.horizon.signature()
+                key = (sig, tuple(o.A.shape[0] for o in objs))
                 H = self._hess_cache.get(key) if cacheable else None
                 if H is None:
                     H = np.zeros((n, n))

@@ -137,6 +137,9 @@ class Task:
     hard = False
     structural = True  # A (and, for bounds, lb/ub) depend only on the horizon structure
     bounds_only = False  # a hard task that returns simple Bounds only
+    #: an objective whose AᵀA is unchanged when every yaw of the horizon turns by the same angle
+    #: (A rotates by a block-diagonal rotation, or selects variables): its Hessian is cached by relative yaws
+    rotation_invariant = False
 
     def __init__(self, gain: float = 1.0, **options: Any) -> None:
         if options:
@@ -195,6 +198,7 @@ class CoMVelocity(Task):
     """CoM velocity at the end of every interval tracks v_ref: S_v X = v_ref − s_v."""
 
     name = "CoMVelocity"
+    rotation_invariant = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         vref = ctx.extra.get("vref")
@@ -207,6 +211,7 @@ class CoPVelocity(Task):
     """CoP velocities ż_0..ż_{N−1} small: S_ż X = −s_ż."""
 
     name = "CoPVelocity"
+    rotation_invariant = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         return [Objective(ctx.cond.S_zd, -ctx.s_zd, self.gain)]
@@ -216,6 +221,7 @@ class CoPPosition(Task):
     """CoP centred in its support: Z = 0."""
 
     name = "CoPPosition"
+    rotation_invariant = True
 
     def __init__(self, gain: float = 1.0, **options: Any) -> None:
         super().__init__(gain, **options)
@@ -238,6 +244,7 @@ class FootstepProposal(Task):
     """The first variable footstep P_1 pulled to a proposal (Δx, Δy), set in ctx.extra["proposal"]."""
 
     name = "FootstepProposal"
+    rotation_invariant = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         prop = ctx.extra.get("proposal")
