@@ -126,10 +126,13 @@ class FilterReport:
     infeasible_cycles: int = 0
 
     def as_dict(self) -> dict[str, Any]:
-        d = dataclasses.asdict(self)
+        d = {f.name: getattr(self, f.name) for f in _REPORT_FIELDS}
         d["proposal"] = self.proposal.tolist()
         d["certified"] = self.certified.tolist()
         return d
+
+
+_REPORT_FIELDS = dataclasses.fields(FilterReport)
 
 
 @dataclass

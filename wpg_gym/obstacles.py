@@ -12,6 +12,7 @@ executed CoM trajectory inside every interval as well as at the samples.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Sequence
@@ -107,6 +108,14 @@ def clearance(ob: Obstacle, c: np.ndarray, t: float | np.ndarray, required: floa
     return np.linalg.norm(c - m, axis=-1) - required
 
 
+@functools.lru_cache(maxsize=32)
+def _substep_matrices(T: float, w: float, substeps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Times inside an interval and the (A(t), B(t)) stacks that map (ĉ_k, z_{k+1}) to ĉ(t)."""
+    ts = np.linspace(0.0, T, substeps + 1)
+    mats = [intra_interval_matrices(t, T, w) for t in ts]
+    return ts, np.stack([m[0] for m in mats]), np.stack([m[1] for m in mats])
+
+
 def trajectory_clearance(
     obstacles: Sequence[Obstacle],
     required: Sequence[float],
@@ -131,10 +140,7 @@ def trajectory_clearance(
     between = np.full((n, k), np.inf)
     if n == 0 or k == 0:
         return at, between
-    ts = np.linspace(0.0, T, substeps + 1)
-    mats = [intra_interval_matrices(t, T, w) for t in ts]
-    Ai = np.stack([m[0] for m in mats])  # (S, 3, 3)
-    Bi = np.stack([m[1] for m in mats])  # (S, 3)
+    ts, Ai, Bi = _substep_matrices(float(T), float(w), int(substeps))
     # positions inside every interval: (n, S, 2)
     px = np.einsum("sj,nj->ns", Ai[:, 0, :], com[:, 0:3]) + Bi[None, :, 0] * cop_next[:, 0:1]
     py = np.einsum("sj,nj->ns", Ai[:, 0, :], com[:, 3:6]) + Bi[None, :, 0] * cop_next[:, 1:2]
