@@ -366,12 +366,8 @@ class SafeWalkEnv(gym.Env):
         progress = self._dist - dist
         self._dist = dist
         reached = dist < cfg.goal_radius
-        if np.isnan(report.certified).any():
-            correction = np.zeros(2)
-        else:
-            correction = report.certified[:2] - proposal[:2]
-            if report.swing_foot is not None and report.swing_foot == support:
-                pass  # mirrored start: the report already expresses it in the proposal's frame
+        # the observed correction, in the proposal's frame (a mirrored start is reported in it too)
+        correction = np.zeros(2) if np.isnan(report.certified).any() else report.certified[:2] - proposal[:2]
         rewards = {
             "progress": cfg.w_progress * progress,
             "goal": cfg.goal_bonus if reached else 0.0,
