@@ -42,6 +42,11 @@ from .qp import make_backend, phase1_slack
 from .tasks import (Bounds, FormContext, Objective, Rows, Task, convex_hull, feet_corners, make_task,
                     project_to_polygon)
 
+#: entries per cache (horizons, condensed matrices, Hessians): steady walking needs a few dozen; the
+#: bound keeps a long training run with ever-new yaws at a few tens of MB per environment
+CACHE_SIZE = 512
+
+
 class _Skipped:
     """The result of a cycle that did not solve (following the committed plan)."""
 
@@ -242,10 +247,10 @@ class WalkingMPC:
                 h = self._horizon_cache.get(key)
                 if h is None:
                     h = preview(self.stances, self.index, self.elapsed, self.N, self.config.robot)
-                    if len(self._horizon_cache) > 4096:
+                    if len(self._horizon_cache) > CACHE_SIZE:
                         self._horizon_cache.clear()
                     self._horizon_cache[key] = h
-            if len(self._position_cache) > 100000:
+            if len(self._position_cache) > 8 * CACHE_SIZE:
                 self._position_cache.clear()
             self._position_cache[pos] = h
         return h
@@ -270,7 +275,7 @@ class WalkingMPC:
             cond = self._struct_cache.get(key)
             if cond is None:
                 cond = condense_structure(self.pred, h)
-                if len(self._struct_cache) > 4096:  # bounded: turning walks never repeat a key
+                if len(self._struct_cache) > CACHE_SIZE:  # bounded: turning walks never repeat a key
                     self._struct_cache.clear()
                 self._struct_cache[key] = cond
             h.cache["cond"] = cond
@@ -366,7 +371,7 @@ class WalkingMPC:
                         else:
                             H += (o.gain * o.gain) * (o.A.T @ o.A)
                     if cacheable:
-                        if len(self._hess_cache) > 4096:  # bounded: turning walks never repeat a key
+                        if len(self._hess_cache) > CACHE_SIZE:  # bounded: turning walks never repeat a key
                             self._hess_cache.clear()
                         self._hess_cache[key] = H
                 if cacheable:
