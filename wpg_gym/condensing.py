@@ -17,6 +17,7 @@ horizon's structure (cached by the MPC); the s vectors on ĉ₀ and p0.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -117,6 +118,16 @@ def cop_map(h: Horizon) -> np.ndarray:
     return Mz
 
 
+class _MzArgs(NamedTuple):
+    """The parts of a horizon the CoP map depends on."""
+
+    N: int
+    M: int
+    yaw: np.ndarray
+    step_start: np.ndarray
+    step_frame_yaw: np.ndarray
+
+
 class Condensed:
     """The structural part of the condensed preview (depends on the horizon only).
 
@@ -134,7 +145,9 @@ class Condensed:
         self.S_zd = S[3 * n2 :]
         self.S_px = S[0:n2:2]  # x rows of the positions (N × n)
         self.S_py = S[1:n2:2]
-        self._h = h
+        # what the CoP map needs, not the horizon itself: the horizon's memo holds this object,
+        # and a reference back would make a cycle that only a full garbage collection frees
+        self._h = _MzArgs(h.N, len(h.step_start), h.yaw, h.step_start, h.step_frame_yaw)
         self._Mz = None
         self._pxy = None
         self._pxyb = None
