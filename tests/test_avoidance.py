@@ -760,3 +760,22 @@ def test_run_is_capped_when_standing_for_ever():
     assert res.fallback.all() and all(r.standing for r in res.records)
     # capped at twice the stance sequence's length, + 100 cycles
     assert res.n_cycles == 2 * sum(st.duration for st in mpc.stances) + 100
+
+
+@pytest.mark.parametrize("name,start", [("obstacles_ours", 30), ("humoto_default", 45)])
+def test_uncapturable_standing_is_reported_as_a_fall(name, start):
+    """Without the terminal constraint a plan need not end capturable: the walk stops at a reported fall."""
+    mpc = WalkingMPC(load_config(CONFIGS / f"{name}.yaml"))
+    fail_solves(mpc, lambda c: c >= start)
+    res = mpc.run(max_cycles=400)
+    assert res.records[-1].fallen and res.records[-1].status == "fallen"
+    assert res.summary()["fallen"]
+    assert res.n_cycles < 400 and np.all(np.isfinite(res.com_next))
+    assert np.abs(res.com_next[:, [0, 3]]).max() < 2.0  # stopped before the CoM ran away
+
+
+def test_dead_ahead_standing_with_terminal_rows_never_falls():
+    mpc = WalkingMPC(load_config(CONFIGS / "dead_ahead.yaml"))
+    fail_solves(mpc, lambda c: c >= 44)
+    res = mpc.run(max_cycles=300)
+    assert not any(r.fallen for r in res.records) and res.n_cycles == 300

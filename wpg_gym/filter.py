@@ -473,6 +473,8 @@ class SafetyFilter:
                     break
             landed = rec.landed is not None
         report.infeasible_cycles = infeasible
+        if any(r.fallen for r in records):  # a stop plan that cannot be held: never expected with the filter
+            report.fell = True
         report.fallback = report.fallback or fallback
         report.intervened = report.intervened or fallback
         report.cycles = len(records)

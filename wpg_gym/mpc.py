@@ -128,6 +128,7 @@ class CycleRecord:
     phase1_slack: float = 0.0
     landed: str | None = None
     standing: bool = False
+    fallen: bool = False
     plan: Plan | None = None
 
 
@@ -224,6 +225,7 @@ class WalkingMPC:
         self.time = 0.0
         self.plan: Plan | None = None
         self.standing = False
+        self.fallen = False
 
     def set_schedule(self, stances: Sequence[Stance], index: int = 0, elapsed: int = 0) -> None:
         """Follow another stance sequence from here on (the feet, CoM and plan are kept)."""
@@ -521,6 +523,8 @@ class WalkingMPC:
 
     #: gain k of the standing controller z = ξ + k(ξ − ξ_target)
     standing_gain = 1.0
+    #: a standing robot whose capture point is this far (m) outside its support has fallen
+    fall_tolerance = 0.02
 
     def standing_cop(self, target: np.ndarray, gain: float | None = None) -> np.ndarray:
         """Capture-point feedback z = ξ + k(ξ − ξ_target), inside the support.
@@ -618,6 +622,16 @@ class WalkingMPC:
             rec.fallback = True
             z1, landing = self._fallback()
         rec.standing = self.standing
+        if self.standing and not self.fallen:
+            # capturable only while the capture point is within reach of the support: once it has
+            # left it by more than the tolerance, no CoP can stop the robot without a step
+            w = self.omega
+            xi = np.array([self.com[0] + self.com[1] / w, self.com[3] + self.com[4] / w])
+            if float(np.hypot(*(xi - self.clip_to_support(xi)))) > self.fall_tolerance:
+                self.fallen = True
+        if self.fallen:
+            rec.fallen = True
+            rec.status = "fallen"
         rec.cop = z1
         A, B = self.pred.A, self.pred.B
         c = self.com
@@ -673,7 +687,11 @@ class WalkingMPC:
 
         The default cap is twice the stance sequence's length (+100 cycles):
         a robot that stands (every QP infeasible) waits with its stance
-        sequence frozen and would otherwise never finish.
+        sequence frozen and would otherwise never finish. The walk also ends
+        at a fall: a standing robot whose capture point has left its support
+        by more than ``fall_tolerance`` (status "fallen"; e.g. every solve
+        failing without the terminal constraint, whose plans need not end
+        capturable), instead of integrating a diverging CoM.
         """
         if max_cycles is None:
             max_cycles = 2 * sum(min(st.duration, 10**5) for st in self.stances) + 100
@@ -683,6 +701,8 @@ class WalkingMPC:
             if rec is None:
                 break
             records.append(rec)
+            if rec.fallen:  # the walk is over: the robot can no longer stop without stepping
+                break
         return WalkResult.from_records(records, self)
 
 
@@ -843,6 +863,7 @@ class WalkResult:
             "form_us_median": float(np.median(self.form_time) * 1e6) if self.n_cycles else 0.0,
             "solve_us_median": float(np.median(self.solve_time) * 1e6) if self.n_cycles else 0.0,
             "fallback_cycles": int(np.sum(self.fallback)) if self.n_cycles else 0,
+            "fallen": bool(self.records[-1].fallen) if self.n_cycles else False,
             "min_clearance": [float(v) for v in self.min_clearance],
         }
 
