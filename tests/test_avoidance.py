@@ -115,7 +115,8 @@ def row_geometry(ctx, A: np.ndarray, lb: np.ndarray, N: int):
 
 
 def stacked(rows) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    rows = [r for r in rows if isinstance(r, Rows)]
+    """The per-sample rows of every obstacle, stacked (the moving obstacles' path rows left out)."""
+    rows = [r for r in rows if isinstance(r, Rows) and r.label == "CollisionAvoidance"]
     return (np.vstack([r.A for r in rows]), np.concatenate([r.lb for r in rows]),
             np.concatenate([r.ub for r in rows]))
 

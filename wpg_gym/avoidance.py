@@ -96,12 +96,15 @@ class CollisionAvoidance(Task):
         robot_radius: float = 0.3,
         safety_margin: float = 0.05,
         screen_distance: float = 0.3,
+        path_rows: bool = True,
+        robot_speed: float = 0.6,
     ) -> None:
         super().__init__(gain)
         if terminal_normal not in ("segment", "com"):
             raise ValueError(f"CollisionAvoidance.terminal_normal: must be 'segment' or 'com', got {terminal_normal!r}")
         for name, v in (("delta", delta), ("stop_margin", stop_margin), ("robot_radius", robot_radius),
-                        ("safety_margin", safety_margin), ("screen_distance", screen_distance)):
+                        ("safety_margin", safety_margin), ("screen_distance", screen_distance),
+                        ("robot_speed", robot_speed)):
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"CollisionAvoidance.{name}: must be finite and >= 0, got {v}")
         self.shift = bool(shift)
@@ -113,22 +116,41 @@ class CollisionAvoidance(Task):
         self.robot_radius = float(robot_radius)
         self.safety_margin = float(safety_margin)
         self.screen_distance = float(screen_distance)
+        self.path_rows = bool(path_rows)
+        self.robot_speed = float(robot_speed)
 
     def required(self, ob: Obstacle) -> float:
         return ob.required(self.robot_radius, self.safety_margin)
 
-    def _arrays(self, obstacles: tuple) -> tuple:
+    def margins(self, obstacles: tuple, T: float) -> np.ndarray:
+        """The between-sample margin δ_i of each obstacle (K,).
+
+        The rows hold at the samples; between two samples the CoM, moving at
+        the relative speed V past a circle of required distance d, cuts the
+        chord between two points at d + δ by up to √(d² + (V·T/2)²) − d
+        (about (V·T)²/(8d): 11 mm at 2.4 m/s). A moving obstacle's δ adds
+        that cut, with V = its speed + ``robot_speed`` (a bound on the CoM
+        speed), to the base δ, which covers the curvature of the CoM path
+        (measured ≤ 0.66 mm against static circles). Static obstacles keep δ.
+        """
+        return self._arrays(obstacles, T)[7]
+
+    def _arrays(self, obstacles: tuple, T: float) -> tuple:
         """Per-obstacle arrays, cached for the current obstacle set."""
         cached = getattr(self, "_cache", None)
-        if cached is not None and cached[0] is obstacles:
-            return cached[1]
+        if cached is not None and cached[0] is obstacles and cached[1] == T:
+            return cached[2]
         centers = np.array([ob.center for ob in obstacles], dtype=float)
         vels = np.array([ob.velocity for ob in obstacles], dtype=float)
         d = np.array([self.required(ob) for ob in obstacles])
         wall = np.array([ob.kind == "wall" for ob in obstacles])
         wn = np.array([ob.normal if ob.kind == "wall" else (0.0, 0.0) for ob in obstacles], dtype=float)
-        arrays = (centers, vels, d, wall, wn, bool(wall.any()), bool(np.any(vels)))
-        self._cache = (obstacles, arrays)
+        speed = np.hypot(vels[:, 0], vels[:, 1])
+        moving = (speed > 0) & ~wall
+        half_chord = 0.5 * T * (speed + self.robot_speed)
+        delta = self.delta + np.where(moving, np.sqrt(d * d + half_chord * half_chord) - d, 0.0)
+        arrays = (centers, vels, d, wall, wn, bool(wall.any()), bool(moving.any()), delta, moving, speed)
+        self._cache = (obstacles, T, arrays)
         return arrays
 
     def _static_m(self, obstacles: tuple, centers: np.ndarray, N: int) -> np.ndarray:
@@ -148,7 +170,7 @@ class CollisionAvoidance(Task):
         ref, xi_ref = reference_positions(ctx, self.shift)
         h, cond, w = ctx.horizon, ctx.cond, ctx.omega
         N = h.N
-        centers, vels, d, wall, wn, any_wall, any_moving = self._arrays(obstacles)
+        centers, vels, d, wall, wn, any_wall, any_moving, delta, moving, speed = self._arrays(obstacles, ctx.T)
         K = len(centers)
         # obstacle positions m (K, N, 2) at the absolute sample times
         if any_moving:
@@ -192,23 +214,54 @@ class CollisionAvoidance(Task):
         # (K, N, nvar): row k of obstacle i is n_ikᵀ S_p,k (one batched matmul over the samples)
         A = np.matmul(n.transpose(1, 0, 2), cond.S_pxy_batched).transpose(1, 0, 2)
         lb = np.einsum("knc,knc->kn", n, m - sp)
-        lb += (d + self.delta)[:, None]
+        lb += (d + delta)[:, None]
         lb[:, -1] += self.stop_margin
         if self.capture_point_row:
             Sxi = cond.S_p[-2:] + cond.S_v[-2:] * (1.0 / w)
             sxi = ctx.s_p[-2:] + ctx.s_v[-2:] * (1.0 / w)
             A = np.concatenate([A, (n_term @ Sxi)[:, None, :]], axis=1)
-            lb_cp = np.einsum("kc,kc->k", n_term, mN - sxi) + d + self.delta + self.stop_margin
+            lb_cp = np.einsum("kc,kc->k", n_term, mN - sxi) + d + delta + self.stop_margin
             lb = np.concatenate([lb, lb_cp[:, None]], axis=1)
         near = clear.min(axis=1) <= self.screen_distance
         nv = A.shape[2]
+        out: list[Any] = []
         if near.all():
             lbb = lb.ravel()
-            return [Rows(A.reshape(-1, nv), lbb, np.full(lbb.shape[0], np.inf), label=self.name)]
-        out: list[Any] = []
-        for mask, lazy in ((near, False), (~near, True)):
-            if mask.any():
-                lbb = lb[mask].ravel()
-                out.append(Rows(A[mask].reshape(-1, nv), lbb, np.full(lbb.shape[0], np.inf), lazy=lazy,
-                                label=self.name))
+            out.append(Rows(A.reshape(-1, nv), lbb, np.full(lbb.shape[0], np.inf), label=self.name))
+        else:
+            for mask, lazy in ((near, False), (~near, True)):
+                if mask.any():
+                    lbb = lb[mask].ravel()
+                    out.append(Rows(A[mask].reshape(-1, nv), lbb, np.full(lbb.shape[0], np.inf), lazy=lazy,
+                                    label=self.name))
+        if self.path_rows and any_moving:
+            out.append(self._path_rows(ctx, ref[-1], centers[moving], vels[moving], speed[moving],
+                                       (d + delta)[moving] + self.stop_margin))
         return out
+
+    def _path_rows(self, ctx: FormContext, stop: np.ndarray, centers: np.ndarray, vels: np.ndarray,
+                   speed: np.ndarray, required: np.ndarray) -> Rows:
+        """One row per moving obstacle keeping the stop point c_N off its predicted path.
+
+        The path is the ray {m(t) + s·v̂, s ≥ 0} from where the obstacle is
+        now: everywhere it will ever be at constant velocity. Linearised at
+        the committed plan's stop point ŝ: n·(c_N − q) ≥ D with q the ray's
+        point nearest ŝ and n = (ŝ − q)/‖ŝ − q‖; D = d + δ + stop margin,
+        as on the terminal rows. As time goes on the ray only shrinks, so a
+        stop that was clear stays clear and the committed plan stays
+        feasible. A committed stop already inside (‖ŝ − q‖ < D: the robot
+        stands in someone's path) relaxes its row to ‖ŝ − q‖: the new stop
+        may not get deeper, and the QP stays feasible. On the ray itself the
+        normal is the ray's left perpendicular.
+        """
+        now = centers + ctx.time * vels
+        vhat = vels / speed[:, None]
+        along = np.maximum(np.einsum("kc,kc->k", stop[None] - now, vhat), 0.0)
+        q = now + along[:, None] * vhat
+        diff = stop[None] - q
+        dist = np.hypot(diff[:, 0], diff[:, 1])
+        side = np.stack([-vhat[:, 1], vhat[:, 0]], 1)
+        n = np.where((dist > 1e-12)[:, None], diff / np.maximum(dist, 1e-300)[:, None], side)
+        S_pN, s_pN = ctx.cond.S_p[-2:], ctx.s_p[-2:]
+        lb = np.einsum("kc,kc->k", n, q - s_pN[None]) + np.minimum(required, dist)
+        return Rows(n @ S_pN, lb, np.full(len(lb), np.inf), label=self.name + ".path")

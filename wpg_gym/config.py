@@ -49,9 +49,10 @@ TASK_NAMES = (
     "CoPVelocity",
     "CoPPosition",
     "FootstepProposal",
+    "RestConstraint",
 )
 #: tasks whose rows are always hard constraints
-HARD_TASKS = ("CoPBounds", "FootstepBounds", "TerminalConstraint", "CollisionAvoidance")
+HARD_TASKS = ("CoPBounds", "FootstepBounds", "TerminalConstraint", "CollisionAvoidance", "RestConstraint")
 #: default gains (gain² / 2 · ‖Ax − b‖²), HuMoTo's wpg04
 DEFAULT_GAINS = {
     "CoMVelocity": math.sqrt(0.5),
@@ -255,7 +256,15 @@ class ObstacleSpec:
 
 @dataclass(frozen=True)
 class AvoidanceConfig:
-    """Settings of the CollisionAvoidance task (formulation §5)."""
+    """Settings of the CollisionAvoidance task (formulation §5).
+
+    ``path_rows``: keep the stop point of every plan off each moving
+    obstacle's predicted path (a robot at rest in a person's path is walked
+    into). ``robot_speed`` (m/s): the bound on the CoM speed in the
+    between-sample margin of moving obstacles, δ_i = δ + √(d² + (V·T/2)²) − d
+    with V = the obstacle's speed + robot_speed (the filter's CoM stays
+    below about 0.45 m/s).
+    """
 
     shift: bool = True
     first_cycle_rows: bool = True
@@ -263,10 +272,13 @@ class AvoidanceConfig:
     stop_margin: float = 0.1
     terminal_normal: str = "segment"
     capture_point_row: bool = True
+    path_rows: bool = True
+    robot_speed: float = 0.6
 
     def __post_init__(self) -> None:
         _range("avoidance.delta", self.delta, 0.0, 1.0)
         _range("avoidance.stop_margin", self.stop_margin, 0.0, 10.0)
+        _range("avoidance.robot_speed", self.robot_speed, 0.0, 10.0)
         if self.terminal_normal not in ("segment", "com"):
             raise ConfigError(
                 f"avoidance.terminal_normal: must be one of ['segment', 'com'], got {self.terminal_normal!r}"
@@ -283,6 +295,11 @@ class FilterConfig:
     ``intervention_tolerance`` (m): a correction above it counts as an
     intervention; the default 1 cm sits above the ~1 mm by which the CoM
     tracking term moves a footstep even with no obstacle in sight.
+    ``rest``: every plan ends at rest (ċ_N = 0, the RestConstraint), not
+    only capturable. ``stop_cycles``: the samples a plan has after its
+    landing to come to rest; the filter's horizon is start DS + TDS + SS +
+    TDS + stop_cycles = 22 by default (with rest, 20 or fewer certify no
+    first step: stopping takes about 6 samples).
     """
 
     mode: str = "mpc"
@@ -295,6 +312,8 @@ class FilterConfig:
     cop_position_weight: float = 10.0
     standing_gain: float = 1.0
     intervention_tolerance: float = 0.01
+    rest: bool = True
+    stop_cycles: int = 7
 
     def __post_init__(self) -> None:
         if self.mode not in ("mpc", "none"):
@@ -312,6 +331,12 @@ class FilterConfig:
             )
         _range("filter.standing_gain", self.standing_gain, 0.05, 20.0)
         _range("filter.intervention_tolerance", self.intervention_tolerance, 0.0, 1.0)
+        object.__setattr__(self, "stop_cycles", _int("filter.stop_cycles", self.stop_cycles, 1, 50))
+
+    @property
+    def horizon(self) -> int:
+        """The preview the filter needs: a start from standing (start DS, TDS, SS, TDS) and the stop."""
+        return self.start_ds_cycles + 2 * self.tds_cycles + self.ss_cycles + self.stop_cycles
 
 
 def _default_hierarchy() -> tuple[tuple[TaskSpec, ...], ...]:

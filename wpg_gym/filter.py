@@ -67,7 +67,9 @@ from .tasks import (
     FootstepFix,
     FootstepProposal,
     TerminalConstraint,
+    RestConstraint,
     TerminalCoPCentre,
+    landing_step,
 )
 
 __all__ = [
@@ -203,15 +205,14 @@ class SafetyFilter:
         config: FilterConfig | None = None,
     ) -> None:
         self.robot = robot or RobotConfig()
-        self.mpc_config = mpc or MPCConfig()
+        self.config = c = config or FilterConfig(mode="mpc" if self.certifies else "none")
+        self.mpc_config = mpc or MPCConfig(N=c.horizon)
         self.avoidance_config = avoidance or AvoidanceConfig()
-        self.config = config or FilterConfig(mode="mpc" if self.certifies else "none")
-        c = self.config
-        need = c.start_ds_cycles + 2 * c.tds_cycles + c.ss_cycles + 1
-        if self.mpc_config.N < need:
+        if self.mpc_config.N < c.horizon:
             raise ValueError(
-                f"mpc.N: the filter needs a horizon of at least {need} intervals "
-                f"(start DS + TDS + SS + TDS + 1) to see the landing, got {self.mpc_config.N}"
+                f"mpc.N: the filter needs a horizon of at least {c.horizon} intervals (start DS "
+                f"{c.start_ds_cycles} + TDS + SS {c.ss_cycles} + TDS + filter.stop_cycles {c.stop_cycles}), "
+                f"got {self.mpc_config.N}"
             )
         r = self.robot
         hard: list[Any] = [
@@ -222,6 +223,8 @@ class SafetyFilter:
             TerminalCoPCentre(),
             FootstepFix(),
         ]
+        if c.rest:
+            hard.append(RestConstraint())
         if self.certifies:
             a = self.avoidance_config
             hard.append(
@@ -229,7 +232,7 @@ class SafetyFilter:
                     shift=a.shift, first_cycle_rows=a.first_cycle_rows, delta=a.delta,
                     stop_margin=a.stop_margin, terminal_normal=a.terminal_normal,
                     capture_point_row=a.capture_point_row, robot_radius=r.robot_radius,
-                    safety_margin=r.safety_margin,
+                    safety_margin=r.safety_margin, path_rows=a.path_rows, robot_speed=a.robot_speed,
                 )
             )
         soft = [
@@ -406,8 +409,10 @@ class SafetyFilter:
         support, clipped, pending = chosen
         h = pending.horizon
         x = pending.result.x
-        j = next(j for j in range(h.M) if h.is_final[h.step_start[j]])
-        land = x[2 * h.N + 2 * j : 2 * h.N + 2 * j + 2]
+        j = landing_step(h)
+        # the landing is pinned (FootstepFix) for the rest of the step: it must lie inside the very box
+        # FootstepBounds gives it, or the pinned bounds are empty (a solution may sit 1 ulp outside)
+        land = np.clip(x[2 * h.N + 2 * j : 2 * h.N + 2 * j + 2], h.step_lb[j], h.step_ub[j])
         cert = np.array([land[0], land[1], clipped[2]])
         report.status = pending.result.status
         if support != self.support:

@@ -183,7 +183,7 @@ class WalkingMPC:
             opts = dict(shift=a.shift, first_cycle_rows=a.first_cycle_rows, delta=a.delta,
                         stop_margin=a.stop_margin, terminal_normal=a.terminal_normal,
                         capture_point_row=a.capture_point_row, robot_radius=r.robot_radius,
-                        safety_margin=r.safety_margin)
+                        safety_margin=r.safety_margin, path_rows=a.path_rows, robot_speed=a.robot_speed)
             opts.update(spec.options)
             return CollisionAvoidance(**opts)
         return make_task(spec.task, spec.effective_gain, dict(spec.options))

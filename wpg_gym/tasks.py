@@ -40,6 +40,8 @@ __all__ = [
     "FootstepFix",
     "TerminalCoPCentre",
     "DoubleSupportHull",
+    "RestConstraint",
+    "landing_step",
     "hull_halfplanes",
     "convex_hull",
     "project_to_polygon",
@@ -194,6 +196,25 @@ class TerminalConstraint(Task):
         return [Rows(A, b, b.copy())]
 
 
+class RestConstraint(Task):
+    """ċ_N = 0 per axis: the plan ends at rest, not only capturable (formulation §5).
+
+    With the TerminalConstraint (ċ_N + c̈_N/ω = 0) it also gives c̈_N = 0, so
+    c_N = z_N: the CoM stands still over the last CoP, and the standing
+    feedback holds it there. A robot that a plan leaves merely capturable
+    still moves for about 1/ω ≈ 0.3 s while its CoM converges; a person
+    walks into it at 0.1–0.3 m/s.
+    """
+
+    name = "RestConstraint"
+    hard = True
+    structural = False
+
+    def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
+        b = -ctx.s_v[-2:]
+        return [Rows(ctx.cond.S_v[-2:], b, b.copy())]
+
+
 class CoMVelocity(Task):
     """CoM velocity at the end of every interval tracks v_ref: S_v X = v_ref − s_v."""
 
@@ -249,7 +270,7 @@ class FootstepProposal(Task):
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         prop = ctx.extra.get("proposal")
         h = ctx.horizon
-        j = _landing_step(h)
+        j = landing_step(h)
         if prop is None or j is None:
             return []
         A = np.zeros((2, ctx.nvar))
@@ -259,8 +280,8 @@ class FootstepProposal(Task):
         return [Objective(A, np.asarray(prop, dtype=float)[:2], self.gain, sel)]
 
 
-def _landing_step(h: Horizon) -> int | None:
-    """Index of the variable step that lands into a final stance (the proposal's step)."""
+def landing_step(h: Horizon) -> int | None:
+    """Index of the variable step that lands into a final stance (the proposal's step), or None."""
     for j in range(h.M):
         if h.is_final[h.step_start[j]]:
             return j
@@ -278,7 +299,7 @@ class FootstepFix(Task):
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         fix = ctx.extra.get("fixed_landing")
         h = ctx.horizon
-        j = _landing_step(h)
+        j = landing_step(h)
         if fix is None or j is None:
             return []
         v = np.asarray(fix, dtype=float)[:2]
@@ -393,7 +414,7 @@ def project_to_polygon(z: np.ndarray, vertices: np.ndarray) -> np.ndarray:
 TASKS: dict[str, Callable[..., Task]] = {
     cls.name: cls
     for cls in (CoPBounds, FootstepBounds, TerminalConstraint, CoMVelocity, CoPVelocity, CoPPosition,
-                FootstepProposal, FootstepFix, TerminalCoPCentre, DoubleSupportHull)
+                FootstepProposal, FootstepFix, TerminalCoPCentre, DoubleSupportHull, RestConstraint)
 }
 
 

@@ -81,8 +81,9 @@ truncated by the registered time limit (120 policy steps).
 ## Info
 
 ``rewards`` (per term), ``cost`` (1.0 on a step with a collision, else 0),
-``collision_standing`` (the robot stood still at that collision: passive
-safety allows those with moving obstacles), ``min_clearance`` (over the
+``collision_standing`` (the CoM was at rest, slower than 1 cm/s, at every
+point of that collision: passive safety allows those with moving
+obstacles), ``collision_moving`` (a collision while the CoM moved), ``min_clearance`` (over the
 step, between samples), ``filter`` (the report as a dict), ``is_success``,
 ``standing``, and ``episode_stats``: the episode's running totals (return,
 length, collisions, interventions, fallbacks, standing steps, mean
@@ -107,7 +108,8 @@ from gymnasium import spaces
 from ..config import AvoidanceConfig, ConfigError, FilterConfig, MPCConfig, RobotConfig
 from ..filter import make_filter
 from ..gait import rot
-from ..obstacles import Circle, clearance, trajectory_clearance
+from ..audit import audit_trajectory
+from ..obstacles import Circle, clearance
 
 __all__ = ["SafeWalkEnv", "EnvConfig", "SCENES", "obs_layout"]
 
@@ -242,6 +244,7 @@ class SafeWalkEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
         self._renderer = None
         self.last_report = None  # the filter's full report of the last step (with its solve times)
+        self.last_outcome = None  # the cycles the last step executed (wpg_gym.filter.StepOutcome)
         self.goal = np.zeros(2)
         self.obstacles: tuple[Circle, ...] = ()
         self.required: np.ndarray = np.zeros(0)
@@ -350,18 +353,11 @@ class SafeWalkEnv(gym.Env):
         proposal = self._proposal(a)
         outcome = self.filter.step(proposal)
         report = outcome.report
-        # clearance over the executed cycles, inside every interval as well as at the samples
-        if self.obstacles and outcome.records:
-            _, between = trajectory_clearance(self.obstacles, self.required, outcome.times, outcome.com,
-                                              outcome.cop, self.filter.mpc.T, self.filter.mpc.omega)
-            per_ob = between.min(axis=0)
-            min_clear = float(per_ob.min())
-            bad = between.min(axis=1) < -1e-9
-            collided = bool(bad.any())
-            speeds = np.hypot(outcome.com[:, 1], outcome.com[:, 4])
-            collision_standing = bool(collided and np.all(speeds[bad] < 1e-2))
-        else:
-            min_clear, collided, collision_standing = math.inf, False, False
+        # the executed path audited between samples, without the constraint rows
+        au = audit_trajectory(self.obstacles, self.required, outcome.times, outcome.com, outcome.cop,
+                              self.filter.mpc.T, self.filter.mpc.omega)
+        min_clear, collided, collision_standing = au.min_clearance, au.contact, au.contact_at_rest
+        self.last_outcome = outcome
         dist = self._goal_distance()
         progress = self._dist - dist
         self._dist = dist
@@ -399,6 +395,7 @@ class SafeWalkEnv(gym.Env):
             "cost": 1.0 if collided else 0.0,
             "collision": collided,
             "collision_standing": collision_standing,
+            "collision_moving": bool(au.moving_contact),
             "min_clearance": min_clear,
             "filter": filt,
             "is_success": bool(reached),
