@@ -1,7 +1,7 @@
-"""Shared fixtures: the reference runs of HuMoTo's wpg04 in ``../shared``.
+"""Shared fixtures: the reference runs of HuMoTo's wpg04 in ``tests/data/humoto``.
 
-``shared/`` sits beside the repository (``<repo>/../shared``); tests that need
-it are skipped with a clear message when it is absent.
+The runs are part of the repository (provenance: ``tests/data/humoto/README.md``);
+a missing file is an error, never a skip.
 """
 
 from __future__ import annotations
@@ -17,8 +17,7 @@ import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
-REFERENCE = SHARED / "reference" / "humoto"
+REFERENCE = REPO / "tests" / "data" / "humoto"
 CONFIGS = REPO / "configs"
 
 #: the two reference runs: name -> file prefix
@@ -89,30 +88,8 @@ def _load_reference(name: str) -> Reference:
     return Reference(REFERENCE_RUNS[name])
 
 
-def _require_shared() -> None:
-    if not REFERENCE.is_dir():
-        pytest.skip(
-            f"shared reference data not found at {REFERENCE} "
-            "(expected ../shared beside the repository; see shared/README.md)"
-        )
-
-
 @pytest.fixture(scope="session")
-def shared_dir() -> Path:
-    """The ``shared/`` directory beside the repository (skips if absent)."""
-    if not SHARED.is_dir():
-        pytest.skip(f"shared/ not found at {SHARED} (expected beside the repository)")
-    return SHARED
-
-
-@pytest.fixture(scope="session")
-def reference_dir(shared_dir: Path) -> Path:
-    _require_shared()
-    return REFERENCE
-
-
-@pytest.fixture(scope="session")
-def load_reference(reference_dir: Path):
+def load_reference():
     """A loader: ``load_reference("default")`` or ``load_reference("terminal")`` -> :class:`Reference`."""
     return _load_reference
 

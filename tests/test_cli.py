@@ -11,13 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import CONFIGS, REFERENCE, REPO
 from wpg_gym.cli import main
 from wpg_gym.config import WalkRunConfig, load_config
 
-REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
-REFERENCE_CSV = SHARED / "reference" / "humoto" / "wpg04_default.csv"
-CONFIGS = REPO / "configs"
+REFERENCE_CSV = REFERENCE / "wpg04_default.csv"
 DEFAULT_YAML = CONFIGS / "humoto_default.yaml"
 ALL_YAML = sorted(CONFIGS.glob("*.yaml"))
 
@@ -33,8 +31,6 @@ def _read(path: Path) -> tuple[list[str], list[dict[str, str]]]:
 
 
 def test_walk_default_writes_the_reference_columns(tmp_path, capsys):
-    if not REFERENCE_CSV.is_file():
-        pytest.skip(f"reference CSV not found at {REFERENCE_CSV}")
     out = tmp_path / "sub" / "walk.csv"
     assert main(["walk", str(DEFAULT_YAML), "--csv", str(out), "--quiet"]) == 0
     assert capsys.readouterr().out == ""  # --quiet

@@ -1,4 +1,4 @@
-"""Whole walks against HuMoTo's C++ reference runs (../shared/reference/humoto).
+"""Whole walks against HuMoTo's C++ reference runs (tests/data/humoto).
 
 Runs: "default" = hierarchy v0 (the ``humoto_hrp2`` preset), "terminal" = v2
 (v0 plus TerminalConstraint on level 0); each on the DAQP and OSQP backends,
