@@ -35,10 +35,7 @@ TOL_DAQP = 1e-9
 
 def _config(run: str, backend: str, source: str):
     if source == "yaml":
-        path = YAML[run]
-        if not path.exists():
-            pytest.skip(f"{path.name} not written yet")
-        cfg = load_config(path)
+        cfg = load_config(YAML[run])
         return dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, solver=backend))
     if run == "default":
         cfg = humoto_hrp2()
@@ -155,8 +152,6 @@ def test_final_state(case):
 def test_yaml_configs_equal_code_configs():
     """configs/humoto_*.yaml describe the same walk as the configs built in code."""
     for run, path in YAML.items():
-        if not path.exists():
-            pytest.skip(f"{path.name} not written yet")
         loaded = load_config(path)
         built = build_config(run, loaded.mpc.solver)
         assert dataclasses.replace(loaded, name="x") == dataclasses.replace(built, name="x"), run

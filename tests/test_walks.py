@@ -36,7 +36,7 @@ WALKS = {
     "turning": dict(run="default", walk={"theta_increment": 0.1, "num_steps": 10}),
 }
 BACKENDS = ["daqp", "osqp"]
-#: the example walks of configs/ (another helper's files): DAQP only, skipped if absent
+#: the example walks of configs/, on DAQP only
 YAML_WALKS = ["walk_fast", "walk_sideways", "walk_turning"]
 
 CASES = [(w, b) for w in WALKS for b in BACKENDS] + [(y, "daqp") for y in YAML_WALKS]
@@ -46,10 +46,7 @@ def _config(name: str, backend: str):
     if name in WALKS:
         spec = dict(WALKS[name])
         return build_config(spec.pop("run"), backend, **spec)
-    path = CONFIGS / f"{name}.yaml"
-    if not path.exists():
-        pytest.skip(f"{path.name} not written yet")
-    cfg = load_config(path)
+    cfg = load_config(CONFIGS / f"{name}.yaml")
     return dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, solver=backend))
 
 
