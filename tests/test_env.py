@@ -104,17 +104,24 @@ def test_env_checkers_pass(env_id, safety_filter):
     env = gym.make(env_id, safety_filter=safety_filter)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*is different from the unwrapped version.*")
-        # 'human' rendering needs a display: rgb_array is tested in test_rgb_array_rendering
+        # rendering is checked in test_check_env_with_default_arguments_headless
         check_env(StripTimings(env.unwrapped), skip_render_check=True)
     sb3_check_env(env.unwrapped, warn=True)
     env.close()
 
 
-def test_check_env_on_the_raw_env():
+@pytest.mark.parametrize("env_id", IDS)
+def test_check_env_with_default_arguments_headless(env_id, monkeypatch):
+    """Gymnasium's checker as users call it: raw env, render check included ('human' too), no display."""
     from gymnasium.utils.env_checker import check_env
 
-    env = gym.make("wpg_gym/SafeWalk0-v0")
-    check_env(env.unwrapped, skip_render_check=True)
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    env = gym.make(env_id)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*no window can be opened.*", category=RuntimeWarning)
+        check_env(env.unwrapped)
+    env.close()
 
 
 def test_make_by_module_path_in_a_fresh_interpreter():

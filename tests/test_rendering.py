@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
-import os
 import sys
 import time
+import warnings
 
 import numpy as np
 import pytest
 
+from wpg_gym import rendering
 from wpg_gym.obstacles import Circle, Wall
 from wpg_gym.rendering import Renderer, Scene, foot_polygon
 
@@ -192,22 +193,51 @@ def test_closed_renderer_refuses(renderer):
         renderer.rgb_array(_scene())
 
 
-def test_human_without_display_raises(renderer):
+@pytest.fixture
+def no_window_warning_pending(monkeypatch):
+    """The once-per-process warning of Renderer.human, armed again for this test."""
+    monkeypatch.setattr(rendering, "_warned_no_window", False)
+
+
+def _no_window_warnings(record) -> list:
+    return [w for w in record if issubclass(w.category, RuntimeWarning) and "no window" in str(w.message)]
+
+
+def test_human_without_display_draws_off_screen_and_warns_once(renderer, monkeypatch, no_window_warning_pending):
     if not sys.platform.startswith("linux"):
         pytest.skip("the no-display check is for X11/Wayland")
-    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
-        pytest.skip("a display is available")
-    with pytest.raises(RuntimeError, match="rgb_array"):
-        renderer.human(_scene())
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    import matplotlib.pyplot as plt
+
+    before = set(plt.get_fignums())
+    other = Renderer(W, H, view=2.0)
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")  # count our own once-only logic, not Python's de-duplication
+        assert renderer.human(_scene()) is None
+        other.human(_scene())  # another renderer: still once per process
+        renderer.human(_scene(collided=True))
+    other.close()
+    found = _no_window_warnings(record)
+    assert len(found) == 1, [str(w.message) for w in record]
+    assert "DISPLAY" in str(found[0].message) and "rgb_array" in str(found[0].message)
+    assert renderer._window is None and set(plt.get_fignums()) == before  # no window opened
+    # the frame was drawn, off-screen: the canvas holds the last scene
+    drawn = np.asarray(renderer._canvas.buffer_rgba())[:, :, :3].copy()
+    assert np.array_equal(drawn, renderer.rgb_array(_scene(collided=True)))
 
 
-def test_human_with_non_gui_backend_raises(renderer, monkeypatch):
+def test_human_with_non_gui_backend_draws_off_screen(renderer, monkeypatch, no_window_warning_pending):
     import matplotlib
 
-    monkeypatch.setenv("DISPLAY", ":99")  # pretend there is a display; the backend check still refuses
+    monkeypatch.setenv("DISPLAY", ":99")  # pretend there is a display; the backend check still finds no window
     monkeypatch.setattr(matplotlib, "get_backend", lambda *a, **k: "agg")
-    with pytest.raises(RuntimeError, match="rgb_array"):
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
         renderer.human(_scene())
+    found = _no_window_warnings(record)
+    assert len(found) == 1 and "'agg'" in str(found[0].message)
+    assert renderer._window is None
 
 
 def test_frame_time():
@@ -230,8 +260,6 @@ def test_frame_time():
 
 def test_human_reuses_one_window(renderer, monkeypatch):
     # no GUI here: drive human() through pyplot on Agg (show/pause only warn) to check the window logic
-    import warnings
-
     import matplotlib.pyplot as plt
 
     was_interactive = plt.isinteractive()

@@ -17,8 +17,10 @@ shifts — as little as possible — so that both are shown. Between "fits" and
 "misses fitting by ``view`` metres" the centre blends linearly from
 the fitted centre back to the CoM, so the camera never jumps.
 
-:meth:`Renderer.human` needs a GUI backend: it shows the ``rgb_array`` frame
-in one pyplot window, updated in place.
+:meth:`Renderer.human` shows the ``rgb_array`` frame in one pyplot window,
+updated in place. Without a display (or with a matplotlib backend that opens
+no window) it still draws the frame, off-screen, and warns once per process:
+a ``render_mode="human"`` env runs on a headless machine (CI, a cluster).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import warnings
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -137,11 +140,25 @@ def _interactive_backend(name: str) -> bool:
     return b in gui
 
 
-_NO_DISPLAY = "render_mode='human' needs a display; use 'rgb_array'"
+#: whether the no-window warning of :meth:`Renderer.human` was given (once per process)
+_warned_no_window = False
+
+
+def _warn_no_window(reason: str) -> None:
+    global _warned_no_window
+    if _warned_no_window:
+        return
+    _warned_no_window = True
+    warnings.warn(
+        f"render_mode='human': no window can be opened ({reason}); frames are drawn off-screen only. "
+        "Use render_mode='rgb_array' to get them.",
+        RuntimeWarning,
+        stacklevel=4,  # the caller of Renderer.human
+    )
 
 
 class Renderer:
-    """Renders :class:`Scene` s top-down: ``rgb_array`` (Agg, headless) or ``human`` (a pyplot window).
+    """Renders :class:`Scene` s top-down: ``rgb_array`` (Agg, headless) or ``human`` (a pyplot window, if any).
 
     width, height: frame size in pixels; view: half-width (m) of the window.
     All artists are created once; a frame only updates their data, so a frame
@@ -251,10 +268,13 @@ class Renderer:
     def human(self, scene: Scene) -> None:
         """Show the frame in one interactive pyplot window (created on first use, reused after).
 
-        Raises RuntimeError when there is no display or matplotlib has no GUI backend.
+        Without a display or a GUI backend of matplotlib the frame is drawn off-screen only, and a
+        :class:`RuntimeWarning` says so (once per process).
         """
         plt = self._pyplot()
         frame = self.rgb_array(scene)
+        if plt is None:
+            return
         if self._window is None or not plt.fignum_exists(self._window.number):
             plt.ion()
             fig = plt.figure(figsize=(self.width / _DPI, self.height / _DPI), dpi=_DPI)
@@ -287,14 +307,18 @@ class Renderer:
 
     @staticmethod
     def _pyplot() -> Any:
+        """pyplot, when it can open a window; else None, after the once-per-process warning."""
         if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-            raise RuntimeError(f"{_NO_DISPLAY} (neither DISPLAY nor WAYLAND_DISPLAY is set)")
+            _warn_no_window("neither DISPLAY nor WAYLAND_DISPLAY is set")
+            return None
         import matplotlib
-        import matplotlib.pyplot as plt
 
         backend = matplotlib.get_backend()
         if not _interactive_backend(backend):
-            raise RuntimeError(f"{_NO_DISPLAY} (matplotlib backend {backend!r} opens no window)")
+            _warn_no_window(f"matplotlib backend {backend!r} opens no window")
+            return None
+        import matplotlib.pyplot as plt
+
         return plt
 
     def _set_limits(self, center: np.ndarray) -> None:
