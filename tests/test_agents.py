@@ -1,4 +1,4 @@
-"""The agents: baselines, evaluation and a short SB3 training run."""
+"""The agents: baselines, evaluation and a short SB3 training run (skipped without stable-baselines3)."""
 
 from __future__ import annotations
 
@@ -48,6 +48,7 @@ def test_train_config_is_validated(tmp_path):
 
 
 def test_short_ppo_run_saves_and_evaluates(tmp_path):
+    pytest.importorskip("stable_baselines3")  # the optional "rl" extra: `pip install -e ".[rl]"`
     cfg = TrainConfig(total_timesteps=128, n_envs=1, vec_env="dummy", max_episode_steps=20, eval_episodes=1,
                       out=str(tmp_path / "run"), hyperparameters={"n_steps": 64, "batch_size": 32, "n_epochs": 1})
     res = train(cfg)

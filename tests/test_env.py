@@ -97,16 +97,24 @@ def subprocess_env() -> dict:
 # --------------------------------------------------------------------------- API conformance
 @pytest.mark.parametrize("safety_filter", FILTERS)
 @pytest.mark.parametrize("env_id", IDS)
-def test_env_checkers_pass(env_id, safety_filter):
+def test_env_checker_passes(env_id, safety_filter):
     from gymnasium.utils.env_checker import check_env
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
     env = gym.make(env_id, safety_filter=safety_filter)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*is different from the unwrapped version.*")
         # rendering is checked in test_check_env_with_default_arguments_headless
         check_env(StripTimings(env.unwrapped), skip_render_check=True)
-    sb3_check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+@pytest.mark.parametrize("safety_filter", FILTERS)
+@pytest.mark.parametrize("env_id", IDS)
+def test_sb3_env_checker_passes(env_id, safety_filter):
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+
+    env = gym.make(env_id, safety_filter=safety_filter)
+    sb3_checker.check_env(env.unwrapped, warn=True)
     env.close()
 
 
@@ -157,6 +165,7 @@ def test_gymnasium_vector_env(mode):
 
 @pytest.mark.parametrize("vec", ["dummy", "subproc"])
 def test_sb3_vector_env(vec):
+    pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
