@@ -12,7 +12,7 @@ They read the observation through :func:`wpg_gym.envs.safe_walk.obs_layout`.
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

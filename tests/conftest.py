@@ -9,7 +9,7 @@ from __future__ import annotations
 import csv
 import json
 import math
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -83,7 +83,7 @@ def _read_csv(path: Path) -> list[dict[str, Any]]:
     return out
 
 
-@lru_cache(maxsize=None)
+@cache
 def _load_reference(name: str) -> Reference:
     return Reference(REFERENCE_RUNS[name])
 

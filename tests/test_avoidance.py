@@ -273,7 +273,7 @@ def test_linearised_rows_are_conservative():
     base = mpc.context(mpc.horizon())
     c0 = mpc.com[[0, 3]]
     satisfied = violated = 0
-    for trial in range(20):
+    for _ in range(20):
         circles = [Circle(tuple(c0 + rng.uniform(-0.3, 0.3, 2)), float(rng.uniform(0.0, 0.15)))
                    for _ in range(3)]
         ref = c0 + rng.uniform(-0.4, 0.4, (N, 2))
@@ -569,7 +569,7 @@ def _spawn_mid_walk(cycles_before: int = 30, cycles_after: int = 40):
 def test_obstacle_spawned_on_the_robot_mid_walk():
     cfg, mpc, plan, after = _spawn_mid_walk()
     N = mpc.N
-    for j, r in enumerate(after):
+    for r in after:
         assert r.status == "infeasible" and not r.ok and r.fallback
         k = r.iteration - plan.cycle
         if k < N:  # follows the committed plan

@@ -22,11 +22,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from test_walks import support_of
 from hypothesis import HealthCheck, assume, event, given, settings, target
 from hypothesis import strategies as st
 
+from test_walks import support_of
 from wpg_gym.config import from_dict
 from wpg_gym.mpc import WalkingMPC, WalkResult
 from wpg_gym.qp import QPResult
@@ -144,7 +143,7 @@ def test_random_static_layouts_are_safe(circles, v, v0):
     assert np.all(res.clearance[accepted] >= delta - TOL), res.clearance[accepted].min()
     # ... recomputed from positions
     p = res.com_next[accepted][:, [0, 3]]
-    for i, (cx, cy, rad) in enumerate(circles):
+    for cx, cy, rad in circles:
         dist = np.hypot(p[:, 0] - cx, p[:, 1] - cy)
         assert np.all(dist >= rad + ROBOT_RADIUS + MARGIN - TOL)
     assert np.all(np.isfinite(res.com)) and np.all(np.isfinite(res.cop))

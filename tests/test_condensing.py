@@ -145,7 +145,7 @@ def test_short_horizons(n):
     stances = walk_stances(WalkConfig(theta_increment=0.1, num_steps=4), ROBOT, T)
     p = prediction_matrices(T, W, n)
     rng = np.random.default_rng(n)
-    for (i, e), h in horizons(stances, n)[::4]:
+    for _, h in horizons(stances, n)[::4]:
         cond = condense_structure(p, h)
         X = rng.normal(scale=0.05, size=h.nvar)
         c0 = rng.normal(scale=0.1, size=6)

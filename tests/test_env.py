@@ -295,7 +295,7 @@ def test_mpc_filter_random_policy_never_collides_while_walking_crowd():
 def test_unfiltered_random_policy_collides(env_id):
     """The same policy without the filter collides (so the safety tests can fail)."""
     collisions = 0
-    for ep, info in random_episodes(env_id, "none", stop_at_first_collision=True):
+    for _, info in random_episodes(env_id, "none", stop_at_first_collision=True):
         assert info["filter"]["certified"] is not None
         if info["cost"] > 0:
             collisions += 1
@@ -327,18 +327,18 @@ def test_forward_action_walks_at_the_step_speed():
 def test_goal_seeking_heuristic_reaches_the_goal(seed):
     env = gym.make("wpg_gym/SafeWalk0-v0")
     obs, _ = env.reset(seed=seed)
-    total = 0.0
-    for k in range(wpg_gym.MAX_EPISODE_STEPS):
+    total, steps = 0.0, 0
+    te = tr = False
+    while not (te or tr) and steps < wpg_gym.MAX_EPISODE_STEPS:
         obs, r, te, tr, info = env.step(goal_seeking(obs))
         total += r
-        if te or tr:
-            break
+        steps += 1
     assert te and not tr and info["is_success"]
     assert info["rewards"]["goal"] == env.unwrapped.cfg.goal_bonus
     assert info["distance_to_goal"] < env.unwrapped.cfg.goal_radius
     ep = info["episode_stats"]
     assert set(ep) == EPISODE_KEYS
-    assert ep["length"] == k + 1 and ep["return"] == pytest.approx(total, abs=1e-9)
+    assert ep["length"] == steps and ep["return"] == pytest.approx(total, abs=1e-9)
     assert ep["collisions"] == 0 and ep["fallbacks"] == 0
 
 

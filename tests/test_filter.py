@@ -424,7 +424,7 @@ def test_pass_through_lands_the_clipped_proposal_exactly():
     f.reset(obstacles=[Circle((0.6, 0.0), 0.1)])  # not avoided: nothing may move the footstep
     r_cfg = f.robot
     rng = np.random.default_rng(7)
-    for k in range(12):
+    for _ in range(12):
         sup = f.support
         feet0 = f.feet.copy()
         prop = proposal_for(f, rng.uniform(-0.3, 0.35), rng.uniform(0.1, 0.4), rng.uniform(-0.6, 0.6))

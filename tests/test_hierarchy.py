@@ -276,7 +276,7 @@ def test_osqp_backend_reused_across_cycles():
     rng = np.random.default_rng(9)
     A = rng.standard_normal((5, 4))
     hard = [(np.eye(4)[:2], -0.5 * np.ones(2), 0.5 * np.ones(2))]
-    for k in range(6):
+    for _ in range(6):
         b = rng.standard_normal(5)
         res = solve_hierarchy(4, hard, None, None, [[Objective(A, b)]], be)
         ref = solve_hierarchy(4, hard, None, None, [[Objective(A, b)]], DaqpBackend())

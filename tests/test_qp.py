@@ -333,7 +333,7 @@ def test_osqp_reuses_solver_for_same_structure_and_resets_on_change():
     be, ref = OsqpBackend(), DaqpBackend()
     pattern = (rng.random((4, 6)) < 0.6).astype(float)
     pattern[:, 0] = 1.0
-    for k in range(5):  # new H, g, A values and bounds, same structure
+    for _ in range(5):  # new H, g, A values and bounds, same structure
         qp = _structured(rng, pattern=pattern)
         r = be.solve(qp)
         assert r.ok, r
