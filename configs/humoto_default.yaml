@@ -1,5 +1,5 @@
 # HuMoTo's wpg04 reference walk, hierarchy v0: reproduces
-# ../shared/reference/humoto/wpg04_default.csv (74 MPC cycles).
+# tests/data/humoto/wpg04_default.csv (74 MPC cycles).
 #
 # HRP-2 (g 9.8, CoM height 0.814, feet 0.1372 x 0.058), N = 16, T = 0.1 s;
 # DS 0.3 s -> TDS -> RSS 0.7 s -> TDS -> LSS ... (7 single supports) -> final DS 2.9 s;

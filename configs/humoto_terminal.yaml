@@ -1,5 +1,5 @@
 # HuMoTo's wpg04 with the terminal constraint, hierarchy v2: reproduces
-# ../shared/reference/humoto/wpg04_terminal.csv (74 MPC cycles).
+# tests/data/humoto/wpg04_terminal.csv (74 MPC cycles).
 #
 # As humoto_default.yaml, plus TerminalConstraint on level 0: the end of every
 # plan is at rest over its capture point (dc_N + ddc_N/omega = 0, x and y),
