@@ -97,24 +97,39 @@ def subprocess_env() -> dict:
 # --------------------------------------------------------------------------- API conformance
 @pytest.mark.parametrize("safety_filter", FILTERS)
 @pytest.mark.parametrize("env_id", IDS)
-def test_env_checkers_pass(env_id, safety_filter):
+def test_env_checker_passes(env_id, safety_filter):
     from gymnasium.utils.env_checker import check_env
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
     env = gym.make(env_id, safety_filter=safety_filter)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*is different from the unwrapped version.*")
-        # 'human' rendering needs a display: rgb_array is tested in test_rgb_array_rendering
+        # rendering is checked in test_check_env_with_default_arguments_headless
         check_env(StripTimings(env.unwrapped), skip_render_check=True)
-    sb3_check_env(env.unwrapped, warn=True)
     env.close()
 
 
-def test_check_env_on_the_raw_env():
+@pytest.mark.parametrize("safety_filter", FILTERS)
+@pytest.mark.parametrize("env_id", IDS)
+def test_sb3_env_checker_passes(env_id, safety_filter):
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+
+    env = gym.make(env_id, safety_filter=safety_filter)
+    sb3_checker.check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_check_env_with_default_arguments_headless(env_id, monkeypatch):
+    """Gymnasium's checker as users call it: raw env, render check included ('human' too), no display."""
     from gymnasium.utils.env_checker import check_env
 
-    env = gym.make("wpg_gym/SafeWalk0-v0")
-    check_env(env.unwrapped, skip_render_check=True)
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    env = gym.make(env_id)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*no window can be opened.*", category=RuntimeWarning)
+        check_env(env.unwrapped)
+    env.close()
 
 
 def test_make_by_module_path_in_a_fresh_interpreter():
@@ -150,6 +165,7 @@ def test_gymnasium_vector_env(mode):
 
 @pytest.mark.parametrize("vec", ["dummy", "subproc"])
 def test_sb3_vector_env(vec):
+    pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -279,7 +295,7 @@ def test_mpc_filter_random_policy_never_collides_while_walking_crowd():
 def test_unfiltered_random_policy_collides(env_id):
     """The same policy without the filter collides (so the safety tests can fail)."""
     collisions = 0
-    for ep, info in random_episodes(env_id, "none", stop_at_first_collision=True):
+    for _, info in random_episodes(env_id, "none", stop_at_first_collision=True):
         assert info["filter"]["certified"] is not None
         if info["cost"] > 0:
             collisions += 1
@@ -311,18 +327,18 @@ def test_forward_action_walks_at_the_step_speed():
 def test_goal_seeking_heuristic_reaches_the_goal(seed):
     env = gym.make("wpg_gym/SafeWalk0-v0")
     obs, _ = env.reset(seed=seed)
-    total = 0.0
-    for k in range(wpg_gym.MAX_EPISODE_STEPS):
+    total, steps = 0.0, 0
+    te = tr = False
+    while not (te or tr) and steps < wpg_gym.MAX_EPISODE_STEPS:
         obs, r, te, tr, info = env.step(goal_seeking(obs))
         total += r
-        if te or tr:
-            break
+        steps += 1
     assert te and not tr and info["is_success"]
     assert info["rewards"]["goal"] == env.unwrapped.cfg.goal_bonus
     assert info["distance_to_goal"] < env.unwrapped.cfg.goal_radius
     ep = info["episode_stats"]
     assert set(ep) == EPISODE_KEYS
-    assert ep["length"] == k + 1 and ep["return"] == pytest.approx(total, abs=1e-9)
+    assert ep["length"] == steps and ep["return"] == pytest.approx(total, abs=1e-9)
     assert ep["collisions"] == 0 and ep["fallbacks"] == 0
 
 

@@ -1,4 +1,4 @@
-"""Whole walks against HuMoTo's C++ reference runs (../shared/reference/humoto).
+"""Whole walks against HuMoTo's C++ reference runs (tests/data/humoto).
 
 Runs: "default" = hierarchy v0 (the ``humoto_hrp2`` preset), "terminal" = v2
 (v0 plus TerminalConstraint on level 0); each on the DAQP and OSQP backends,
@@ -35,10 +35,7 @@ TOL_DAQP = 1e-9
 
 def _config(run: str, backend: str, source: str):
     if source == "yaml":
-        path = YAML[run]
-        if not path.exists():
-            pytest.skip(f"{path.name} not written yet")
-        cfg = load_config(path)
+        cfg = load_config(YAML[run])
         return dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, solver=backend))
     if run == "default":
         cfg = humoto_hrp2()
@@ -155,8 +152,6 @@ def test_final_state(case):
 def test_yaml_configs_equal_code_configs():
     """configs/humoto_*.yaml describe the same walk as the configs built in code."""
     for run, path in YAML.items():
-        if not path.exists():
-            pytest.skip(f"{path.name} not written yet")
         loaded = load_config(path)
         built = build_config(run, loaded.mpc.solver)
         assert dataclasses.replace(loaded, name="x") == dataclasses.replace(built, name="x"), run
