@@ -439,3 +439,22 @@ def test_rgb_array_rendering():
     assert frames[0].shape == frames[-1].shape
     assert not np.array_equal(frames[0], frames[-1])  # the robot moved
     env.close()
+
+
+def test_render_trail_is_bounded_and_only_kept_when_rendering(monkeypatch):
+    from wpg_gym.envs import safe_walk
+
+    monkeypatch.setattr(safe_walk, "TRAIL_POINTS", 20)
+    action = np.array([1.0, -1.0, 0.0], dtype=np.float32)
+    env = gym.make("wpg_gym/SafeWalk0-v0", render_mode="rgb_array").unwrapped
+    env.reset(seed=0)
+    for _ in range(5):  # 8+ CoM samples per step: more than 20 in all
+        env.step(action)
+    assert len(env._trail) == 20
+    assert np.hypot(*(np.array(env._trail[-1]) - env.filter.com[[0, 3]])) < 0.05  # the newest samples are kept
+    assert env._scene().com_trail.shape == (20, 2)
+    quiet = gym.make("wpg_gym/SafeWalk0-v0").unwrapped
+    quiet.reset(seed=0)
+    for _ in range(5):
+        quiet.step(action)
+    assert quiet._trail is None and quiet._scene().com_trail is None

@@ -95,6 +95,7 @@ identical infos); ``env.unwrapped.last_report`` holds the full report.
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 from dataclasses import dataclass
@@ -113,6 +114,8 @@ __all__ = ["SafeWalkEnv", "EnvConfig", "SCENES", "obs_layout"]
 
 #: report fields left out of info (wall-clock): read them from ``env.unwrapped.last_report``
 _TIMING_KEYS = ("solve_time", "step_solve_time")
+#: CoM samples kept for the rendered trail (0.1 s apart: the last 50 s), only when a render mode is set
+TRAIL_POINTS = 500
 
 
 def obs_layout(n_obstacles: int = 5) -> dict[str, slice]:
@@ -246,6 +249,7 @@ class SafeWalkEnv(gym.Env):
         self.obstacles: tuple[Circle, ...] = ()
         self.required: np.ndarray = np.zeros(0)
         self._last = None
+        self._trail: collections.deque | None = None
 
     # ------------------------------------------------------------------ layout
     def _sample_layout(self) -> tuple[np.ndarray, list[Circle]]:
@@ -321,12 +325,18 @@ class SafeWalkEnv(gym.Env):
         self._dist = self._goal_distance()
         self._last = {"proposal": None, "report": None, "correction": np.zeros(2), "intervened": False,
                       "collided": False}
-        self._trail = [self.filter.com[[0, 3]].copy()]
+        self._trail = self._new_trail()
         self._totals = {"return": 0.0, "length": 0, "collisions": 0, "interventions": 0, "fallbacks": 0,
                         "standing_steps": 0, "correction": 0.0}
         if self.render_mode == "human":
             self.render()
         return self._obs(), {"goal": self.goal.copy(), "n_obstacles": len(self.obstacles)}
+
+    def _new_trail(self) -> collections.deque | None:
+        """The rendered CoM trail: the last TRAIL_POINTS samples, and nothing kept without a render mode."""
+        if self.render_mode is None:
+            return None
+        return collections.deque([tuple(self.filter.com[[0, 3]].tolist())], maxlen=TRAIL_POINTS)
 
     def _proposal(self, action: np.ndarray) -> np.ndarray:
         r = self.robot
@@ -389,7 +399,8 @@ class SafeWalkEnv(gym.Env):
         self._last = {"proposal": proposal, "support": support, "report": report,
                       "correction": np.clip(correction, -1, 1), "intervened": report.intervened,
                       "collided": collided}
-        self._trail.extend(outcome.com[:, [0, 3]])
+        if self._trail is not None:
+            self._trail.extend(map(tuple, outcome.com[:, [0, 3]].tolist()))
         self.last_report = report
         filt = report.as_dict()
         for k in _TIMING_KEYS:  # wall-clock times would make identical runs differ: see last_report
@@ -489,7 +500,7 @@ class SafeWalkEnv(gym.Env):
             obstacles=self.obstacles, required=list(self.required), time=f.time,
             plan_com=None if plan is None else plan.com[:, [0, 3]],
             plan_cop=None if plan is None else plan.cop, com=f.com[[0, 3]].copy(),
-            com_trail=np.array(self._trail) if getattr(self, "_trail", None) else None,
+            com_trail=np.array(self._trail) if self._trail else None,
             goal=self.goal.copy(), goal_radius=self.cfg.goal_radius, text=text,
             collided=bool(last.get("collided")),
         )
