@@ -3,7 +3,8 @@
     python benchmarks/bench.py mpc        # default walk: time per MPC cycle, form and solve, per backend
     python benchmarks/bench.py obstacles  # time per cycle with 0, 5, 10, 20 obstacles, per backend
     python benchmarks/bench.py env        # env steps per second per id and filter, QP share, rates
-    python benchmarks/bench.py all
+    python benchmarks/bench.py soak --steps 100000   # resident memory over one long episode and many short ones
+    python benchmarks/bench.py all        # mpc, obstacles, env (not soak: it runs for minutes)
 
 Medians and p90 in microseconds, measured in one run; the machines are
 shared and noisy, so compare ratios within a run rather than across runs.
@@ -14,6 +15,7 @@ from __future__ import annotations
 import argparse
 import collections
 import dataclasses
+import gc
 import sys
 import time
 from pathlib import Path
@@ -132,18 +134,80 @@ def bench_env(steps: int) -> None:
             env.close()
 
 
+def _rss_mb() -> float:
+    """Resident set size of this process (MB), from /proc/self/status (Linux) or the peak from resource."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # peak, kB on Linux
+
+
+def _soak_run(env, steps: int, every: int, one_episode: bool) -> tuple[float, float]:
+    """Random actions for ``steps`` env steps; prints RSS every ``every`` steps; returns (first, last) RSS."""
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    episodes = ended = 0
+    first = last = _rss_mb()
+    t0 = time.perf_counter()
+    for n in range(1, steps + 1):
+        _, _, term, trunc, _ = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
+        if term or trunc:
+            ended += 1
+            if not one_episode:  # one episode: step on past a goal or a (standing) collision
+                episodes += 1
+                env.reset()
+        if n % every == 0:
+            last = _rss_mb()
+            if n == every:
+                first = last  # after warm-up: caches and allocator pools are filled by then
+            print(f"  {n:7d} steps  RSS {last:7.1f} MB  {n / (time.perf_counter() - t0):5.0f} steps/s  "
+                  f"sim time {env.unwrapped.filter.time:9.1f} s  gc objects {len(gc.get_objects()):7d}  "
+                  f"{'terminal steps' if one_episode else 'episodes'} {ended if one_episode else episodes}",
+                  flush=True)
+    return first, last
+
+
+def bench_soak(env_id: str, steps: int, every: int) -> None:
+    import gymnasium as gym
+
+    import wpg_gym  # noqa: F401  (registers the ids)
+
+    every = max(1, min(every, steps))
+    for one_episode in (True, False):
+        # one episode: no time limit (max_episode_steps=-1 drops the registered TimeLimit)
+        env = gym.make(env_id, max_episode_steps=-1) if one_episode else gym.make(env_id)
+        label = "one episode, no time limit" if one_episode else f"episodes of up to {wpg_gym.MAX_EPISODE_STEPS} steps"
+        print(f"== soak {env_id}: {steps} steps, {label}, random actions; RSS every {every} steps")
+        first, last = _soak_run(env, steps, every, one_episode)
+        growth = (last - first) / max(1, steps - every) * 10_000
+        print(f"  RSS {first:.1f} MB after {every} steps -> {last:.1f} MB after {steps}: "
+              f"{growth:+.2f} MB per 10,000 steps")
+        env.close()
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("what", choices=["mpc", "obstacles", "env", "all"])
+    ap.add_argument("what", choices=["mpc", "obstacles", "env", "soak", "all"])
     ap.add_argument("--reps", type=int, default=100, help="walk repetitions (mpc, obstacles)")
-    ap.add_argument("--steps", type=int, default=1000, help="env steps per id and filter")
+    ap.add_argument("--steps", type=int, default=None,
+                    help="env steps per id and filter (env, default 1000); steps per soak run (soak, default 100000)")
+    ap.add_argument("--every", type=int, default=5000, help="soak: print the RSS every this many steps")
+    ap.add_argument("--env", default="wpg_gym/SafeWalk2-v0", help="soak: the env id")
     a = ap.parse_args()
     if a.what in ("mpc", "all"):
         bench_mpc(a.reps)
     if a.what in ("obstacles", "all"):
         bench_obstacles(max(1, a.reps // 10))
     if a.what in ("env", "all"):
-        bench_env(a.steps)
+        bench_env(a.steps or 1000)
+    if a.what == "soak":
+        bench_soak(a.env, a.steps or 100_000, a.every)
     return 0
 
 
