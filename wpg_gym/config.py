@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from . import checks
+
 __all__ = [
     "ConfigError",
     "RobotConfig",
@@ -35,6 +37,7 @@ __all__ = [
     "humoto_hrp2",
     "load_config",
     "from_dict",
+    "section",
     "TASK_NAMES",
     "HARD_TASKS",
 ]
@@ -66,12 +69,7 @@ class ConfigError(ValueError):
 
 
 def _finite(path: str, v: Any) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ConfigError(f"{path}: expected a number, got {v!r}")
-    v = float(v)
-    if not math.isfinite(v):
-        raise ConfigError(f"{path}: must be finite, got {v}")
-    return v
+    return checks.number(path, v, err=ConfigError)
 
 
 def _positive(path: str, v: Any) -> float:
@@ -89,21 +87,19 @@ def _range(path: str, v: Any, lo: float, hi: float) -> float:
 
 
 def _int(path: str, v: Any, lo: int, hi: int | None = None) -> int:
-    if isinstance(v, bool) or not isinstance(v, int):
-        if isinstance(v, float) and v.is_integer():
-            v = int(v)
-        else:
-            raise ConfigError(f"{path}: expected an integer, got {v!r}")
-    if v < lo or (hi is not None and v > hi):
-        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
-        raise ConfigError(f"{path}: must be an integer {rng}, got {v}")
-    return v
+    return checks.integer(path, v, lo, hi, err=ConfigError)
 
 
 def _vec2(path: str, v: Any) -> tuple[float, float]:
-    if not isinstance(v, (list, tuple)) or len(v) != 2:
-        raise ConfigError(f"{path}: expected a pair [x, y], got {v!r}")
-    return (_finite(f"{path}[0]", v[0]), _finite(f"{path}[1]", v[1]))
+    return checks.pair(path, v, err=ConfigError)
+
+
+def _flag(path: str, v: Any) -> bool:
+    return checks.flag(path, v, err=ConfigError)
+
+
+def _choice(path: str, v: Any, options: tuple[str, ...]) -> str:
+    return checks.choice(path, v, options, err=ConfigError)
 
 
 @dataclass(frozen=True)
@@ -164,8 +160,7 @@ class MPCConfig:
         if not self.T > 0:
             raise ConfigError(f"mpc.T: must be > 0, got {self.T}")
         object.__setattr__(self, "N", _int("mpc.N", self.N, 2, 500))
-        if self.solver not in ("daqp", "osqp"):
-            raise ConfigError(f"mpc.solver: must be one of ['daqp', 'osqp'], got {self.solver!r}")
+        _choice("mpc.solver", self.solver, ("daqp", "osqp"))
 
 
 @dataclass(frozen=True)
@@ -203,10 +198,7 @@ class WalkConfig:
         _positive("walk.tds_duration", self.tds_duration)
         _positive("walk.first_ds_duration", self.first_ds_duration)
         _positive("walk.last_ds_duration", self.last_ds_duration)
-        if self.first_support not in ("left", "right"):
-            raise ConfigError(
-                f"walk.first_support: must be one of ['left', 'right'], got {self.first_support!r}"
-            )
+        _choice("walk.first_support", self.first_support, ("left", "right"))
 
 
 @dataclass(frozen=True)
@@ -222,6 +214,9 @@ class TaskSpec:
             raise ConfigError(f"hierarchy: unknown task {self.task!r}; allowed: {list(TASK_NAMES)}")
         if self.gain is not None:
             _positive(f"hierarchy.{self.task}.gain", self.gain)
+        if not isinstance(self.options, Mapping) or not all(isinstance(k, str) for k in self.options):
+            raise ConfigError(f"hierarchy.{self.task}.options: expected a mapping of option names, got "
+                              f"{checks.got(self.options)}")
 
     @property
     def hard(self) -> bool:
@@ -243,8 +238,7 @@ class ObstacleSpec:
     normal: tuple[float, float] = (1.0, 0.0)
 
     def __post_init__(self) -> None:
-        if self.kind not in ("circle", "wall"):
-            raise ConfigError(f"obstacles.kind: must be one of ['circle', 'wall'], got {self.kind!r}")
+        _choice("obstacles.kind", self.kind, ("circle", "wall"))
         object.__setattr__(self, "center", _vec2("obstacles.center", self.center))
         object.__setattr__(self, "velocity", _vec2("obstacles.velocity", self.velocity))
         object.__setattr__(self, "normal", _vec2("obstacles.normal", self.normal))
@@ -267,10 +261,9 @@ class AvoidanceConfig:
     def __post_init__(self) -> None:
         _range("avoidance.delta", self.delta, 0.0, 1.0)
         _range("avoidance.stop_margin", self.stop_margin, 0.0, 10.0)
-        if self.terminal_normal not in ("segment", "com"):
-            raise ConfigError(
-                f"avoidance.terminal_normal: must be one of ['segment', 'com'], got {self.terminal_normal!r}"
-            )
+        _choice("avoidance.terminal_normal", self.terminal_normal, ("segment", "com"))
+        for name in ("shift", "first_cycle_rows", "capture_point_row"):
+            _flag(f"avoidance.{name}", getattr(self, name))
 
 
 @dataclass(frozen=True)
@@ -297,8 +290,7 @@ class FilterConfig:
     intervention_tolerance: float = 0.01
 
     def __post_init__(self) -> None:
-        if self.mode not in ("mpc", "none"):
-            raise ConfigError(f"filter.mode: must be one of ['mpc', 'none'], got {self.mode!r}")
+        _choice("filter.mode", self.mode, ("mpc", "none"))
         object.__setattr__(self, "ss_cycles", _int("filter.ss_cycles", self.ss_cycles, 1, 50))
         object.__setattr__(self, "tds_cycles", _int("filter.tds_cycles", self.tds_cycles, 1, 10))
         object.__setattr__(self, "start_ds_cycles", _int("filter.start_ds_cycles", self.start_ds_cycles, 1, 50))
@@ -334,6 +326,8 @@ class WalkRunConfig:
     avoidance: AvoidanceConfig = field(default_factory=AvoidanceConfig)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str):
+            raise ConfigError(f"name: expected a string, got {checks.got(self.name)}")
         if not self.hierarchy:
             raise ConfigError("hierarchy: needs at least one level")
         seen: set[str] = set()
@@ -395,7 +389,7 @@ def _build(cls: type, path: str, data: Any) -> Any:
     if data is None:
         return cls()
     if not isinstance(data, Mapping):
-        raise ConfigError(f"{path}: expected a mapping, got {type(data).__name__}")
+        raise ConfigError(f"{path}: expected a mapping of {cls.__name__} fields, got {checks.got(data)}")
     names = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(data) - names)
     if unknown:
@@ -404,6 +398,16 @@ def _build(cls: type, path: str, data: Any) -> Any:
         return cls(**dict(data))
     except TypeError as exc:  # pragma: no cover - guarded by the key check
         raise ConfigError(f"{path}: {exc}") from exc
+
+
+def section(cls: type, path: str, value: Any) -> Any:
+    """A config section given as an instance of ``cls``, a mapping of its fields (checked as in YAML, errors
+    naming ``path``) or None (returned as None: the caller's defaults)."""
+    if value is None or isinstance(value, cls):
+        return value
+    if isinstance(value, Mapping):
+        return _build(cls, path, value)
+    raise ConfigError(f"{path}: expected a {cls.__name__}, a mapping of its fields or None, got {checks.got(value)}")
 
 
 def _task(path: str, item: Any) -> TaskSpec:
@@ -416,12 +420,14 @@ def _task(path: str, item: Any) -> TaskSpec:
             raise ConfigError(f"{path}: unknown key(s) {unknown}; allowed: {sorted(allowed)}")
         if "task" not in item:
             raise ConfigError(f"{path}: a task needs a 'task' name")
-        return TaskSpec(item["task"], item.get("gain"), dict(item.get("options") or {}))
+        return TaskSpec(item["task"], item.get("gain"), item.get("options") or {})
     raise ConfigError(f"{path}: expected a task name or mapping, got {item!r}")
 
 
 def from_dict(data: Mapping[str, Any] | None) -> WalkRunConfig:
     """Build a :class:`WalkRunConfig` from a plain dictionary (e.g. parsed YAML)."""
+    if data is not None and not isinstance(data, Mapping):
+        raise ConfigError(f"config: expected a mapping of sections (robot, mpc, walk, ...), got {checks.got(data)}")
     data = dict(data or {})
     allowed = {f.name for f in dataclasses.fields(WalkRunConfig)} | {"preset"}
     unknown = sorted(set(data) - allowed)

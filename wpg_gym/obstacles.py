@@ -13,12 +13,12 @@ executed CoM trajectory inside every interval as well as at the samples.
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
+from . import checks
 from .model import intra_interval_matrices
 
 __all__ = ["Circle", "Wall", "Obstacle", "from_spec", "clearance", "trajectory_clearance"]
@@ -26,7 +26,11 @@ __all__ = ["Circle", "Wall", "Obstacle", "from_spec", "clearance", "trajectory_c
 
 @dataclass(frozen=True)
 class Circle:
-    """A disc of ``radius`` centred at ``center`` at t = 0, moving at ``velocity``."""
+    """A disc of ``radius`` centred at ``center`` at t = 0, moving at ``velocity``.
+
+    Any finite values are accepted (HuMoTo's points have radius 0, its crowd persons 0.8 m); the
+    environment adds plausibility bounds for its observation (see ``SafeWalkEnv``).
+    """
 
     center: tuple[float, float]
     radius: float = 0.0
@@ -34,14 +38,9 @@ class Circle:
     kind = "circle"
 
     def __post_init__(self) -> None:
-        c = tuple(float(v) for v in self.center)
-        v = tuple(float(x) for x in self.velocity)
-        if len(c) != 2 or len(v) != 2 or not all(map(math.isfinite, c + v)):
-            raise ValueError(f"Circle: center and velocity must be finite pairs, got {self.center}, {self.velocity}")
-        if not (math.isfinite(self.radius) and self.radius >= 0):
-            raise ValueError(f"Circle.radius: must be finite and >= 0, got {self.radius}")
-        object.__setattr__(self, "center", c)
-        object.__setattr__(self, "velocity", v)
+        object.__setattr__(self, "center", checks.pair("Circle.center", self.center))
+        object.__setattr__(self, "velocity", checks.pair("Circle.velocity", self.velocity))
+        object.__setattr__(self, "radius", checks.number("Circle.radius", self.radius, 0.0))
 
     @property
     def moving(self) -> bool:
@@ -68,12 +67,11 @@ class Wall:
     moving = False
 
     def __post_init__(self) -> None:
-        p = tuple(float(v) for v in self.point)
-        n = np.asarray(self.normal, dtype=float)
+        object.__setattr__(self, "point", checks.pair("Wall.point", self.point))
+        n = checks.real_vector("Wall.normal", self.normal, 2, "a non-zero pair [nx, ny]")
         norm = float(np.hypot(*n))
-        if len(p) != 2 or not all(map(math.isfinite, p)) or not math.isfinite(norm) or norm < 1e-12:
-            raise ValueError(f"Wall: point must be a finite pair and normal non-zero, got {self.point}, {self.normal}")
-        object.__setattr__(self, "point", p)
+        if norm < 1e-12:
+            raise ValueError(f"Wall.normal: must be a non-zero pair [nx, ny], got {list(self.normal)}")
         object.__setattr__(self, "normal", (float(n[0] / norm), float(n[1] / norm)))
 
     @property

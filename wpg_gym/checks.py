@@ -1,0 +1,98 @@
+"""Input checks shared by the configs, the obstacles and the environment.
+
+Every check names the field and says what is allowed, in the form
+``"<field>: <what is allowed>, got <value>"``, and raises ``err``
+(``ValueError`` unless the caller passes a subclass such as
+:class:`~wpg_gym.config.ConfigError`). Booleans are never numbers here
+(``True`` is refused where a number is expected, and 1 or "yes" where a
+boolean is), and neither are strings or complex numbers.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from typing import Any, Iterable
+
+import numpy as np
+
+__all__ = ["got", "is_real", "number", "integer", "flag", "choice", "pair", "real_vector"]
+
+
+def got(v: Any) -> str:
+    """The ``got …`` part of a message: the value's repr (shortened), with its type for a NumPy scalar."""
+    text = repr(v)
+    if len(text) > 80:
+        text = text[:77] + "..."
+    if isinstance(v, np.generic) and not text.startswith("np."):  # NumPy < 2 prints 1.0 for np.float32(1.0)
+        text = f"{type(v).__name__}({text})"
+    return text
+
+
+def is_real(v: Any) -> bool:
+    """A real number: int, float or a NumPy integer/float scalar, but not a bool."""
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
+def _interval(lo: float, hi: float) -> str:
+    if hi == math.inf:
+        return f">= {lo:g}"
+    if lo == -math.inf:
+        return f"<= {hi:g}"
+    return f"in [{lo:g}, {hi:g}]"
+
+
+def number(field: str, v: Any, lo: float = -math.inf, hi: float = math.inf, *, err: type = ValueError,
+           why: str = "") -> float:
+    """A finite real number in [lo, hi] (``why``: the reason for the bounds, added to the message)."""
+    if not is_real(v):
+        raise err(f"{field}: expected a number, got {got(v)}")
+    x = float(v)
+    if not math.isfinite(x):
+        raise err(f"{field}: must be finite, got {x}")
+    if not lo <= x <= hi:
+        raise err(f"{field}: must be {_interval(lo, hi)}{why}, got {x:g}")
+    return x
+
+
+def integer(field: str, v: Any, lo: int, hi: int | None = None, *, err: type = ValueError) -> int:
+    """A whole number in [lo, hi]; an integral float (16.0, as YAML may give) is taken as an int."""
+    if is_real(v) and float(v).is_integer():
+        v = int(v)
+    elif not (isinstance(v, (int, np.integer)) and not isinstance(v, bool)):
+        raise err(f"{field}: expected an integer, got {got(v)}")
+    if v < lo or (hi is not None and v > hi):
+        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+        raise err(f"{field}: must be an integer {rng}, got {v}")
+    return int(v)
+
+
+def flag(field: str, v: Any, *, err: type = ValueError) -> bool:
+    """A real boolean (True/False), not 1, 0 or "yes"."""
+    if not isinstance(v, (bool, np.bool_)):
+        raise err(f"{field}: expected true or false, got {got(v)}")
+    return bool(v)
+
+
+def choice(field: str, v: Any, options: Iterable[str], *, err: type = ValueError) -> str:
+    """One of the strings ``options``."""
+    options = list(options)
+    if not (isinstance(v, str) and v in options):
+        raise err(f"{field}: must be one of {options}, got {got(v)}")
+    return v
+
+
+def real_vector(field: str, v: Any, n: int, what: str, *, err: type = ValueError) -> np.ndarray:
+    """n finite real numbers (a list, tuple or 1-D array) as a float array; ``what`` describes them.
+
+    An entry that is not a finite number is named by its index (``field[1]``)."""
+    flat = isinstance(v, (list, tuple)) or (isinstance(v, np.ndarray) and v.ndim == 1)
+    if not (flat and len(v) == n):
+        raise err(f"{field}: expected {what}, got {got(v)}")
+    return np.array([number(f"{field}[{i}]", x, err=err) for i, x in enumerate(v)])
+
+
+def pair(field: str, v: Any, *, err: type = ValueError) -> tuple[float, float]:
+    """Two finite real numbers [x, y] (a list, tuple or array of length 2)."""
+    a = real_vector(field, v, 2, "a pair [x, y] of numbers", err=err)
+    return float(a[0]), float(a[1])
