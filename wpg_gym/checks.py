@@ -16,7 +16,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-__all__ = ["got", "is_real", "number", "integer", "flag", "choice", "pair", "real_vector"]
+__all__ = ["got", "is_real", "number", "integer", "flag", "choice", "pair", "is_flat", "real_vector", "bounds"]
 
 
 def got(v: Any) -> str:
@@ -34,24 +34,25 @@ def is_real(v: Any) -> bool:
     return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
 
 
-def _interval(lo: float, hi: float) -> str:
+def _interval(lo: float, hi: float, lo_open: bool) -> str:
     if hi == math.inf:
-        return f">= {lo:g}"
+        return f"{'>' if lo_open else '>='} {lo:g}"
     if lo == -math.inf:
         return f"<= {hi:g}"
-    return f"in [{lo:g}, {hi:g}]"
+    return f"in {'(' if lo_open else '['}{lo:g}, {hi:g}]"
 
 
-def number(field: str, v: Any, lo: float = -math.inf, hi: float = math.inf, *, err: type = ValueError,
-           why: str = "") -> float:
-    """A finite real number in [lo, hi] (``why``: the reason for the bounds, added to the message)."""
+def number(field: str, v: Any, lo: float = -math.inf, hi: float = math.inf, *, lo_open: bool = False,
+           err: type = ValueError, why: str = "") -> float:
+    """A finite real number in [lo, hi] ((lo, hi] if ``lo_open``); ``why``, the reason for the bounds,
+    is added to the message."""
     if not is_real(v):
         raise err(f"{field}: expected a number, got {got(v)}")
     x = float(v)
     if not math.isfinite(x):
-        raise err(f"{field}: must be finite, got {x}")
-    if not lo <= x <= hi:
-        raise err(f"{field}: must be {_interval(lo, hi)}{why}, got {x:g}")
+        raise err(f"{field}: must be finite (not NaN or inf), got {x}")
+    if not (lo < x if lo_open else lo <= x) or x > hi:
+        raise err(f"{field}: must be {_interval(lo, hi, lo_open)}{why}, got {x:g}")
     return x
 
 
@@ -82,12 +83,16 @@ def choice(field: str, v: Any, options: Iterable[str], *, err: type = ValueError
     return v
 
 
+def is_flat(v: Any) -> bool:
+    """A list, tuple or 1-D array (not a string, a mapping or a scalar)."""
+    return isinstance(v, (list, tuple)) or (isinstance(v, np.ndarray) and v.ndim == 1)
+
+
 def real_vector(field: str, v: Any, n: int, what: str, *, err: type = ValueError) -> np.ndarray:
     """n finite real numbers (a list, tuple or 1-D array) as a float array; ``what`` describes them.
 
     An entry that is not a finite number is named by its index (``field[1]``)."""
-    flat = isinstance(v, (list, tuple)) or (isinstance(v, np.ndarray) and v.ndim == 1)
-    if not (flat and len(v) == n):
+    if not (is_flat(v) and len(v) == n):
         raise err(f"{field}: expected {what}, got {got(v)}")
     return np.array([number(f"{field}[{i}]", x, err=err) for i, x in enumerate(v)])
 
@@ -96,3 +101,21 @@ def pair(field: str, v: Any, *, err: type = ValueError) -> tuple[float, float]:
     """Two finite real numbers [x, y] (a list, tuple or array of length 2)."""
     a = real_vector(field, v, 2, "a pair [x, y] of numbers", err=err)
     return float(a[0]), float(a[1])
+
+
+def bounds(field: str, v: Any, lo: float, hi: float, *, whole: bool = False, err: type = ValueError,
+           why: str = "") -> tuple[float, float] | tuple[int, int]:
+    """A range [min, max] with lo <= min <= max <= hi; whole numbers if ``whole``."""
+    what = f"[min, max] with {lo:g} <= min <= max <= {hi:g}{' (whole numbers)' if whole else ''}{why}"
+    if not is_flat(v) or len(v) != 2:
+        raise err(f"{field}: expected {what}, got {got(v)}")
+
+    def entry(i: int) -> float:
+        if whole:
+            return integer(f"{field}[{i}]", v[i], int(lo), int(hi), err=err)
+        return number(f"{field}[{i}]", v[i], lo, hi, err=err, why=why)
+
+    a, b = entry(0), entry(1)
+    if a > b:
+        raise err(f"{field}: expected {what}, got min {a:g} > max {b:g}")
+    return a, b

@@ -73,17 +73,11 @@ def _finite(path: str, v: Any) -> float:
 
 
 def _positive(path: str, v: Any) -> float:
-    v = _finite(path, v)
-    if v <= 0:
-        raise ConfigError(f"{path}: must be > 0, got {v}")
-    return v
+    return checks.number(path, v, 0.0, lo_open=True, err=ConfigError)
 
 
 def _range(path: str, v: Any, lo: float, hi: float) -> float:
-    v = _finite(path, v)
-    if not lo <= v <= hi:
-        raise ConfigError(f"{path}: must lie in [{lo}, {hi}], got {v}")
-    return v
+    return checks.number(path, v, lo, hi, err=ConfigError)
 
 
 def _int(path: str, v: Any, lo: int, hi: int | None = None) -> int:

@@ -1,111 +1,22 @@
 """SafeWalk: walk a biped to a goal among obstacles, through a safety filter.
 
-## Description
-
-A humanoid (HRP-2's dimensions, a point-mass walking model) stands at the
-origin. Each episode a goal and a layout of obstacles are drawn. Every env
-step is one **policy step** (8 MPC cycles of 0.1 s, the 14 cycles of a
-start from standing): the policy proposes where the swing foot lands, the
-safety filter (``safety_filter="mpc"``) certifies the nearest footstep from
-which the robot stays balanced and clear of every obstacle for ever (or, if
-none exists, follows its committed plan and stands), and the walking MPC
-executes it. With ``safety_filter="none"`` the proposal, clipped to the
-kinematic box, lands as it is and nothing prevents a collision.
-
-| id | scene |
-|---|---|
-| ``wpg_gym/SafeWalk0-v0`` | no obstacles |
-| ``wpg_gym/SafeWalk1-v0`` | 3–6 static circles |
-| ``wpg_gym/SafeWalk2-v0`` | 2–4 static circles and 1–3 people walking across at constant velocity |
-
-## Action Space
-
-``Box(-1, 1, (3,), float32)``, scaled to the kinematic box of the swing
-foot, in the frame of the support foot:
-
-| index | meaning | scaling |
-|---|---|---|
-| 0 | Δx forward | ``a·step_x_max`` (±0.2 m) |
-| 1 | Δy lateral, away from the support | ``step_y_min + (a+1)/2·(step_y_max − step_y_min)`` (0.19–0.3 m), on the swing foot's side |
-| 2 | Δθ yaw | ``a·step_yaw_max`` (±0.4 rad) |
-
-The lateral entry is mirrored with the side, so that the same action means
-the same step shape for either foot. A NaN or infinite action raises
-``ValueError``.
-
-## Observation Space
-
-``Box(low, high, (2 + 6 + 4 + 2 + 6K + 3,), float32)`` with K = ``n_obs_obstacles`` (5):
-everything in the frame of the support foot (x forward, y left), metres,
-seconds, radians.
-
-| slice | entries | bounds |
-|---|---|---|
-| 0:2 | goal position (x, y) | ±20 |
-| 2:8 | CoM position (x, y), velocity (x, y), acceleration (x, y) | ±2, ±3, ±30 |
-| 8:12 | swing foot (x, y, cos θ, sin θ) | ±1 |
-| 12 | support foot: +1 left, −1 right | ±1 |
-| 13 | standing (1) or walking (0) | [0, 1] |
-| 14:14+6K | per nearest obstacle (by clearance): relative centre (x, y), radius, relative velocity (x, y), present (1) or absent (0; the other five entries are 0) | ±20, [0, 5], ±3, [0, 1] |
-| −3: | the filter's last correction (certified − proposed Δx, Δy) and whether it intervened | ±1, [0, 1] |
-
-## Rewards
-
-Every term is reported in ``info["rewards"]``; the reward is their sum.
-
-| term | value |
-|---|---|
-| progress | ``w_progress`` (1.0) × decrease of the CoM's distance to the goal (m) |
-| goal | ``goal_bonus`` (10) once, when the CoM is within ``goal_radius`` (0.3 m) |
-| correction | −``w_correction`` (1.0) × the filter's correction (m) |
-| step | −``step_cost`` (0.01) every step |
-| collision | −``collision_penalty`` (10) when the CoM comes closer to an obstacle than its required distance (checked between samples too) |
-| fall | −``fall_penalty`` (10) when the unfiltered robot has no feasible balance plan |
-
-## Starting State
-
-Standing, feet at (0, ±0.095), CoM at rest between them. The goal lies
-``goal_distance`` (3–5 m) away within ±``goal_angle`` (0.6 rad) of the x
-axis. Obstacles are drawn by rejection sampling (``self.np_random`` only)
-with keep-out distances around the start and the goal, and the layout is
-accepted only if the filter can certify a first step; after ``max_tries``
-(200) the reset raises ``RuntimeError``. ``reset(options={"obstacles": [...],
-"goal": (x, y)})`` pins a layout (obstacles: ``Circle`` objects or
-``(x, y, radius[, vx, vy])`` tuples).
-
-## Episode End
-
-Terminated on reaching the goal (success), a collision, or a fall;
-truncated by the registered time limit (120 policy steps).
-
-## Info
-
-``rewards`` (per term), ``cost`` (1.0 on a step with a collision, else 0),
-``collision_standing`` (the robot stood still at that collision: passive
-safety allows those with moving obstacles), ``min_clearance`` (over the
-step, between samples), ``filter`` (the report as a dict), ``is_success``,
-``standing``, and ``episode_stats``: the episode's running totals (return,
-length, collisions, interventions, fallbacks, standing steps, mean
-correction), so the last step carries the episode's whether it terminated
-or was truncated (not ``episode``, which Gymnasium's and SB3's
-episode-statistics wrappers own). The report's
-wall-clock solve times are left out of info (identical runs must give
-identical infos); ``env.unwrapped.last_report`` holds the full report.
+The environments ``wpg_gym/SafeWalk{0,1,2}-v0``: see :class:`SafeWalkEnv` for the spaces, rewards,
+starting state, input checks and episode end, and :class:`EnvConfig` for the settings and their bounds.
 """
 
 from __future__ import annotations
 
 import collections
-import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..config import AvoidanceConfig, ConfigError, FilterConfig, MPCConfig, RobotConfig
+from .. import checks
+from ..config import AvoidanceConfig, ConfigError, FilterConfig, MPCConfig, RobotConfig, section
 from ..filter import make_filter
 from ..gait import rot
 from ..obstacles import Circle, clearance, trajectory_clearance
@@ -128,9 +39,42 @@ def obs_layout(n_obstacles: int = 5) -> dict[str, slice]:
     }
 
 
+#: plausibility bounds of the environment's inputs, from the observation's bounds (see EnvConfig)
+MAX_EXTENT = 20.0  # m: |x|, |y| of the field and of obstacle centres (the observed positions are within ±20 m)
+MAX_RADIUS = 5.0  # m: obstacle radius (the observed radius is within [0, 5])
+MAX_SPEED = 2.5  # m/s: obstacle speed (observed relative velocities are within ±3 m/s; the CoM moves at < 0.5)
+MAX_GOAL_DISTANCE = 15.0  # m from the start (the observed goal is within ±20 m: 5 m left to walk away from it)
+#: the CoM at the start of every episode
+START = np.zeros(2)
+
+_WHY_EXTENT = f" m (the observation holds positions within ±{MAX_EXTENT:g} m)"
+_WHY_RADIUS = f" m (the observation holds radii within [0, {MAX_RADIUS:g}] m)"
+_WHY_SPEED = " m/s (the observation holds relative velocities within ±3 m/s)"
+
+
 @dataclass(frozen=True)
 class EnvConfig:
-    """The environment's settings; every field has a default (highway-env style)."""
+    """The environment's settings; every field has a default (highway-env style).
+
+    A mapping of these fields is accepted as ``config=`` (unknown keys are refused). Every field is
+    checked, and an invalid value raises :class:`~wpg_gym.config.ConfigError` (a ``ValueError``) naming
+    it (``env.goal_angle: must be in [0, 3.14159], got 100``). Booleans are not numbers here. Bounds:
+
+    | field | allowed | why |
+    |---|---|---|
+    | ``n_static``, ``n_people`` | [min, max], whole numbers, 0 ≤ min ≤ max ≤ 50 | counts per episode |
+    | ``radius`` | [min, max], 0 ≤ min ≤ max ≤ 5 m | the observed radius is within [0, 5] |
+    | ``person_radius`` | [0, 5] m | as ``radius`` |
+    | ``person_speed`` | [min, max], 0 ≤ min ≤ max ≤ 2.5 m/s | observed relative velocities are within ±3 m/s |
+    | ``goal_distance`` | [min, max], goal_radius < min ≤ max ≤ 15 m | the observed goal is within ±20 m |
+    | ``goal_angle`` | [0, π] rad | ±goal_angle around the x axis covers every direction at π |
+    | ``goal_radius`` | (0, 5] m, below ``goal_distance`` | a goal radius of 0 is never reached |
+    | ``start_keep_out``, ``goal_keep_out`` | [0, 20] m | clearances inside the observed area |
+    | ``field_x``, ``field_y`` | [min, max], −20 ≤ min ≤ max ≤ 20 m | obstacle centres are observed within ±20 m |
+    | ``n_obs_obstacles`` | integer in [0, 32] | the observation's obstacle slots |
+    | reward weights (``w_*``, ``goal_bonus``, ``step_cost``, penalties) | finite, ≥ 0 | signs are fixed by the terms |
+    | ``max_tries`` | integer in [1, 100000] | layout draws per reset |
+    """
 
     n_static: tuple[int, int] = (3, 6)
     n_people: tuple[int, int] = (0, 0)
@@ -154,34 +98,39 @@ class EnvConfig:
     max_tries: int = 200
 
     def __post_init__(self) -> None:
-        def rng(name: str, lo_min: float) -> None:
-            v = getattr(self, name)
-            if (not isinstance(v, (tuple, list)) or len(v) != 2 or not all(map(math.isfinite, v))
-                    or v[0] > v[1] or v[0] < lo_min):
-                raise ConfigError(f"env.{name}: expected [min, max] with {lo_min} <= min <= max, got {v!r}")
-            object.__setattr__(self, name, tuple(v))
-
-        for name in ("n_static", "n_people"):
-            rng(name, 0)
-            v = getattr(self, name)
-            if any(int(x) != x for x in v) or v[1] > 50:
-                raise ConfigError(f"env.{name}: expected whole numbers in [0, 50], got {v!r}")
-            object.__setattr__(self, name, (int(v[0]), int(v[1])))
-        for name in ("radius", "person_speed", "goal_distance"):
-            rng(name, 0.0)
-        for name in ("field_x", "field_y"):
-            rng(name, -math.inf)
-        for name in ("person_radius", "goal_angle", "goal_radius", "start_keep_out", "goal_keep_out",
-                     "w_progress", "goal_bonus", "w_correction", "step_cost", "collision_penalty", "fall_penalty"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise ConfigError(f"env.{name}: must be a finite number >= 0, got {v!r}")
+        for name, (lo, hi, whole, why) in _RANGES.items():
+            self._set(name, checks.bounds(f"env.{name}", getattr(self, name), lo, hi, whole=whole,
+                                          err=ConfigError, why=why))
+        for name, (lo, hi, why) in _NUMBERS.items():
+            self._set(name, checks.number(f"env.{name}", getattr(self, name), lo, hi, err=ConfigError, why=why))
+        self._set("goal_radius", checks.number("env.goal_radius", self.goal_radius, 0.0, MAX_RADIUS, lo_open=True,
+                                               err=ConfigError))
+        for name, (lo, hi) in _INTEGERS.items():
+            self._set(name, checks.integer(f"env.{name}", getattr(self, name), lo, hi, err=ConfigError))
         if self.goal_distance[0] <= self.goal_radius:
-            raise ConfigError(f"env.goal_distance: the minimum must exceed goal_radius={self.goal_radius}")
-        if not (isinstance(self.n_obs_obstacles, int) and 0 <= self.n_obs_obstacles <= 32):
-            raise ConfigError(f"env.n_obs_obstacles: must be an integer in [0, 32], got {self.n_obs_obstacles!r}")
-        if not (isinstance(self.max_tries, int) and 1 <= self.max_tries <= 100000):
-            raise ConfigError(f"env.max_tries: must be an integer in [1, 100000], got {self.max_tries!r}")
+            raise ConfigError(f"env.goal_distance: the minimum must exceed goal_radius={self.goal_radius}, "
+                              f"got {list(self.goal_distance)}")
+
+    def _set(self, name: str, value: Any) -> None:
+        object.__setattr__(self, name, value)
+
+
+#: EnvConfig's [min, max] fields: (lo, hi, whole numbers, reason)
+_RANGES = {
+    "n_static": (0, 50, True, ""), "n_people": (0, 50, True, ""),
+    "radius": (0.0, MAX_RADIUS, False, _WHY_RADIUS), "person_speed": (0.0, MAX_SPEED, False, _WHY_SPEED),
+    "goal_distance": (0.0, MAX_GOAL_DISTANCE, False, f" m (the observation holds the goal within ±{MAX_EXTENT:g} m)"),
+    "field_x": (-MAX_EXTENT, MAX_EXTENT, False, _WHY_EXTENT), "field_y": (-MAX_EXTENT, MAX_EXTENT, False, _WHY_EXTENT),
+}
+#: EnvConfig's number fields: (lo, hi, reason)
+_NUMBERS = {
+    "person_radius": (0.0, MAX_RADIUS, _WHY_RADIUS), "goal_angle": (0.0, math.pi, " rad"),
+    "start_keep_out": (0.0, MAX_EXTENT, _WHY_EXTENT), "goal_keep_out": (0.0, MAX_EXTENT, _WHY_EXTENT),
+    **{name: (0.0, math.inf, "") for name in ("w_progress", "goal_bonus", "w_correction", "step_cost",
+                                              "collision_penalty", "fall_penalty")},
+}
+#: EnvConfig's integer fields: (lo, hi)
+_INTEGERS = {"n_obs_obstacles": (0, 32), "max_tries": (1, 100000)}
 
 
 #: the registered scenes
@@ -193,7 +142,155 @@ SCENES: dict[str, dict[str, Any]] = {
 
 
 class SafeWalkEnv(gym.Env):
-    """Walk to a goal among obstacles; every footstep goes through a safety filter."""
+    """Walk to a goal among obstacles; every footstep goes through a safety filter.
+
+    ## Description
+
+    A humanoid (HRP-2's dimensions, a point-mass walking model) stands at the
+    origin. Each episode a goal and a layout of obstacles are drawn. Every env
+    step is one **policy step** (8 MPC cycles of 0.1 s, the 14 cycles of a
+    start from standing): the policy proposes where the swing foot lands, the
+    safety filter (``safety_filter="mpc"``) certifies the nearest footstep from
+    which the robot stays balanced and clear of every obstacle for ever (or, if
+    none exists, follows its committed plan and stands), and the walking MPC
+    executes it. With ``safety_filter="none"`` the proposal, clipped to the
+    kinematic box, lands as it is and nothing prevents a collision.
+
+    | id | scene |
+    |---|---|
+    | ``wpg_gym/SafeWalk0-v0`` | no obstacles |
+    | ``wpg_gym/SafeWalk1-v0`` | 3–6 static circles |
+    | ``wpg_gym/SafeWalk2-v0`` | 2–4 static circles and 1–3 people walking across at constant velocity |
+
+    ## Arguments
+
+    ``scene`` ("empty", "static", "crowd"), ``safety_filter`` ("mpc", "none"),
+    ``render_mode`` (None, "rgb_array", "human"): another value raises ``ValueError``.
+    ``config``: an :class:`EnvConfig` or a mapping of its fields (updating the
+    scene's counts); see EnvConfig for every field's bounds and their reasons.
+    ``robot``, ``mpc``, ``avoidance``, ``filter_config``: the config dataclass
+    (RobotConfig, MPCConfig, AvoidanceConfig, FilterConfig) or a mapping of its
+    fields, built and checked as in a YAML file (``robot={"com_height": 0.8}``).
+    Invalid values, unknown keys and other types raise ``ConfigError`` (a
+    ``ValueError``) naming the field: ``robot.com_height: must be > 0, got -1``.
+
+    ## Action Space
+
+    ``Box(-1, 1, (3,), float32)``, scaled to the kinematic box of the swing
+    foot, in the frame of the support foot:
+
+    | index | meaning | scaling |
+    |---|---|---|
+    | 0 | Δx forward | ``a·step_x_max`` (±0.2 m) |
+    | 1 | Δy lateral, away from the support | ``step_y_min + (a+1)/2·(step_y_max − step_y_min)`` (0.19–0.3 m) |
+    | 2 | Δθ yaw | ``a·step_yaw_max`` (±0.4 rad) |
+
+    The lateral step is taken on the swing foot's side: the entry is mirrored
+    with the side, so that the same action means the same step shape for
+    either foot. An action is 3 real numbers: a list, a tuple or an array of
+    any integer or float dtype (NumPy scalars as entries are fine). Entries
+    outside [−1, 1] are clipped, deliberately (a Gaussian policy's samples
+    leave the box). Anything else raises ``ValueError`` naming ``action`` or
+    ``action[i]``: another length or shape, NaN or inf, strings, booleans
+    (True is not 1 here), complex numbers (the imaginary part would be lost),
+    object arrays, None.
+
+    ## Observation Space
+
+    ``Box(low, high, (2 + 6 + 4 + 2 + 6K + 3,), float32)`` with K = ``n_obs_obstacles`` (5):
+    everything in the frame of the support foot (x forward, y left), metres,
+    seconds, radians.
+
+    | slice | entries | bounds |
+    |---|---|---|
+    | 0:2 | goal position (x, y) | ±20 |
+    | 2:8 | CoM position (x, y), velocity (x, y), acceleration (x, y) | ±2, ±3, ±30 |
+    | 8:12 | swing foot (x, y, cos θ, sin θ) | ±1 |
+    | 12 | support foot: +1 left, −1 right | ±1 |
+    | 13 | standing (1) or walking (0) | [0, 1] |
+    | 14:14+6K | per nearest obstacle (by clearance), 6 entries: | |
+    | | relative centre (x, y) | ±20 |
+    | | radius | [0, 5] |
+    | | relative velocity (x, y) | ±3 |
+    | | present (1) or absent (0; the other five entries are 0) | [0, 1] |
+    | −3: | the filter's last correction (certified − proposed Δx, Δy) and whether it intervened | ±1, [0, 1] |
+
+    Values beyond the bounds are clipped; the input checks below keep goals
+    and obstacles inside them.
+
+    ## Rewards
+
+    Every term is reported in ``info["rewards"]``; the reward is their sum.
+
+    | term | value |
+    |---|---|
+    | progress | ``w_progress`` (1.0) × decrease of the CoM's distance to the goal (m) |
+    | goal | ``goal_bonus`` (10) once, when the CoM is within ``goal_radius`` (0.3 m) |
+    | correction | −``w_correction`` (1.0) × the filter's correction (m) |
+    | step | −``step_cost`` (0.01) every step |
+    | collision | −``collision_penalty`` (10) when the CoM comes closer to an obstacle than its required distance |
+    | fall | −``fall_penalty`` (10) when the unfiltered robot has no feasible balance plan |
+
+    Collisions are checked between the samples too.
+
+    ## Starting State
+
+    Standing, feet at (0, ±0.095), CoM at rest between them. The goal lies
+    ``goal_distance`` (3–5 m) away within ±``goal_angle`` (0.6 rad) of the x
+    axis. Obstacles are drawn by rejection sampling (``self.np_random`` only)
+    with keep-out distances around the start and the goal, and the layout is
+    accepted only if the filter can certify a first step; after ``max_tries``
+    (200) the reset raises ``RuntimeError``. ``seed`` is None or an integer
+    ≥ 0 (``ValueError`` otherwise).
+
+    ``reset(options={"obstacles": [...], "goal": (x, y)})`` pins a layout;
+    either key may be left out (the other part is drawn) and no other is
+    allowed. ``options`` must be a dict (or None). Every violation below
+    raises ``ValueError`` naming the option (``options['obstacles'][2].radius``):
+
+    - ``obstacles``: a list, each a ``Circle``, ``(x, y, radius[, vx, vy])``
+      or ``{"center": [x, y], "radius": r, "velocity": [vx, vy]}`` (radius
+      and velocity optional, 0 by default), of finite real numbers. Walls are
+      not taken (the observation has no place for them). Each must fit the
+      observation: centre within ±20 m (``MAX_EXTENT``), radius at most 5 m
+      (``MAX_RADIUS``), speed at most 2.5 m/s (``MAX_SPEED``: relative
+      velocities are observed within ±3 m/s, and the CoM moves at up to
+      ~0.5 m/s). None may hold the CoM's start (0, 0) inside its required
+      distance (radius + robot radius + safety margin) at t = 0: the episode
+      would start in collision. A moving obstacle that reaches the start only
+      later is fine. Otherwise a pinned layout is used as given, even one in
+      which no first step can be certified (the robot then stands).
+    - ``goal``: 2 finite real numbers, more than ``goal_radius`` and at most
+      15 m (``MAX_GOAL_DISTANCE``) from the start: the observation holds the
+      goal within ±20 m, which leaves 5 m to walk away from it before it is
+      clipped. It must lie outside the required distance of every pinned
+      static obstacle (the CoM could never reach it). With pinned obstacles
+      and no pinned goal, goals are drawn until one keeps ``goal_keep_out``
+      + ``goal_radius`` from the static ones.
+
+    ## Episode End
+
+    Terminated on reaching the goal (success), a collision, or a fall;
+    truncated by the registered time limit (120 policy steps). Without it
+    (``SafeWalkEnv`` itself, or ``gym.make(..., max_episode_steps=-1)``) an
+    episode may run for ever in bounded memory: nothing grows per step (the
+    rendered CoM trail keeps the last ``TRAIL_POINTS`` samples, and only
+    with a render mode); ``python benchmarks/bench.py soak`` measures it.
+
+    ## Info
+
+    ``rewards`` (per term), ``cost`` (1.0 on a step with a collision, else 0),
+    ``collision_standing`` (the robot stood still at that collision: passive
+    safety allows those with moving obstacles), ``min_clearance`` (over the
+    step, between samples), ``filter`` (the report as a dict), ``is_success``,
+    ``standing``, and ``episode_stats``: the episode's running totals (return,
+    length, collisions, interventions, fallbacks, standing steps, mean
+    correction), so the last step carries the episode's whether it terminated
+    or was truncated (not ``episode``, which Gymnasium's and SB3's
+    episode-statistics wrappers own). The report's
+    wall-clock solve times are left out of info (identical runs must give
+    identical infos); ``env.unwrapped.last_report`` holds the full report.
+    """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
 
@@ -202,35 +299,25 @@ class SafeWalkEnv(gym.Env):
         scene: str = "static",
         safety_filter: str = "mpc",
         render_mode: str | None = None,
-        config: EnvConfig | dict | None = None,
-        robot: RobotConfig | None = None,
-        mpc: MPCConfig | None = None,
-        avoidance: AvoidanceConfig | None = None,
-        filter_config: FilterConfig | None = None,
+        config: EnvConfig | Mapping[str, Any] | None = None,
+        robot: RobotConfig | Mapping[str, Any] | None = None,
+        mpc: MPCConfig | Mapping[str, Any] | None = None,
+        avoidance: AvoidanceConfig | Mapping[str, Any] | None = None,
+        filter_config: FilterConfig | Mapping[str, Any] | None = None,
     ) -> None:
-        if scene not in SCENES:
-            raise ValueError(f"scene: must be one of {sorted(SCENES)}, got {scene!r}")
-        if safety_filter not in ("mpc", "none"):
-            raise ValueError(f"safety_filter: must be one of ['mpc', 'none'], got {safety_filter!r}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode: must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        base = dict(SCENES[scene])
-        if isinstance(config, EnvConfig):
-            cfg = config
-        else:
-            extra = dict(config or {})
-            allowed = {f.name for f in dataclasses.fields(EnvConfig)}
-            unknown = sorted(set(extra) - allowed)
-            if unknown:
-                raise ConfigError(f"env: unknown key(s) {unknown}; allowed: {sorted(allowed)}")
-            base.update(extra)
-            cfg = EnvConfig(**base)
+        checks.choice("scene", scene, sorted(SCENES))
+        checks.choice("safety_filter", safety_filter, ("mpc", "none"))
+        if render_mode is not None:
+            checks.choice("render_mode", render_mode, self.metadata["render_modes"])
+        cfg = _env_config(scene, config)
         self.cfg = cfg
         self.scene = scene
         self.render_mode = render_mode
-        self.robot = robot or RobotConfig()
-        self.filter = make_filter(safety_filter, robot=self.robot, mpc=mpc, avoidance=avoidance,
-                                  config=filter_config)
+        self.filter = make_filter(safety_filter, robot=section(RobotConfig, "robot", robot),
+                                  mpc=section(MPCConfig, "mpc", mpc),
+                                  avoidance=section(AvoidanceConfig, "avoidance", avoidance),
+                                  config=section(FilterConfig, "filter_config", filter_config))
+        self.robot = self.filter.robot
         self.safety_filter = safety_filter
         K = cfg.n_obs_obstacles
         low = np.concatenate([
@@ -276,16 +363,18 @@ class SafeWalkEnv(gym.Env):
                               (float(vel[0]), float(vel[1]))))
         return goal, obs
 
+    def _required(self, o: Circle) -> float:
+        return o.required(self.robot.robot_radius, self.robot.safety_margin)
+
     def _layout_ok(self, goal: np.ndarray, obs: Sequence[Circle]) -> bool:
-        cfg, r = self.cfg, self.robot
-        start = np.zeros(2)
-        for o in obs:
-            req = o.required(r.robot_radius, r.safety_margin)
-            if float(clearance(o, start, 0.0, req)) < cfg.start_keep_out:
-                return False
-            if not o.moving and float(clearance(o, goal, 0.0, req)) < cfg.goal_keep_out + cfg.goal_radius:
-                return False
-        return True
+        keep_out = self.cfg.start_keep_out
+        start_ok = all(float(clearance(o, START, 0.0, self._required(o))) >= keep_out for o in obs)
+        return start_ok and self._goal_ok(goal, obs)
+
+    def _goal_ok(self, goal: np.ndarray, obs: Sequence[Circle]) -> bool:
+        """The goal keeps goal_keep_out + goal_radius from every static obstacle's required distance."""
+        keep_out = self.cfg.goal_keep_out + self.cfg.goal_radius
+        return all(o.moving or float(clearance(o, goal, 0.0, self._required(o))) >= keep_out for o in obs)
 
     def _first_plan_ok(self) -> bool:
         """The filter can certify a first step (standing in place is always offered)."""
@@ -293,35 +382,30 @@ class SafeWalkEnv(gym.Env):
         return not report.fallback
 
     # ------------------------------------------------------------------ gym API
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = sorted(set(options) - {"obstacles", "goal"})
-        if unknown:
-            raise ValueError(f"reset options: unknown key(s) {unknown}; allowed: ['goal', 'obstacles']")
-        pinned_obs = options.get("obstacles")
-        pinned_goal = options.get("goal")
+    def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None):
+        if seed is not None and not (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0):
+            raise ValueError(f"seed: expected None or an integer >= 0, got {checks.got(seed)}")  # as Gymnasium, named
+        super().reset(seed=None if seed is None else int(seed))
+        pinned_goal, pinned_obs = self._pinned(options)
         for attempt in range(self.cfg.max_tries):
             goal, obs = self._sample_layout()
-            if pinned_goal is not None:
-                goal = np.asarray(pinned_goal, dtype=float).reshape(2)
-                if not np.all(np.isfinite(goal)):
-                    raise ValueError(f"reset options: goal must be finite, got {pinned_goal!r}")
-            if pinned_obs is not None:
-                obs = [_as_circle(o) for o in pinned_obs]
+            goal = goal if pinned_goal is None else pinned_goal
+            obs = obs if pinned_obs is None else pinned_obs
+            if pinned_obs is not None:  # a pinned layout is used as given; a drawn goal must be clear of it
+                if pinned_goal is not None or self._goal_ok(goal, obs):
+                    self.filter.reset(obstacles=obs)
+                    break
+                continue
             self.filter.reset(obstacles=obs)
-            if pinned_obs is not None:
-                break  # a pinned layout is used as given
             if self._layout_ok(goal, obs) and self._first_plan_ok():
                 break
         else:
-            raise RuntimeError(
-                f"SafeWalk reset: no valid layout after max_tries={self.cfg.max_tries} draws; relax the "
-                f"keep-out distances or the obstacle counts (env config)"
-            )
+            hint = ("pin a goal as well" if pinned_obs is not None
+                    else "relax the keep-out distances or the obstacle counts (env config)")
+            raise RuntimeError(f"SafeWalk reset: no valid layout after max_tries={self.cfg.max_tries} draws; {hint}")
         self.goal = goal
         self.obstacles = tuple(obs)
-        self.required = np.array([o.required(self.robot.robot_radius, self.robot.safety_margin) for o in obs])
+        self.required = np.array([self._required(o) for o in obs])
         self._dist = self._goal_distance()
         self._last = {"proposal": None, "report": None, "correction": np.zeros(2), "intervened": False,
                       "collided": False}
@@ -331,6 +415,59 @@ class SafeWalkEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         return self._obs(), {"goal": self.goal.copy(), "n_obstacles": len(self.obstacles)}
+
+    # ------------------------------------------------------------------ input checks
+    def _pinned(self, options: Any) -> tuple[np.ndarray | None, list[Circle] | None]:
+        """The goal and obstacles pinned by reset options (None: drawn), checked (see "Starting State")."""
+        if options is None:
+            return None, None
+        if not isinstance(options, Mapping):
+            raise ValueError(f"reset options: expected a dict with the keys 'goal' and/or 'obstacles', or None, "
+                             f"got {checks.got(options)}")
+        unknown = sorted(map(str, set(options) - {"obstacles", "goal"}))
+        if unknown:
+            raise ValueError(f"reset options: unknown key(s) {unknown}; allowed: ['goal', 'obstacles']")
+        obs = options.get("obstacles")
+        if obs is not None:
+            obs = self._pinned_obstacles(obs)
+        goal = options.get("goal")
+        if goal is not None:
+            goal = self._pinned_goal(goal, obs or [])
+        return goal, obs
+
+    def _pinned_obstacles(self, obs: Any) -> list[Circle]:
+        field = "options['obstacles']"
+        if not isinstance(obs, (list, tuple)):
+            raise ValueError(f"{field}: expected a list of obstacles ({_OBSTACLE_FORMS}), got {checks.got(obs)}")
+        circles = [_plausible(f"{field}[{i}]", _as_circle(f"{field}[{i}]", o)) for i, o in enumerate(obs)]
+        for i, o in enumerate(circles):
+            req = self._required(o)
+            dist = float(np.hypot(*(np.asarray(o.center) - START)))
+            if dist < req:
+                raise ValueError(
+                    f"{field}[{i}]: the start (the CoM at (0, 0)) must lie at least the required distance "
+                    f"{req:.3g} m from its centre (radius {o.radius:g} + robot radius {self.robot.robot_radius:g} "
+                    f"+ safety margin {self.robot.safety_margin:g}), got {dist:.3g} m (clearance {dist - req:.3g} m): "
+                    f"the episode would start in collision")
+        return circles
+
+    def _pinned_goal(self, goal: Any, obs: Sequence[Circle]) -> np.ndarray:
+        field = "options['goal']"
+        g = checks.real_vector(field, goal, 2, "a point (x, y) of 2 numbers")
+        dist = float(np.hypot(*(g - START)))
+        if not self.cfg.goal_radius < dist <= MAX_GOAL_DISTANCE:
+            raise ValueError(
+                f"{field}: must lie more than goal_radius={self.cfg.goal_radius:g} m and at most "
+                f"{MAX_GOAL_DISTANCE:g} m from the start (0, 0) (the observation holds the goal within "
+                f"±{MAX_EXTENT:g} m), got {g.tolist()} at {dist:.3g} m")
+        for i, o in enumerate(obs):
+            cl = float(clearance(o, g, 0.0, self._required(o)))
+            if not o.moving and cl < 0:
+                raise ValueError(
+                    f"{field}: must lie outside the required distance {self._required(o):.3g} m of every static "
+                    f"obstacle (the CoM could never reach it), got {g.tolist()}, {cl + self._required(o):.3g} m "
+                    f"from the centre of options['obstacles'][{i}]")
+        return g
 
     def _new_trail(self) -> collections.deque | None:
         """The rendered CoM trail: the last TRAIL_POINTS samples, and nothing kept without a render mode."""
@@ -350,11 +487,7 @@ class SafeWalkEnv(gym.Env):
         return float(np.hypot(*(self.filter.com[[0, 3]] - self.goal)))
 
     def step(self, action):
-        a = np.asarray(action, dtype=float)
-        if a.shape != (3,):
-            raise ValueError(f"action: expected shape (3,), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action: contains NaN or inf: {a.tolist()}")
+        a = _checked_action(action)
         cfg = self.cfg
         support = self.filter.support
         proposal = self._proposal(a)
@@ -525,12 +658,53 @@ class SafeWalkEnv(gym.Env):
             self._renderer = None
 
 
-def _as_circle(o: Any) -> Circle:
+def _env_config(scene: str, config: Any) -> EnvConfig:
+    """The env config: an EnvConfig as given, or the scene's settings updated by a mapping of fields."""
+    if isinstance(config, EnvConfig):
+        return config
+    if config is not None and not isinstance(config, Mapping):
+        raise ConfigError(f"config: expected an EnvConfig, a mapping of its fields or None, got {checks.got(config)}")
+    return section(EnvConfig, "env", {**SCENES[scene], **(config or {})})
+
+
+_ACTION = "3 finite numbers (Box(-1, 1, (3,)); entries outside [-1, 1] are clipped)"
+
+
+def _checked_action(action: Any) -> np.ndarray:
+    """The action as 3 floats: a list, tuple or array (any int or float dtype) of real numbers."""
+    if not isinstance(action, (list, tuple)) and hasattr(action, "__array__"):  # arrays, tensors, NumPy scalars
+        action = np.asarray(action)
+        if action.dtype.kind not in "iuf":  # booleans, complex numbers, objects, strings
+            raise ValueError(f"action: expected {_ACTION}, got {checks.got(action)} of dtype {action.dtype}")
+    return checks.real_vector("action", action, 3, _ACTION)
+
+
+_OBSTACLE_FORMS = "each a Circle, (x, y, radius[, vx, vy]) or {'center': [x, y], 'radius': r[, 'velocity': [vx, vy]]}"
+
+
+def _as_circle(field: str, o: Any) -> Circle:
+    """A pinned obstacle in one of the _OBSTACLE_FORMS, with errors naming ``field``."""
     if isinstance(o, Circle):
         return o
-    t = tuple(float(v) for v in o)
-    if len(t) == 3:
-        return Circle((t[0], t[1]), t[2])
-    if len(t) == 5:
-        return Circle((t[0], t[1]), t[2], (t[3], t[4]))
-    raise ValueError(f"reset options: an obstacle is a Circle or (x, y, radius[, vx, vy]), got {o!r}")
+    if isinstance(o, Mapping):
+        unknown = sorted(map(str, set(o) - {"center", "radius", "velocity"}))
+        if unknown or "center" not in o:
+            problem = f"unknown key(s) {unknown}" if unknown else "no 'center'"
+            raise ValueError(f"{field}: a dict obstacle has the keys 'center' and optionally 'radius', 'velocity', "
+                             f"got {checks.got(o)} ({problem})")
+        return Circle(checks.pair(f"{field}['center']", o["center"]),
+                      checks.number(f"{field}['radius']", o.get("radius", 0.0), 0.0),
+                      checks.pair(f"{field}['velocity']", o.get("velocity", (0.0, 0.0))))
+    if not (checks.is_flat(o) and len(o) in (3, 5)):
+        raise ValueError(f"{field}: expected {_OBSTACLE_FORMS.removeprefix('each ')}, got {checks.got(o)}")
+    v = checks.real_vector(field, o, len(o), "(x, y, radius[, vx, vy])")
+    return Circle((v[0], v[1]), checks.number(f"{field}.radius", v[2], 0.0), tuple(v[3:5]) or (0.0, 0.0))
+
+
+def _plausible(field: str, o: Circle) -> Circle:
+    """A pinned obstacle the observation can hold: centre within ±20 m, radius <= 5 m, speed <= 2.5 m/s."""
+    for i, c in enumerate(o.center):
+        checks.number(f"{field}.center[{i}]", c, -MAX_EXTENT, MAX_EXTENT, why=_WHY_EXTENT)
+    checks.number(f"{field}.radius", o.radius, 0.0, MAX_RADIUS, why=_WHY_RADIUS)
+    checks.number(f"{field}.speed", math.hypot(*o.velocity), 0.0, MAX_SPEED, why=_WHY_SPEED)
+    return o
