@@ -48,7 +48,10 @@ def number(field: str, v: Any, lo: float = -math.inf, hi: float = math.inf, *, l
     is added to the message."""
     if not is_real(v):
         raise err(f"{field}: expected a number, got {got(v)}")
-    x = float(v)
+    try:
+        x = float(v)
+    except OverflowError:  # an int beyond float range
+        x = math.inf if v > 0 else -math.inf
     if not math.isfinite(x):
         raise err(f"{field}: must be finite (not NaN or inf), got {x}")
     if not (lo < x if lo_open else lo <= x) or x > hi:
@@ -58,9 +61,9 @@ def number(field: str, v: Any, lo: float = -math.inf, hi: float = math.inf, *, l
 
 def integer(field: str, v: Any, lo: int, hi: int | None = None, *, err: type = ValueError) -> int:
     """A whole number in [lo, hi]; an integral float (16.0, as YAML may give) is taken as an int."""
-    if is_real(v) and float(v).is_integer():
+    if isinstance(v, (float, np.floating)) and float(v).is_integer():
         v = int(v)
-    elif not (isinstance(v, (int, np.integer)) and not isinstance(v, bool)):
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
         raise err(f"{field}: expected an integer, got {got(v)}")
     if v < lo or (hi is not None and v > hi):
         rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
