@@ -267,7 +267,7 @@ def test_daqp_never_sees_nan(field):
     def boom(*args, **kwargs):  # pragma: no cover - must not be reached
         raise AssertionError("daqp.solve called with non-finite input")
 
-    be._solve = boom
+    be._daqp_solve = boom
     r = be.solve(_qp_with_nan(field))
     assert not r.ok and r.status == "nonfinite_input" and r.x is None
 

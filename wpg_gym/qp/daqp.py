@@ -1,0 +1,106 @@
+"""DAQP backend (``"daqp"``): dense active set, one ``daqp.solve`` call per QP.
+
+It needs a positive-definite ``H``: a singular ``H`` is reported as
+``"numerical_error"``; :mod:`wpg_gym.hierarchy` regularises such levels.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .problem import FEAS_TOL, QP, Backend, QPResult, _fail, _violation
+
+__all__ = ["DaqpBackend", "DAQP_INF"]
+
+_perf_counter = time.perf_counter
+_count_nonzero = np.count_nonzero
+
+# DAQP exit flags (daqp C API, DAQP_EXIT_*):
+#   2 soft optimal, 1 optimal, -1 infeasible, -2 cycling, -3 unbounded,
+#   -4 iteration limit, -5 nonconvex (Cholesky of H failed), -6 overdetermined
+#   initial working set (inconsistent equalities), -7 time limit.
+_DAQP_STATUS = {
+    1: ("solved", "optimal"),
+    # Soft-optimal only arises with soft constraints (sense 8), which we never
+    # set; treat it like "optimal" and let the violation check decide.
+    2: ("solved", "soft optimal"),
+    -1: ("infeasible", "infeasible"),
+    -2: ("numerical_error", "cycling"),
+    -3: ("numerical_error", "unbounded"),
+    -4: ("max_iter", "iteration limit"),
+    -5: ("numerical_error", "nonconvex (H not positive definite)"),
+    # DAQP returns -6 when the equalities it puts in the initial working set
+    # are inconsistent, i.e. the equality constraints cannot hold together.
+    -6: ("infeasible", "overdetermined initial working set (inconsistent equalities)"),
+    -7: ("max_iter", "time limit"),
+}
+
+#: DAQP's own "infinity" (DAQP_INF): bounds at or beyond it are treated as absent.
+DAQP_INF = 1e30
+#: DAQP sense code: DAQP_ACTIVE (1) | DAQP_IMMUTABLE (4) = 5, documented as "equality".
+_DAQP_EQUALITY = 5
+
+
+class DaqpBackend(Backend):
+    """Dense active-set solver DAQP (``daqp.solve``), one call per solve.
+
+    Conventions (checked against ``help(daqp.solve)`` and the DAQP sources):
+
+    * Simple bounds are the first ``n`` entries of ``bupper``/``blower`` and ``A``
+      holds only the general rows.
+    * Infinite bounds are clipped to ``±1e30`` (``DAQP_INF``): DAQP treats
+      values at or beyond it as "no bound", and clipping keeps ``inf`` out of its
+      internal arithmetic (row scaling, equality reduction).
+    * ``lb == ub`` (rows and fixed variables) is passed with ``sense=5``
+      (ACTIVE|IMMUTABLE, DAQP's documented equality code): the constraint starts
+      in the working set and is never dropped, so it holds to machine precision
+      and the active set cannot flip between its two coinciding sides.  Crossed
+      bounds never reach DAQP (with sense 5 it would only enforce the upper
+      value); they are reported "infeasible" up front.
+    * ``eps_prox=0`` by default: DAQP's automatic proximal mode for a singular
+      ``H`` was observed to stop early with a clearly sub-optimal "optimal"
+      answer when ``H`` is small in scale, so a non positive-definite ``H`` is
+      reported as ``"numerical_error"`` (raw ``"nonconvex"``) instead.  The
+      hierarchy layer regularises singular levels itself.
+
+    Extra keyword arguments are passed to ``daqp.solve`` as settings.
+    """
+
+    name = "daqp"
+
+    def __init__(self, primal_tol: float = 1e-9, iter_limit: int = 10000,
+                 eps_prox: float = 0.0, feas_tol: float = FEAS_TOL, **settings) -> None:
+        import daqp  # imported lazily so the module loads without the solver
+
+        self._daqp_solve = daqp.solve
+        self.feas_tol = float(feas_tol)
+        self.settings = dict(primal_tol=float(primal_tol), iter_limit=int(iter_limit),
+                             eps_prox=float(eps_prox), **settings)
+
+    def _solve(self, qp: QP, bl: np.ndarray, bu: np.ndarray) -> QPResult:
+        A = qp.A
+        np.minimum(bu, DAQP_INF, out=bu)
+        np.maximum(bl, -DAQP_INF, out=bl)
+        eq = bl == bu
+        sense = None
+        if _count_nonzero(eq):
+            sense = eq.astype(np.intc)
+            sense *= _DAQP_EQUALITY
+
+        t0 = _perf_counter()
+        x, _fval, flag, info = self._daqp_solve(qp.H, qp.g, A, bu, bl, sense, **self.settings)
+        dt = _perf_counter() - t0
+
+        status, raw = _DAQP_STATUS.get(flag, ("numerical_error", f"exitflag {flag}"))
+        iters = int(info["iterations"])
+        if status == "solved":
+            viol = _violation(x, A, bl, bu)
+            if viol <= self.feas_tol:
+                return QPResult(x, "solved", True, iters, dt, viol, self.name, raw)
+            return _fail("inaccurate", self.name, f"{raw}; max_violation {viol:.3g}",
+                         x, iters, dt, viol)
+        if status in ("max_iter",):
+            return _fail(status, self.name, raw, x, iters, dt, _violation(x, A, bl, bu))
+        return _fail(status, self.name, raw, None, iters, dt)
