@@ -8,11 +8,14 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import lsq_linear
 
+import wpg_gym.qp.problem as qp_problem
 from wpg_gym.qp import (
     FEAS_TOL,
     QP,
+    Backend,
     DaqpBackend,
     OsqpBackend,
+    QPResult,
     make_backend,
     max_violation,
     phase1_slack,
@@ -284,6 +287,136 @@ def test_osqp_never_sees_nan(field):
 def test_inf_in_gradient_is_nonfinite_input(name):
     r = make_backend(name).solve(QP(np.eye(2), np.array([np.inf, 0.0])))
     assert r.status == "nonfinite_input" and not r.ok
+
+
+# --------------------------------------------------------------------------- shared checks (Backend.solve)
+class _Recording(Backend):
+    """A backend whose solver only records that it was called."""
+
+    name = "recording"
+
+    def __init__(self):
+        self.calls = []
+
+    def _solve(self, qp, bl, bu):
+        self.calls.append((qp, bl.copy(), bu.copy()))
+        return QPResult(np.zeros(qp.n), "solved", True, 0, 0.0, 0.0, self.name)
+
+
+def _bad_qp(case: str) -> QP:
+    """A 2-variable QP with one row, spoilt as ``case`` says (or clean: "ok")."""
+    qp = QP(np.eye(2), np.ones(2), np.ones((1, 2)), np.array([-1.0]), np.array([1.0]), -np.ones(2), np.ones(2))
+    if case == "ok":
+        return qp
+    field, value = case.split("=")
+    arr = getattr(qp, field).copy()
+    arr.flat[0] = float(value)
+    setattr(qp, field, arr)
+    return qp
+
+
+BAD_INPUT = [(f"{f}={v}", "nonfinite_input") for f in ("H", "g", "A") for v in ("nan", "inf", "-inf")]
+BAD_INPUT += [(f"{f}=nan", "nonfinite_input") for f in ("lb", "ub", "lb_x", "ub_x")]
+BAD_INPUT += [("lb=2", "infeasible"), ("lb_x=1.5", "infeasible")]  # crossed row and crossed box
+
+
+@pytest.mark.parametrize("case, status", BAD_INPUT)
+def test_shared_checks_answer_without_calling_the_solver(case, status):
+    be = _Recording()
+    r = be.solve(_bad_qp(case))
+    assert be.calls == []
+    assert r.status == status and not r.ok and r.x is None and r.backend == "recording"
+    assert r.max_violation == np.inf and r.iterations == 0 and r.solve_time == 0.0
+
+
+def test_shared_checks_hand_stacked_bounds_to_the_solver():
+    be = _Recording()
+    qp = _bad_qp("ok")
+    r = be.solve(qp)
+    assert r.ok and len(be.calls) == 1
+    got, bl, bu = be.calls[0]
+    assert got is qp
+    np.testing.assert_array_equal(bl, [-1.0, -1.0, -1.0])
+    np.testing.assert_array_equal(bu, [1.0, 1.0, 1.0])
+
+
+def test_backend_needs_a_solve_hook():
+    class NoHook(Backend):
+        pass
+
+    with pytest.raises(TypeError, match="_solve"):
+        NoHook()
+
+
+@pytest.mark.parametrize("name", BACKENDS)
+@pytest.mark.parametrize("case, status", [("ok", "solved")] + BAD_INPUT)
+def test_each_backend_checks_once_in_the_base_class(monkeypatch, name, case, status):
+    be = make_backend(name)
+    assert type(be).solve is Backend.solve  # no backend repeats the checks
+    seen, calls = [], []
+    real_check = qp_problem._checked_input
+    real_solve = be._solve
+
+    def counting_check(qp, backend):
+        seen.append(backend)
+        return real_check(qp, backend)
+
+    def recording_solve(qp, bl, bu):
+        calls.append(qp)
+        return real_solve(qp, bl, bu)
+
+    monkeypatch.setattr(qp_problem, "_checked_input", counting_check)
+    be._solve = recording_solve
+    r = be.solve(_bad_qp(case))
+    assert seen == [name]
+    assert r.status == status and r.ok == (status == "solved") and r.backend == name
+    assert len(calls) == (1 if case == "ok" else 0)
+
+
+# --------------------------------------------------------------------------- shapes
+def _daqp_never_called() -> DaqpBackend:
+    be = DaqpBackend()
+
+    def boom(*args, **kwargs):  # pragma: no cover - must not be reached
+        raise AssertionError("daqp.solve called with a wrong shape")
+
+    be._daqp_solve = boom
+    return be
+
+
+def test_daqp_wrong_shaped_a_raises_before_the_solver():
+    qp = QP(np.eye(2), np.zeros(2), np.ones((1, 3)), np.zeros(1), np.ones(1))
+    with pytest.raises(ValueError, match=r"QP\.A must have shape \(m, 2\), got \(1, 3\)"):
+        _daqp_never_called().solve(qp)
+
+
+def test_daqp_wrong_length_lb_raises_before_the_solver():
+    qp = QP(np.eye(2), np.zeros(2), np.ones((2, 2)), np.zeros(3), np.ones(2))
+    with pytest.raises(ValueError, match=r"QP\.lb must have shape \(2,\), got \(3,\)"):
+        _daqp_never_called().solve(qp)
+
+
+SHAPE_CASES = [
+    ("H", dict(H=np.eye(3)), r"QP\.H must have shape \(2, 2\)"),
+    ("g", dict(g=np.zeros((2, 1))), r"QP\.g must be 1-D"),
+    ("A", dict(A=np.ones(2)), r"QP\.A must have shape \(m, 2\)"),
+    ("ub", dict(ub=np.ones(2)), r"QP\.ub must have shape \(1,\)"),
+    ("lb_x", dict(lb_x=-np.ones(3)), r"QP\.lb_x must have shape \(2,\)"),
+    ("ub_x", dict(ub_x=np.ones((2, 1))), r"QP\.ub_x must have shape \(2,\)"),
+]
+
+
+@pytest.mark.parametrize("name", BACKENDS)
+@pytest.mark.parametrize("field, bad, message", SHAPE_CASES, ids=[c[0] for c in SHAPE_CASES])
+def test_wrong_shape_raises_naming_the_field(name, field, bad, message):
+    qp = QP(np.eye(2), np.zeros(2), np.ones((1, 2)), np.zeros(1), np.ones(1), -np.ones(2), np.ones(2))
+    for f, v in bad.items():
+        setattr(qp, f, v)
+    be = make_backend(name)
+    with pytest.raises(ValueError, match=message):
+        be.solve(qp)
+    with pytest.raises(ValueError, match=message):
+        qp.validate()  # the same check, the same words
 
 
 # --------------------------------------------------------------------------- status mapping

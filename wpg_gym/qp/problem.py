@@ -38,9 +38,20 @@ It is *not* called on the fast path.  ``Backend.solve`` does its own cheap
 check instead and returns ``status="nonfinite_input"`` (``ok=False``, solver
 not called) when ``H``, ``g`` or ``A`` holds ``NaN``/``inf`` or a bound holds
 ``NaN``: the solvers never see ``NaN``.  Crossed bounds (``lb > ub``) are
-reported as ``"infeasible"`` without calling the solver.  These checks are
-made once, in :meth:`Backend.solve`, before it hands the problem to the
-backend's own :meth:`Backend._solve`.
+reported as ``"infeasible"`` without calling the solver.
+
+Shapes are checked on every solve too (a few tuple comparisons): a field whose
+shape does not fit (``H`` ``(n, n)``, ``g`` ``(n,)``, ``A`` ``(m, n)``, ``lb``/``ub``
+``(m,)``, ``lb_x``/``ub_x`` ``(n,)``) makes ``Backend.solve`` raise
+:class:`ValueError` naming the field, before any solver call.  This is the one
+case where ``solve`` raises: a wrong shape is a programming error of the
+caller, not a property of the problem data, and it must never reach DAQP,
+which checks no shape and reads past the end of an array that is too short
+(an ``A`` with one column too many gave a 3-entry ``x`` for a 2-variable QP,
+its last entry read from beyond ``H`` and ``g``).
+
+These checks are made once, in :meth:`Backend.solve`, before it hands the
+problem to the backend's own :meth:`Backend._solve`.
 """
 
 from __future__ import annotations
@@ -121,18 +132,7 @@ class QP:
         Crossed bounds are *not* an input error (they make the QP infeasible).
         Returns ``self``.
         """
-        if self.g.ndim != 1:
-            raise ValueError(f"QP.g must be 1-D, got shape {self.g.shape}")
-        n = self.g.shape[0]
-        if self.H.shape != (n, n):
-            raise ValueError(f"QP.H must have shape ({n}, {n}), got {self.H.shape}")
-        if self.A.ndim != 2 or self.A.shape[1] != n:
-            raise ValueError(f"QP.A must have shape (m, {n}), got {self.A.shape}")
-        m = self.A.shape[0]
-        for name, size in (("lb", m), ("ub", m), ("lb_x", n), ("ub_x", n)):
-            arr = getattr(self, name)
-            if arr.shape != (size,):
-                raise ValueError(f"QP.{name} must have shape ({size},), got {arr.shape}")
+        n = _check_shapes(self)
         for name in ("H", "g", "A"):
             arr = getattr(self, name)
             if np.isnan(arr).any():
@@ -197,6 +197,32 @@ def _violation(x: np.ndarray, A: np.ndarray, bl: np.ndarray, bu: np.ndarray) -> 
     return float(v) if v > 0.0 else 0.0
 
 
+def _check_shapes(qp: QP) -> int:
+    """Raise ``ValueError`` naming the first field whose shape does not fit; return ``n``.
+
+    ``g`` is ``(n,)``, ``H`` ``(n, n)``, ``A`` ``(m, n)``, ``lb``/``ub`` ``(m,)`` and
+    ``lb_x``/``ub_x`` ``(n,)``.  A handful of tuple comparisons: cheap enough for
+    every solve (DAQP checks no shape; see the module docstring).
+    """
+    g = qp.g
+    if g.ndim != 1:
+        raise ValueError(f"QP.g must be 1-D, got shape {g.shape}")
+    n = g.shape[0]
+    if qp.H.shape != (n, n):
+        raise ValueError(f"QP.H must have shape ({n}, {n}), got {qp.H.shape}")
+    A = qp.A
+    if A.ndim != 2 or A.shape[1] != n:
+        raise ValueError(f"QP.A must have shape (m, {n}), got {A.shape}")
+    m = A.shape[0]
+    rows, cols = (m,), (n,)
+    if qp.lb.shape != rows or qp.ub.shape != rows or qp.lb_x.shape != cols or qp.ub_x.shape != cols:
+        for name, shape in (("lb", rows), ("ub", rows), ("lb_x", cols), ("ub_x", cols)):
+            got = getattr(qp, name).shape
+            if got != shape:
+                raise ValueError(f"QP.{name} must have shape {shape}, got {got}")
+    return n
+
+
 def _nonfinite_data(H: np.ndarray, g: np.ndarray, A: np.ndarray) -> bool:
     """True if H, g or A holds NaN/inf.
 
@@ -219,8 +245,10 @@ def _bounds_problem(bl: np.ndarray, bu: np.ndarray) -> Optional[str]:
 def _checked_input(qp: "QP", backend: str):
     """(lower, upper) bounds stacked [simple; rows], or the failed result for bad input.
 
-    Non-finite H, g or A and NaN or crossed bounds never reach a solver.
+    Non-finite H, g or A and NaN or crossed bounds never reach a solver; a
+    wrong shape raises ``ValueError`` (see :func:`_check_shapes`).
     """
+    _check_shapes(qp)
     if _nonfinite_data(qp.H, qp.g, qp.A):
         return _fail("nonfinite_input", backend, "H, g or A is not finite")
     bl = np.concatenate((qp.lb_x, qp.lb))
@@ -245,6 +273,7 @@ class Backend(abc.ABC):
     ``solve`` never raises for a solver failure; it returns a
     :class:`QPResult` whose ``ok`` is ``True`` only when the solver reported
     success and :func:`max_violation` ``<= feas_tol`` (default ``1e-9``).
+    It raises :class:`ValueError` for a wrong shape (a programming error).
 
     ``solve`` is a template: it makes the shared input checks (see the module
     docstring) once and only then calls the backend's :meth:`_solve`, which is
