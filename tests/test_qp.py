@@ -570,6 +570,23 @@ def test_max_violation_and_result_fields(daqp_be):
     np.testing.assert_allclose(r.x, [0.5, 0.5], atol=1e-12)
 
 
+def test_result_has_phase1_slack_field_zero_by_default(daqp_be):
+    r = daqp_be.solve(QP(np.eye(1), np.zeros(1)))
+    assert r.ok and r.phase1_slack == 0.0
+    r = daqp_be.solve(QP(np.eye(1), np.zeros(1), np.ones((2, 1)), np.array([-INF, 1.0]), np.array([0.0, INF])))
+    assert r.status == "infeasible" and r.phase1_slack == 0.0  # a backend does not measure it
+    assert QPResult(None, "infeasible", False, 0, 0.0, INF, "test").phase1_slack == 0.0
+
+
+def test_skipped_result():
+    r = QPResult.skipped()
+    assert type(r) is QPResult
+    assert (r.status, r.ok, r.x, r.iterations, r.solve_time, r.backend) == ("skipped", False, None, 0, 0.0, "none")
+    assert r.max_violation == INF and r.phase1_slack == 0.0
+    assert QPResult.skipped("daqp").backend == "daqp"
+    assert QPResult.skipped() is not QPResult.skipped()  # callers may write to it
+
+
 def test_inputs_not_modified(daqp_be, osqp_be):
     qp = random_qp(np.random.default_rng(11), 6, 5, 1, 1)
     copies = {f: getattr(qp, f).copy() for f in ("H", "g", "A", "lb", "ub", "lb_x", "ub_x")}

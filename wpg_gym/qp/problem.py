@@ -159,6 +159,13 @@ class QPResult:
     (setup/update + solve).  ``max_violation`` is computed by us
     (:func:`max_violation`), ``inf`` if ``x`` is ``None``.  ``raw_status`` is the
     solver's own status wording (extra diagnostic field).
+
+    ``phase1_slack`` is by how much the hard rows failed (the minimal total
+    violation, :func:`~wpg_gym.qp.phase1_slack`) when the problem was infeasible
+    and a caller measured it (:func:`wpg_gym.hierarchy.solve_hierarchy`, the
+    MPC); ``0.0`` otherwise, ``NaN`` if the measurement itself failed.  A
+    backend never measures it.  Every field is a plain attribute, present on
+    every result (no ``getattr`` with a default needed).
     """
 
     x: Optional[np.ndarray]
@@ -169,6 +176,17 @@ class QPResult:
     max_violation: float
     backend: str
     raw_status: str = ""
+    phase1_slack: float = 0.0
+
+    @classmethod
+    def skipped(cls, backend: str = "none") -> "QPResult":
+        """The result of a cycle that was not solved (e.g. one following the committed plan).
+
+        Status ``"skipped"`` (a caller's status, not one a backend returns, so
+        not in :data:`STATUSES`), ``ok=False``, ``x=None``, 0 iterations, 0.0
+        time and ``max_violation=inf``.
+        """
+        return cls(None, "skipped", False, 0, 0.0, math.inf, backend, "not solved")
 
 
 # --------------------------------------------------------------------------- #
