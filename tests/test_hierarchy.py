@@ -17,7 +17,8 @@ from wpg_gym.hierarchy import (
     solve_hierarchy,
     solve_qp_level,
 )
-from wpg_gym.qp import QP, DaqpBackend, OsqpBackend, make_backend
+from wpg_gym.hierarchy import HierarchyResult
+from wpg_gym.qp import QP, DaqpBackend, OsqpBackend, QPResult, make_backend
 
 INF = np.inf
 BACKENDS = ["daqp", "osqp"]
@@ -37,7 +38,7 @@ def test_single_level_is_one_qp(be):
     hard = [Constraints(rng.standard_normal((3, n)), np.full(3, -INF), np.full(3, 0.1))]
     lb_x, ub_x = -0.4 * np.ones(n), 0.4 * np.ones(n)
     res = solve_hierarchy(n, hard, lb_x, ub_x, [objs], be)
-    assert res.ok and res.status == "solved" and res.phase1_slack is None
+    assert res.ok and res.status == "solved" and res.phase1_slack == 0.0 and res.phase1_per_row is None
     assert len(res.level_results) == 1 and res.iterations >= 1 and res.solve_time > 0
     # the same QP built by hand: H = sum W^2 A'A, g = -sum A' W^2 b
     H = sum((np.diag(np.broadcast_to(o.gain, (o.A.shape[0],))) @ o.A).T
@@ -242,9 +243,68 @@ def test_failure_on_a_lower_level_keeps_last_good_x(status, reported):
     L2 = [Objective(np.eye(2), np.array([3.0, 0.0]))]
     # no hard rows: only level 2 (level 1 held as an equality row) has rows
     res = solve_hierarchy(2, [], None, None, [L1, L2], _FailWithRows(status))
-    assert not res.ok and res.status == reported and res.phase1_slack is None
+    assert not res.ok and res.status == reported and res.phase1_slack == 0.0 and res.phase1_per_row is None
     assert res.x is not None and abs(res.x.sum() - 2.0) <= 1e-9  # level 1's answer
     assert [lr.ok for lr in res.level_results] == [True, False]
+
+
+def _hard_violation(hard, lb_x, ub_x, x):
+    """Independent worst violation of one hard block and the box at x."""
+    A, lb, ub = hard
+    ax = A @ x
+    return float(max(np.max(lb - ax, initial=0.0), np.max(ax - ub, initial=0.0),
+                     np.max(lb_x - x, initial=0.0), np.max(x - ub_x, initial=0.0)))
+
+
+def test_hierarchy_result_is_a_qp_result(be):
+    assert issubclass(HierarchyResult, QPResult)
+    rng = np.random.default_rng(4)
+    n = 5
+    hard = (rng.standard_normal((3, n)), np.full(3, -INF), np.full(3, 0.1))
+    lb_x, ub_x = -0.5 * np.ones(n), 0.5 * np.ones(n)
+    levels = [[Objective(rng.standard_normal((2, n)), 3 * rng.standard_normal(2))],
+              [Objective(np.eye(n), np.ones(n))]]
+    res = solve_hierarchy(n, [hard], lb_x, ub_x, levels, be)
+    assert isinstance(res, QPResult) and isinstance(res, HierarchyResult)
+    assert res.ok and res.backend == be.name and res.raw_status
+    assert isinstance(res.phase1_slack, float) and res.phase1_slack == 0.0
+    # the hard rows and the box only (not the rows holding level 1)
+    assert res.max_violation == pytest.approx(_hard_violation(hard, lb_x, ub_x, res.x), abs=1e-15)
+    assert res.max_violation <= 1e-9
+    assert len(res.level_results) == 2
+
+
+def test_infeasible_hierarchy_result_fields(be):
+    hard = (np.array([[1.0], [1.0]]), np.array([-INF, 1.0]), np.array([0.0, INF]))
+    res = solve_hierarchy(1, [hard], None, None, [[Objective(np.eye(1), np.zeros(1))]], be)
+    assert res.status == "infeasible" and res.x is None and res.max_violation == INF
+    assert res.backend == be.name and isinstance(res.phase1_slack, float)
+
+
+class _AlwaysInfeasible(DaqpBackend):
+    """Reports every QP infeasible (the phase-1 QP too), without a point."""
+
+    def _solve(self, qp, bl, bu):
+        return QPResult(None, "infeasible", False, 0, 0.0, INF, self.name, "forced by the test")
+
+
+def test_failed_phase1_measurement_is_nan():
+    hard = (np.array([[1.0, 0.0]]), np.array([0.0]), np.array([1.0]))
+    res = solve_hierarchy(2, [hard], None, None, [[Objective(np.eye(2), np.zeros(2))]], _AlwaysInfeasible())
+    assert res.status == "infeasible" and not res.ok
+    assert isinstance(res.phase1_slack, float) and np.isnan(res.phase1_slack)
+    assert res.phase1_per_row.shape == (1,) and np.isnan(res.phase1_per_row).all()
+
+
+def test_failure_on_a_lower_level_measures_the_kept_x():
+    L1 = [Objective(np.array([[1.0, 1.0]]), np.array([2.0]))]
+    L2 = [Objective(np.eye(2), np.array([3.0, 0.0]))]
+    box = (np.array([-INF, 0.5]), np.array([INF, INF]))
+    res = solve_hierarchy(2, [], *box, [L1, L2], _FailWithRows("max_iter"))
+    assert res.status == "max_iter" and res.x is not None
+    assert res.max_violation == pytest.approx(_hard_violation((np.zeros((0, 2)), np.zeros(0), np.zeros(0)),
+                                                              *box, res.x), abs=1e-15)
+    assert res.max_violation <= 1e-9 and res.backend == "daqp"
 
 
 def test_no_soft_level_gives_min_norm_feasible_point(be):

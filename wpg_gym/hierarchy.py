@@ -45,13 +45,16 @@ is kept to rounding error while the free directions stay near the first
 answer.  The amount added is reported in
 :attr:`LevelResult.added_regularization`.
 
-Failures never raise.  If the first QP (hard rows + level 1) is infeasible,
-:func:`wpg_gym.qp.phase1_slack` measures by how much the hard rows are
-infeasible; the result has ``ok=False``, ``status="infeasible"`` and
-``phase1_slack`` set.  If a later level fails, ``x`` is the solution of the last
-successful level (it satisfies the hard rows), ``ok=False`` and ``status`` is the
-failing level's status (an "infeasible" later level, which can only be
-numerical, is reported as ``"numerical_error"``).
+Solver failures never raise.  If the first QP (hard rows + level 1) is
+infeasible, :func:`wpg_gym.qp.phase1_slack` measures by how much the hard rows
+are infeasible; the result has ``ok=False``, ``status="infeasible"`` and
+``phase1_slack`` set (it is ``0.0`` on every other result).  If a later level
+fails, ``x`` is the solution of the last successful level (it satisfies the
+hard rows), ``ok=False`` and ``status`` is the failing level's status (an
+"infeasible" later level, which can only be numerical, is reported as
+``"numerical_error"``).  The result, :class:`HierarchyResult`, is a
+:class:`~wpg_gym.qp.QPResult` (``max_violation`` over the hard rows and
+simple bounds, ``backend``, ``phase1_slack``) with the per-level results added.
 """
 
 from __future__ import annotations
@@ -63,7 +66,7 @@ from typing import Optional, Sequence, Union
 import numpy as np
 from scipy.linalg.lapack import dpotrf
 
-from .qp import QP, Backend, QPResult, make_backend, phase1_slack
+from .qp import QP, Backend, QPResult, make_backend, max_violation, phase1_slack
 
 __all__ = [
     "Objective",
@@ -172,16 +175,21 @@ class LevelResult:
 
 
 @dataclass(eq=False)
-class HierarchyResult:
-    """Outcome of :func:`solve_hierarchy`; ``solve_time`` is total wall time."""
+class HierarchyResult(QPResult):
+    """Outcome of :func:`solve_hierarchy`: a :class:`~wpg_gym.qp.QPResult` of the whole cascade.
 
-    x: Optional[np.ndarray]
-    status: str
-    ok: bool
+    ``solve_time`` is total wall time and ``iterations`` the sum over the
+    levels.  ``max_violation`` is the worst violation of the hard rows and
+    simple bounds at ``x`` (``inf`` if ``x`` is ``None``), ``backend`` the
+    backend's name and ``raw_status`` the raw status of the last QP solved
+    (the failing one on failure).  ``phase1_slack`` is the minimal total
+    violation of the hard rows when the first level is infeasible (``NaN`` if
+    that measurement failed) and ``0.0`` otherwise; ``phase1_per_row`` its
+    split per row, ``None`` unless measured.  ``level_results`` holds one
+    :class:`LevelResult` per level reached.
+    """
+
     level_results: list = field(default_factory=list)
-    solve_time: float = 0.0
-    iterations: int = 0
-    phase1_slack: Optional[float] = None
     phase1_per_row: Optional[np.ndarray] = None
 
 
@@ -343,6 +351,8 @@ def solve_hierarchy(n: int, hard, lb_x, ub_x, soft_levels: Sequence[Sequence[Obj
     results = []
     iterations = 0
     x: Optional[np.ndarray] = None
+    first_qp: Optional[QP] = None  # level 1's QP: its rows and bounds are exactly the hard ones
+    raw = ""
     E = np.zeros((0, n))  # orthonormal held rows:  E x = E x_prev
     last = len(levels) - 1
     for j, (k, objs, (H, g, WA, Wb)) in enumerate(levels):
@@ -358,7 +368,10 @@ def solve_hierarchy(n: int, hard, lb_x, ub_x, soft_levels: Sequence[Sequence[Obj
             ub_k = np.concatenate((ub_h, e))
         else:
             A_k, lb_k, ub_k = A_h, lb_h, ub_h
-        res = be.solve(QP(Hn, gn, A_k, lb_k, ub_k, lb_x, ub_x))
+        qp_k = QP(Hn, gn, A_k, lb_k, ub_k, lb_x, ub_x)
+        if first_qp is None:
+            first_qp = qp_k
+        res = be.solve(qp_k)
         if res.ok and singular:
             # H was singular and got SINGULAR_REG * I: proximal-point steps
             # (same H, regulariser re-centred at the last answer) remove the
@@ -376,22 +389,24 @@ def solve_hierarchy(n: int, hard, lb_x, ub_x, soft_levels: Sequence[Sequence[Obj
                     break
         iterations += res.iterations
         status = res.status
+        raw = res.raw_status
         note = ""
         if not res.ok and j > 0 and status == "infeasible":
             status, note = "numerical_error", "held higher levels + hard rows reported infeasible"
         results.append(LevelResult(k, status, res.ok, res.iterations, res.solve_time,
                                    _level_value(objs, res.x), added, res, note))
         if not res.ok:
-            slack = per_row = None
+            slack, per_row = 0.0, None
             if j == 0 and status == "infeasible":
                 slack, per_row = phase1_slack(A_h, lb_h, ub_h, lb_x, ub_x, be)
-            return HierarchyResult(x, status, False, results, time.perf_counter() - t_start,
-                                   iterations, slack, per_row)
+            return HierarchyResult(x, status, False, iterations, time.perf_counter() - t_start,
+                                   max_violation(first_qp, x), be.name, raw, float(slack),
+                                   level_results=results, phase1_per_row=per_row)
         x = res.x
         if j < last:
             E = _extend_held_rows(E, WA)
-    return HierarchyResult(x, "solved", True, results, time.perf_counter() - t_start,
-                           iterations, None, None)
+    return HierarchyResult(x, "solved", True, iterations, time.perf_counter() - t_start,
+                           max_violation(first_qp, x), be.name, raw, level_results=results)
 
 
 def _level_value(objs: Sequence[Objective], x: Optional[np.ndarray]) -> float:
