@@ -72,7 +72,8 @@ def run_recorded(mpc: WalkingMPC, max_cycles: int = 200) -> tuple[WalkResult, li
         rec = mpc.step()
         records.append(rec)
         owners.append(owner.type.value)
-    return WalkResult.from_records(records, mpc), owners
+    return WalkResult.from_records(records, T=mpc.T, omega=mpc.omega, obstacles=mpc.obstacles,
+                                   required=mpc.required_distances()), owners
 
 
 def landing_violations(cfg, res: WalkResult) -> list[str]:

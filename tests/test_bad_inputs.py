@@ -354,9 +354,10 @@ def accepts_numpy_seeds_and_config_values():
 
 
 def accepts_config_sections_as_mappings():
-    env = make(robot={"com_height": 0.8}, mpc={"N": 16}, avoidance={"shift": False},
+    env = make(robot={"com_height": 0.8}, mpc={"N": 24}, avoidance={"shift": False},
                filter_config={"standing_gain": 2.0}).unwrapped
-    assert env.robot.com_height == 0.8 and env.filter.config.standing_gain == 2.0
+    assert env.robot.com_height == 0.8 and env.filter.config.standing_gain == 2.0 and env.filter.mpc.N == 24
+    assert make(mpc={"solver": "daqp"}).unwrapped.filter.mpc.N == 22  # the filter's horizon by default
     assert from_dict({"avoidance": {"shift": False}, "walk": {"num_steps": 7.0}}).walk.num_steps == 7
 
 

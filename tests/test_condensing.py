@@ -7,7 +7,8 @@ import pytest
 
 from wpg_gym.condensing import condense_structure, cop_map, offsets, prediction_matrices
 from wpg_gym.config import MPCConfig, RobotConfig, WalkConfig
-from wpg_gym.gait import StanceType, preview, rot, walk_stances
+from wpg_gym.gait import StanceType, preview, walk_stances
+from wpg_gym.geometry import rot
 from wpg_gym.model import cop_of, model_matrices, omega, state_at
 
 ROBOT = RobotConfig()

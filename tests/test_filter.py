@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 from wpg_gym.filter import MPCFilter, PassThroughFilter, RobotState
-from wpg_gym.gait import rot
+from wpg_gym.geometry import rot
 from wpg_gym.obstacles import Circle
 from wpg_gym.qp import QPResult
 
@@ -72,11 +72,12 @@ def assert_same_state(a: RobotState, b: RobotState) -> None:
     assert a.plan is b.plan
     assert a.cycle == b.cycle
     assert a.time == b.time
-    assert a.mpc_standing == b.mpc_standing
-    if a.standing_target is None:
-        assert b.standing_target is None
+    sa, sb = a.standing_state, b.standing_state
+    assert (sa.standing, sa.fallen) == (sb.standing, sb.fallen)
+    if sa.target is None:
+        assert sb.target is None
     else:
-        assert np.array_equal(a.standing_target, b.standing_target)
+        assert np.array_equal(sa.target, sb.target)
 
 
 def walk_forward(f, n: int, dx: float = 0.15):
@@ -238,7 +239,7 @@ def test_every_plan_ends_standing_on_the_landed_foot(varied_walk):
 
 
 def test_varied_walk_is_collision_free(varied_walk):
-    from wpg_gym.obstacles import trajectory_clearance
+    from wpg_gym.audit import trajectory_clearance
 
     f, walk = varied_walk
     req = [ob.required(f.robot.robot_radius, f.robot.safety_margin) for ob in f.obstacles]
@@ -301,7 +302,7 @@ def test_fallback_robot_ends_standing_at_rest():
     assert np.abs(capture_point(f.com, w) - foot[:2]).max() < 1e-6
     assert np.abs(f.com[[1, 4]]).max() < 1e-3
     # standing never collides with the obstacle that appeared beside it
-    from wpg_gym.obstacles import trajectory_clearance
+    from wpg_gym.audit import trajectory_clearance
 
     req = [ob.required(f.robot.robot_radius, f.robot.safety_margin) for ob in f.obstacles]
     for o in outs:
@@ -404,7 +405,7 @@ def test_infeasible_start_at_reset_stands_still():
     (Regression: standing feedback once clipped the CoP to the single support foot while the robot
     stood on both feet, and the CoM diverged, 0.38 m at 1.5 m/s in 0.8 s, into the obstacle.)
     """
-    from wpg_gym.obstacles import trajectory_clearance
+    from wpg_gym.audit import trajectory_clearance
 
     f = MPCFilter()
     # both sides closed in: clearance 0.05 at the start, no start plan is feasible
@@ -465,7 +466,7 @@ def test_non_finite_proposal_raises(cls, bad):
 
 
 # --------------------------------------------------------------------------- review findings
-def test_state_round_trip_restores_schedule_and_extra():
+def test_state_round_trip_restores_schedule_and_targets():
     f = MPCFilter()
     f.reset()
     for _ in range(3):
@@ -474,9 +475,8 @@ def test_state_round_trip_restores_schedule_and_extra():
     f.certify(None, proposal_for(f, 0.15))
     s1 = f.state()
     assert (s1.index, s1.elapsed, s1.schedule) == (s0.index, s0.elapsed, s0.schedule)
-    assert s1.extra.keys() == s0.extra.keys()
-    for k in s0.extra:
-        np.testing.assert_array_equal(s1.extra[k], s0.extra[k])
+    for name in ("proposal", "fixed_landing"):
+        np.testing.assert_array_equal(getattr(s1.targets, name), getattr(s0.targets, name))
 
 
 def test_failure_inside_a_step_is_reported_as_an_intervention(monkeypatch):
@@ -505,7 +505,7 @@ def test_standing_gain_reaches_the_controller():
     from wpg_gym.config import FilterConfig
 
     f = MPCFilter(config=FilterConfig(standing_gain=2.5))
-    assert f.mpc.standing_gain == 2.5
+    assert f.mpc.fallback.gain == 2.5
     f.reset()
     xi = f.com[[0, 3]] + f.com[[1, 4]] / f.mpc.omega
     target = xi + np.array([0.01, 0.0])

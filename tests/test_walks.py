@@ -261,16 +261,21 @@ def test_reset_refuses_non_finite_states():
 
 def test_hessian_cache_by_relative_yaw_changes_nothing():
     """The turning walk reuses Hessians across steps (relative yaws repeat) and matches a run without reuse."""
+    from wpg_gym import caching
     from wpg_gym.config import load_config
+    from wpg_gym.forming import _HESSIANS
     from wpg_gym.mpc import WalkingMPC
 
     cfg = load_config(Path(__file__).resolve().parents[1] / "configs" / "walk_turning.yaml")
+    caching.clear_all()
     a = WalkingMPC(cfg)
     ra = a.run()
+    reused = len(_HESSIANS)
+    caching.clear_all()
     b = WalkingMPC(cfg)
-    b._soft_invariant = False  # key the cache by absolute yaws: no reuse across steps
+    b.former._rotation_invariant = False  # key the memo by absolute yaws: no reuse across steps
     rb = b.run()
-    assert len(a._hess_cache) < len(b._hess_cache)
+    assert reused < len(_HESSIANS)
     np.testing.assert_allclose(ra.com, rb.com, rtol=0, atol=1e-12)
     np.testing.assert_allclose(ra.cop, rb.cop, rtol=0, atol=1e-12)
 

@@ -19,9 +19,11 @@ from typing import Sequence
 
 import numpy as np
 
-from .obstacles import Obstacle, _substep_matrices, clearance
+from .caching import memo
+from .model import intra_interval_matrices
+from .obstacles import Obstacle, clearance
 
-__all__ = ["Audit", "audit_trajectory", "REST_SPEED"]
+__all__ = ["Audit", "audit_trajectory", "trajectory_clearance", "substep_path", "REST_SPEED"]
 
 #: CoM speed (m/s) below which the robot counts as at rest
 REST_SPEED = 0.01
@@ -49,6 +51,59 @@ class Audit:
         return self.contact and not self.moving_contact
 
 
+_SUBSTEPS = memo("audit.substeps", 32)
+
+
+def _substep_matrices(T: float, w: float, substeps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Times inside an interval and the (A(t), B(t)) stacks that map (ĉ_k, z_{k+1}) to ĉ(t)."""
+    def build() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        ts = np.linspace(0.0, T, substeps + 1)
+        mats = [intra_interval_matrices(t, T, w) for t in ts]
+        return ts, np.stack([m[0] for m in mats]), np.stack([m[1] for m in mats])
+
+    return _SUBSTEPS.get((T, w, substeps), build)
+
+
+def substep_path(times: np.ndarray, com: np.ndarray, cop_next: np.ndarray, T: float, w: float,
+                 substeps: int = 10) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The executed CoM path inside every interval: (times (n, S), positions (n, S, 2), velocities (n, S, 2)).
+
+    times (n,), com (n, 6): the state at the start of each cycle; cop_next
+    (n, 2): the CoP applied over it (at its end); S = substeps + 1 points
+    per interval, both ends included.
+    """
+    ts, Ai, Bi = _substep_matrices(float(T), float(w), int(substeps))
+    com = np.asarray(com, dtype=float).reshape(-1, 6)
+    cop_next = np.asarray(cop_next, dtype=float).reshape(-1, 2)
+    axis = [(com[:, 0:3], cop_next[:, 0:1]), (com[:, 3:6], cop_next[:, 1:2])]
+    pos = np.stack([c @ Ai[:, 0, :].T + z * Bi[None, :, 0] for c, z in axis], -1)
+    vel = np.stack([c @ Ai[:, 1, :].T + z * Bi[None, :, 1] for c, z in axis], -1)
+    return np.asarray(times, dtype=float)[:, None] + ts[None, :], pos, vel
+
+
+def _clearances(obstacles: Sequence[Obstacle], required: Sequence[float], tt: np.ndarray,
+                pos: np.ndarray) -> np.ndarray:
+    """(K, n, S): every obstacle against every point of the path."""
+    return np.stack([clearance(ob, pos, tt, d) for ob, d in zip(obstacles, required)])
+
+
+def trajectory_clearance(obstacles: Sequence[Obstacle], required: Sequence[float], times: np.ndarray,
+                         com: np.ndarray, cop_next: np.ndarray, T: float, w: float,
+                         substeps: int = 10) -> tuple[np.ndarray, np.ndarray]:
+    """Clearance of an executed trajectory, at the samples and between them.
+
+    Returns (at_samples, between), each (n, n_obstacles): the clearance of
+    the state at the end of each interval, and the minimum over the points
+    inside it (both ends included).
+    """
+    n, k = len(times), len(obstacles)
+    if n == 0 or k == 0:
+        return np.full((n, k), np.inf), np.full((n, k), np.inf)
+    tt, pos, _ = substep_path(times, com, cop_next, T, w, substeps)
+    cl = _clearances(obstacles, required, tt, pos)
+    return cl[:, :, -1].T.copy(), cl.min(axis=2).T.copy()
+
+
 def audit_trajectory(
     obstacles: Sequence[Obstacle],
     required: Sequence[float],
@@ -65,17 +120,9 @@ def audit_trajectory(
     k = len(obstacles)
     if k == 0 or len(times) == 0:
         return Audit(np.inf, np.full(k, np.inf), False, False, 0.0)
-    ts, Ai, Bi = _substep_matrices(float(T), float(w), int(substeps))
-    com = np.asarray(com, dtype=float).reshape(-1, 6)
-    cop_next = np.asarray(cop_next, dtype=float).reshape(-1, 2)
-    # position and velocity at every substep: (n, S) per axis
-    pos = np.stack([com[:, 0:3] @ Ai[:, 0, :].T + cop_next[:, 0:1] * Bi[None, :, 0],
-                    com[:, 3:6] @ Ai[:, 0, :].T + cop_next[:, 1:2] * Bi[None, :, 0]], -1)
-    vx = com[:, 0:3] @ Ai[:, 1, :].T + cop_next[:, 0:1] * Bi[None, :, 1]
-    vy = com[:, 3:6] @ Ai[:, 1, :].T + cop_next[:, 1:2] * Bi[None, :, 1]
-    speed = np.hypot(vx, vy)
-    tt = np.asarray(times, dtype=float)[:, None] + ts[None, :]
-    cl = np.stack([clearance(ob, pos, tt, d) for ob, d in zip(obstacles, required)])  # (K, n, S)
+    tt, pos, vel = substep_path(times, com, cop_next, T, w, substeps)
+    speed = np.hypot(vel[..., 0], vel[..., 1])
+    cl = _clearances(obstacles, required, tt, pos)
     per = cl.min(axis=(1, 2))
     bad = (cl < -tol).any(axis=0)
     contact = bool(bad.any())

@@ -36,18 +36,17 @@ obstacle; screening only saves solver time, never safety.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .obstacles import Obstacle
-from .tasks import FormContext, Rows, Task
+from .obstacles import DEGENERATE_NORMAL, HalfPlanes, Obstacle
+from .tasks import FormContext, Rows, Task, register_task
+
+if TYPE_CHECKING:
+    from .config import AvoidanceConfig, RobotConfig, TaskSpec, WalkRunConfig
 
 __all__ = ["CollisionAvoidance", "reference_positions", "DEGENERATE_NORMAL"]
-
-#: normal used where the reference CoM coincides with an obstacle's centre
-DEGENERATE_NORMAL = np.array([-1.0, 0.0])
-
 
 def reference_positions(ctx: FormContext, shift: bool) -> tuple[np.ndarray, np.ndarray] | None:
     """CoM positions (N, 2) at samples 1..N and the capture point ξ_N of the reference plan.
@@ -77,8 +76,14 @@ def reference_positions(ctx: FormContext, shift: bool) -> tuple[np.ndarray, np.n
     return ref, last[0::3] + last[1::3] / w
 
 
+@register_task
 class CollisionAvoidance(Task):
-    """Per obstacle, N linearised rows on the CoM, plus the capture-point row."""
+    """Per obstacle, N linearised rows on the CoM, plus the capture-point row (and, when moving, its path row).
+
+    Built from the config's ``avoidance`` and ``robot`` sections by
+    :meth:`from_settings` (the walking MPC's hierarchy and the safety filter
+    both build it so).
+    """
 
     name = "CollisionAvoidance"
     hard = True
@@ -119,6 +124,24 @@ class CollisionAvoidance(Task):
         self.path_rows = bool(path_rows)
         self.robot_speed = float(robot_speed)
 
+    @classmethod
+    def from_settings(cls, avoidance: AvoidanceConfig, robot: RobotConfig, **options: Any) -> CollisionAvoidance:
+        """The task with the settings of an AvoidanceConfig and a RobotConfig (options override them)."""
+        a = avoidance
+        kwargs: dict[str, Any] = dict(
+            shift=a.shift, first_cycle_rows=a.first_cycle_rows, delta=a.delta, stop_margin=a.stop_margin,
+            terminal_normal=a.terminal_normal, capture_point_row=a.capture_point_row, path_rows=a.path_rows,
+            robot_speed=a.robot_speed, robot_radius=robot.robot_radius, safety_margin=robot.safety_margin)
+        kwargs.update(options)
+        return cls(**kwargs)
+
+    @classmethod
+    def from_config(cls, spec: TaskSpec, config: WalkRunConfig) -> CollisionAvoidance:
+        opts = dict(spec.options)
+        if spec.gain is not None:
+            opts["gain"] = spec.gain
+        return cls.from_settings(config.avoidance, config.robot, **opts)
+
     def required(self, ob: Obstacle) -> float:
         return ob.required(self.robot_radius, self.safety_margin)
 
@@ -133,33 +156,23 @@ class CollisionAvoidance(Task):
         speed), to the base δ, which covers the curvature of the CoM path
         (measured ≤ 0.66 mm against static circles). Static obstacles keep δ.
         """
-        return self._arrays(obstacles, T)[7]
+        return self._arrays(obstacles, T)[1]
 
     def _arrays(self, obstacles: tuple, T: float) -> tuple:
-        """Per-obstacle arrays, cached for the current obstacle set."""
+        """(required d, margin δ, groups of indices by kind), for the current obstacle set."""
         cached = getattr(self, "_cache", None)
         if cached is not None and cached[0] is obstacles and cached[1] == T:
             return cached[2]
-        centers = np.array([ob.center for ob in obstacles], dtype=float)
-        vels = np.array([ob.velocity for ob in obstacles], dtype=float)
         d = np.array([self.required(ob) for ob in obstacles])
-        wall = np.array([ob.kind == "wall" for ob in obstacles])
-        wn = np.array([ob.normal if ob.kind == "wall" else (0.0, 0.0) for ob in obstacles], dtype=float)
-        speed = np.hypot(vels[:, 0], vels[:, 1])
-        moving = (speed > 0) & ~wall
+        speed = np.array([ob.speed for ob in obstacles])
         half_chord = 0.5 * T * (speed + self.robot_speed)
-        delta = self.delta + np.where(moving, np.sqrt(d * d + half_chord * half_chord) - d, 0.0)
-        arrays = (centers, vels, d, wall, wn, bool(wall.any()), bool(moving.any()), delta, moving, speed)
+        delta = self.delta + np.where(speed > 0, np.sqrt(d * d + half_chord * half_chord) - d, 0.0)
+        groups: dict[type, list[int]] = {}
+        for i, ob in enumerate(obstacles):
+            groups.setdefault(type(ob), []).append(i)
+        arrays = (d, delta, [(cls, np.array(idx)) for cls, idx in groups.items()])
         self._cache = (obstacles, T, arrays)
         return arrays
-
-    def _static_m(self, obstacles: tuple, centers: np.ndarray, N: int) -> np.ndarray:
-        cached = getattr(self, "_m_cache", None)
-        if cached is not None and cached[0] is obstacles and cached[1].shape[1] == N:
-            return cached[1]
-        m = np.repeat(centers[:, None, :], N, axis=1)
-        self._m_cache = (obstacles, m)
-        return m
 
     def form(self, ctx: FormContext) -> list[Any]:
         obstacles = ctx.obstacles
@@ -170,46 +183,27 @@ class CollisionAvoidance(Task):
         ref, xi_ref = reference_positions(ctx, self.shift)
         h, cond, w = ctx.horizon, ctx.cond, ctx.omega
         N = h.N
-        centers, vels, d, wall, wn, any_wall, any_moving, delta, moving, speed = self._arrays(obstacles, ctx.T)
-        K = len(centers)
-        # obstacle positions m (K, N, 2) at the absolute sample times
-        if any_moving:
-            times = ctx.time + ctx.T * np.arange(1, N + 1)
-            m = centers[:, None, :] + times[None, :, None] * vels[:, None, :]
-        else:
-            m = self._static_m(obstacles, centers, N)
-        diff = ref[None] - m
-        dist = np.sqrt(np.einsum("knc,knc->kn", diff, diff))
-        if dist.min() > 1e-12:
-            n = diff / dist[..., None]
-        else:
-            n = np.where((dist > 1e-12)[..., None], diff / np.maximum(dist, 1e-300)[..., None], DEGENERATE_NORMAL)
-        clear = dist - d[:, None]
-        if any_wall:
-            n[wall] = wn[wall][:, None, :]
-            clear[wall] = np.einsum("knc,kc->kn", diff[wall], wn[wall]) - d[wall, None]
-        # one normal for c_N and ξ_N (segment: at the point of [c_N, ξ_N] nearest the obstacle)
-        mN = m[:, -1, :]
+        d, delta, groups = self._arrays(obstacles, ctx.T)
+        times = ctx.time + ctx.T * np.arange(1, N + 1)
         # the segment normal needs the capture-point row: without it ξ_N is free and
         # the segment [c_N, ξ_N] of the reference plan carries no guarantee
-        if self.terminal_normal == "segment" and self.capture_point_row:
-            seg = xi_ref - ref[-1]
-            L = float(seg @ seg)
-            if L > 1e-24:
-                tt = np.minimum(np.maximum((mN - ref[-1]) @ seg * (1.0 / L), 0.0), 1.0)
-                q = ref[-1] + tt[:, None] * seg - mN
-            else:
-                q = ref[-1] - mN
-            qn = np.sqrt(np.einsum("kc,kc->k", q, q))
-            if qn.min() > 1e-12:
-                n_term = q / qn[:, None]
-            else:
-                n_term = np.where((qn > 1e-12)[:, None], q / np.maximum(qn, 1e-300)[:, None], DEGENERATE_NORMAL)
-            if any_wall:
-                n_term[wall] = wn[wall]
-            n[:, -1, :] = n_term
+        segment = self.terminal_normal == "segment" and self.capture_point_row
+        stop_required = d + delta + self.stop_margin  # the terminal rows' margin, for the path rows
+        parts = [(idx, cls.half_planes([obstacles[i] for i in idx], ref, xi_ref, times, ctx.time,
+                                       stop_required[idx], segment)) for cls, idx in groups]
+        if len(parts) == 1:
+            idx, hp = parts[0]
+            order = idx
         else:
-            n_term = n[:, -1, :]
+            order = np.concatenate([idx for idx, _ in parts])
+            hp = HalfPlanes(np.concatenate([p.n for _, p in parts]), np.concatenate([p.m for _, p in parts]),
+                            np.concatenate([p.clear for _, p in parts]))
+            stops = [p.stop_rows for _, p in parts if p.stop_rows is not None]
+            if stops:
+                hp.stop_rows = tuple(np.concatenate(a) for a in zip(*stops))
+        d, delta = d[order], delta[order]
+        n, m = hp.n, hp.m
+        n_term, mN = n[:, -1, :], m[:, -1, :]
         sp = ctx.s_p.reshape(N, 2)
         # (K, N, nvar): row k of obstacle i is n_ikᵀ S_p,k (one batched matmul over the samples)
         A = np.matmul(n.transpose(1, 0, 2), cond.S_pxy_batched).transpose(1, 0, 2)
@@ -222,7 +216,7 @@ class CollisionAvoidance(Task):
             A = np.concatenate([A, (n_term @ Sxi)[:, None, :]], axis=1)
             lb_cp = np.einsum("kc,kc->k", n_term, mN - sxi) + d + delta + self.stop_margin
             lb = np.concatenate([lb, lb_cp[:, None]], axis=1)
-        near = clear.min(axis=1) <= self.screen_distance
+        near = (hp.clear - d[:, None]).min(axis=1) <= self.screen_distance
         nv = A.shape[2]
         out: list[Any] = []
         if near.all():
@@ -234,34 +228,9 @@ class CollisionAvoidance(Task):
                     lbb = lb[mask].ravel()
                     out.append(Rows(A[mask].reshape(-1, nv), lbb, np.full(lbb.shape[0], np.inf), lazy=lazy,
                                     label=self.name))
-        if self.path_rows and any_moving:
-            out.append(self._path_rows(ctx, ref[-1], centers[moving], vels[moving], speed[moving],
-                                       (d + delta)[moving] + self.stop_margin))
+        if self.path_rows and hp.stop_rows is not None:
+            sn, q, b = hp.stop_rows
+            S_pN, s_pN = cond.S_p[-2:], ctx.s_p[-2:]
+            lbp = np.einsum("kc,kc->k", sn, q - s_pN[None]) + b
+            out.append(Rows(sn @ S_pN, lbp, np.full(len(lbp), np.inf), label=self.name + ".path"))
         return out
-
-    def _path_rows(self, ctx: FormContext, stop: np.ndarray, centers: np.ndarray, vels: np.ndarray,
-                   speed: np.ndarray, required: np.ndarray) -> Rows:
-        """One row per moving obstacle keeping the stop point c_N off its predicted path.
-
-        The path is the ray {m(t) + s·v̂, s ≥ 0} from where the obstacle is
-        now: everywhere it will ever be at constant velocity. Linearised at
-        the committed plan's stop point ŝ: n·(c_N − q) ≥ D with q the ray's
-        point nearest ŝ and n = (ŝ − q)/‖ŝ − q‖; D = d + δ + stop margin,
-        as on the terminal rows. As time goes on the ray only shrinks, so a
-        stop that was clear stays clear and the committed plan stays
-        feasible. A committed stop already inside (‖ŝ − q‖ < D: the robot
-        stands in someone's path) relaxes its row to ‖ŝ − q‖: the new stop
-        may not get deeper, and the QP stays feasible. On the ray itself the
-        normal is the ray's left perpendicular.
-        """
-        now = centers + ctx.time * vels
-        vhat = vels / speed[:, None]
-        along = np.maximum(np.einsum("kc,kc->k", stop[None] - now, vhat), 0.0)
-        q = now + along[:, None] * vhat
-        diff = stop[None] - q
-        dist = np.hypot(diff[:, 0], diff[:, 1])
-        side = np.stack([-vhat[:, 1], vhat[:, 0]], 1)
-        n = np.where((dist > 1e-12)[:, None], diff / np.maximum(dist, 1e-300)[:, None], side)
-        S_pN, s_pN = ctx.cond.S_p[-2:], ctx.s_p[-2:]
-        lb = np.einsum("kc,kc->k", n, q - s_pN[None]) + np.minimum(required, dist)
-        return Rows(n @ S_pN, lb, np.full(len(lb), np.inf), label=self.name + ".path")

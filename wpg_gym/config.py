@@ -38,32 +38,7 @@ __all__ = [
     "load_config",
     "from_dict",
     "section",
-    "TASK_NAMES",
-    "HARD_TASKS",
 ]
-
-#: tasks known to the hierarchy, by config name (see wpg_gym.tasks)
-TASK_NAMES = (
-    "CoPBounds",
-    "FootstepBounds",
-    "TerminalConstraint",
-    "CollisionAvoidance",
-    "CoMVelocity",
-    "CoPVelocity",
-    "CoPPosition",
-    "FootstepProposal",
-    "RestConstraint",
-)
-#: tasks whose rows are always hard constraints
-HARD_TASKS = ("CoPBounds", "FootstepBounds", "TerminalConstraint", "CollisionAvoidance", "RestConstraint")
-#: default gains (gain² / 2 · ‖Ax − b‖²), HuMoTo's wpg04
-DEFAULT_GAINS = {
-    "CoMVelocity": math.sqrt(0.5),
-    "CoPVelocity": math.sqrt(0.05),
-    "CoPPosition": math.sqrt(150.0),
-    "FootstepProposal": math.sqrt(2000.0),
-}
-
 
 class ConfigError(ValueError):
     """A configuration value is out of range, of the wrong type, or unknown."""
@@ -205,8 +180,7 @@ class TaskSpec:
     options: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.task not in TASK_NAMES:
-            raise ConfigError(f"hierarchy: unknown task {self.task!r}; allowed: {list(TASK_NAMES)}")
+        _task_class(self.task)
         if self.gain is not None:
             _positive(f"hierarchy.{self.task}.gain", self.gain)
         if not isinstance(self.options, Mapping) or not all(isinstance(k, str) for k in self.options):
@@ -215,11 +189,21 @@ class TaskSpec:
 
     @property
     def hard(self) -> bool:
-        return self.task in HARD_TASKS
+        return _task_class(self.task).hard
 
     @property
     def effective_gain(self) -> float:
-        return self.gain if self.gain is not None else DEFAULT_GAINS.get(self.task, 1.0)
+        return self.gain if self.gain is not None else _task_class(self.task).default_gain
+
+
+def _task_class(name: str):
+    """The registered task class (wpg_gym.tasks keeps the one registry of task names)."""
+    from .tasks import task_class
+
+    try:
+        return task_class(name)
+    except ValueError as exc:
+        raise ConfigError(f"hierarchy: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -368,8 +352,7 @@ class WalkRunConfig:
         for t in self.hierarchy[0]:
             if not t.hard:
                 raise ConfigError(
-                    f"hierarchy[0]: {t.task} is an objective; level 0 holds the hard tasks "
-                    f"{list(HARD_TASKS)} only"
+                    f"hierarchy[0]: {t.task} is an objective; level 0 holds hard tasks only"
                 )
         T = self.mpc.T
         for name in ("ss_duration", "tds_duration", "first_ds_duration", "last_ds_duration"):

@@ -54,9 +54,11 @@ import numpy as np
 
 from .avoidance import CollisionAvoidance
 from .config import AvoidanceConfig, FilterConfig, MPCConfig, RobotConfig, WalkRunConfig
-from .gait import Feet, Stance, StanceType, rot
-from .mpc import CycleRecord, Plan, WalkingMPC
+from .gait import Feet, Stance, StanceType
+from .geometry import rot
+from .mpc import CycleRecord, PendingCycle, Plan, WalkingMPC
 from .obstacles import Obstacle
+from .standing import StandingState
 from .tasks import (
     CoMVelocity,
     CoPBounds,
@@ -68,6 +70,7 @@ from .tasks import (
     FootstepProposal,
     TerminalConstraint,
     RestConstraint,
+    StepTargets,
     TerminalCoPCentre,
     landing_step,
 )
@@ -148,12 +151,11 @@ class RobotState:
     plan: Plan | None
     cycle: int
     time: float
-    mpc_standing: bool = False
-    standing_target: np.ndarray | None = None
+    standing_state: StandingState = field(default_factory=StandingState)
     schedule: tuple = ()
     index: int = 0
     elapsed: int = 0
-    extra: dict = field(default_factory=dict)
+    targets: StepTargets = field(default_factory=StepTargets)
 
 
 @dataclass
@@ -227,14 +229,7 @@ class SafetyFilter:
             hard.append(RestConstraint())
         if self.certifies:
             a = self.avoidance_config
-            hard.append(
-                CollisionAvoidance(
-                    shift=a.shift, first_cycle_rows=a.first_cycle_rows, delta=a.delta,
-                    stop_margin=a.stop_margin, terminal_normal=a.terminal_normal,
-                    capture_point_row=a.capture_point_row, robot_radius=r.robot_radius,
-                    safety_margin=r.safety_margin, path_rows=a.path_rows, robot_speed=a.robot_speed,
-                )
-            )
+            hard.append(CollisionAvoidance.from_settings(self.avoidance_config, r))
         soft = [
             FootstepProposal(math.sqrt(c.proposal_weight)),
             CoMVelocity(math.sqrt(c.com_velocity_weight)),
@@ -243,7 +238,7 @@ class SafetyFilter:
         ]
         cfg = WalkRunConfig(robot=self.robot, mpc=self.mpc_config, avoidance=self.avoidance_config)
         self.mpc = WalkingMPC(cfg, stances=[Stance(StanceType.DS, _LONG)], levels=[hard, soft])
-        self.mpc.standing_gain = c.standing_gain
+        self.mpc.fallback.gain = c.standing_gain
         self.step_duration = (c.ss_cycles + c.tds_cycles) * self.mpc_config.T
         self.reset()
 
@@ -283,10 +278,8 @@ class SafetyFilter:
 
     def state(self) -> RobotState:
         m = self.mpc
-        tgt = getattr(m, "_standing_target", None)
         return RobotState(m.com.copy(), m.feet.copy(), self.support, self.standing, m.plan, m.cycle, m.time,
-                          m.standing, None if tgt is None else tgt.copy(), tuple(m.stances), m.index, m.elapsed,
-                          {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in m.extra.items()})
+                          m.fallback.snapshot(), tuple(m.stances), m.index, m.elapsed, m.targets.copy())
 
     def load(self, state: RobotState) -> None:
         m = self.mpc
@@ -295,15 +288,14 @@ class SafetyFilter:
         m.plan = state.plan
         m.cycle = state.cycle
         m.time = state.time
-        m.standing = state.mpc_standing
-        m._standing_target = None if state.standing_target is None else state.standing_target.copy()
+        m.fallback.restore(state.standing_state)
         self.support = state.support
         self.standing = state.standing
         if state.schedule:
             m.set_schedule(state.schedule, state.index, state.elapsed)
         else:
             m.set_schedule(self._stand_schedule())
-        m.extra = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in state.extra.items()}
+        m.targets = state.targets.copy()
 
     # ------------------------------------------------------------------ schedules
     def _stand_schedule(self) -> list[Stance]:
@@ -353,13 +345,12 @@ class SafetyFilter:
             first.append((_OTHER[self.support], mirrored))
         return first
 
-    def _try(self, support: str, prop: np.ndarray, start: bool) -> Any:
+    def _try(self, support: str, prop: np.ndarray, start: bool) -> tuple[PendingCycle, np.ndarray]:
         swing = _OTHER[support]
         clipped = self.clip(prop, swing)
         self.mpc.set_schedule(self._step_schedule(clipped[0], clipped[1], clipped[2], support, start))
-        self.mpc.extra = {"proposal": clipped[:2]}
-        if not self.certifies:
-            self.mpc.extra["fixed_landing"] = clipped[:2]
+        # unfiltered, the clipped proposal lands as it is
+        self.mpc.targets = StepTargets(clipped[:2], None if self.certifies else clipped[:2])
         return self.mpc.prepare(), clipped
 
     # ------------------------------------------------------------------ API
@@ -379,7 +370,7 @@ class SafetyFilter:
             self.load(saved)
         return report.certified.copy(), report
 
-    def _certify(self, proposal: Sequence[float]) -> tuple[Any, FilterReport, tuple | None]:
+    def _certify(self, proposal: Sequence[float]) -> tuple[PendingCycle | None, FilterReport, tuple | None]:
         prop = np.asarray(proposal, dtype=float)
         if prop.shape != (3,) or not np.all(np.isfinite(prop)):
             raise ValueError(f"proposal: expected 3 finite numbers (dx, dy, dtheta), got {prop.tolist()}")
@@ -393,7 +384,7 @@ class SafetyFilter:
             res = pending.result
             total += res.solve_time
             if not first_status:
-                first_status, first_slack = res.status, float(getattr(res, "phase1_slack", 0.0) or 0.0)
+                first_status, first_slack = res.status, float(res.phase1_slack)
             if res.ok:
                 chosen = (support, clipped, pending)
                 break
@@ -441,7 +432,7 @@ class SafetyFilter:
         if chosen is None:
             # follow the committed plan (it ends standing), then stand; nothing lands
             self.mpc.set_schedule(self._stand_schedule())
-            self.mpc.extra = {}
+            self.mpc.targets = StepTargets()
             for _ in range(c.ss_cycles + c.tds_cycles):
                 rec = self.mpc.step(force_fallback=True)
                 records.append(rec)
@@ -452,7 +443,7 @@ class SafetyFilter:
             return StepOutcome(report, records)
         support, cert = chosen
         self.support = support
-        self.mpc.extra = {"proposal": cert[:2], "fixed_landing": cert[:2]}
+        self.mpc.targets = StepTargets(cert[:2], cert[:2])
         rec = self.mpc.commit(pending)
         records.append(rec)
         swing = _OTHER[support]
@@ -472,7 +463,7 @@ class SafetyFilter:
                 if not fallback:
                     report.status = rec.status
                 fallback = True
-                report.phase1_slack = max(report.phase1_slack, float(rec.phase1_slack or 0.0))
+                report.phase1_slack = max(report.phase1_slack, float(rec.phase1_slack))
                 if not self.certifies:
                     report.fell = True
                     break

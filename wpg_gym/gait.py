@@ -33,9 +33,10 @@ from enum import Enum
 
 import numpy as np
 
+from .caching import memo
 from .config import RobotConfig, WalkConfig
 
-__all__ = ["StanceType", "Stance", "walk_stances", "Horizon", "preview", "structure_key", "Feet", "rot"]
+__all__ = ["StanceType", "Stance", "walk_stances", "Horizon", "preview", "structure_key", "Feet"]
 
 
 class StanceType(str, Enum):
@@ -47,12 +48,6 @@ class StanceType(str, Enum):
     @property
     def is_ss(self) -> bool:
         return self in (StanceType.LSS, StanceType.RSS)
-
-
-def rot(yaw: float) -> np.ndarray:
-    """2×2 rotation matrix of a yaw angle."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s], [s, c]])
 
 
 @dataclass(frozen=True)
@@ -235,8 +230,9 @@ def _support_kind(st: Stance) -> str:
     return "ds"
 
 
-_SKELETONS: dict[tuple, Horizon] = {}
-_SERIAL = [0]  # a unique number per skeleton, part of the horizons' signatures
+#: preview skeletons by pattern of stance types and durations
+_SKELETONS = memo("gait.skeletons", 4096)
+_SERIAL = [0]  # a unique number per skeleton built, part of the horizons' signatures
 
 
 def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: RobotConfig) -> Horizon | None:
@@ -257,16 +253,7 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
         j += 1
     covered = stances[index : min(j + 1, len(stances))]
     key = (N, elapsed, robot, tuple((st.type, st.duration, st.fixed is not None, st.final, st.hull) for st in covered))
-    sk = _SKELETONS.get(key)
-    if sk is None:
-        blank = [Stance(st.type, st.duration, (0.0, 0.0), 0.0, None if st.fixed is None else (0.0, 0.0),
-                        st.final, st.hull) for st in covered]
-        sk = _build_preview(blank, 0, elapsed, N, robot)
-        if len(_SKELETONS) > 4096:
-            _SKELETONS.clear()
-        _SERIAL[0] += 1
-        sk.cache["serial"] = _SERIAL[0]
-        _SKELETONS[key] = sk
+    sk = _SKELETONS.get(key, lambda: _skeleton(covered, elapsed, N, robot))
     yaw_t = tuple(st.yaw for st in covered)
     yaws = np.array(yaw_t)
     vels = np.array([st.velocity for st in covered], dtype=float)
@@ -287,6 +274,16 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
     h.key = (sk.cache["serial"], yaw_t)
     h.cache = {}
     return h
+
+
+def _skeleton(covered: list[Stance], elapsed: int, N: int, robot: RobotConfig) -> Horizon:
+    """The structure of a preview over these stances (their yaws, velocities and offsets zeroed)."""
+    blank = [Stance(st.type, st.duration, (0.0, 0.0), 0.0, None if st.fixed is None else (0.0, 0.0),
+                    st.final, st.hull) for st in covered]
+    sk = _build_preview(blank, 0, elapsed, N, robot)
+    _SERIAL[0] += 1
+    sk.cache["serial"] = _SERIAL[0]
+    return sk
 
 
 def _build_preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: RobotConfig) -> Horizon | None:

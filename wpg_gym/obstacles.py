@@ -1,27 +1,95 @@
-"""Obstacles: circles (static or moving at constant velocity) and walls (§5).
+"""Obstacles: one class per kind, each knowing its distance, its avoidance rows and its drawing (§5).
 
-A circle of radius r at m(t) = m₀ + v·t (t absolute time) must be kept at
-the *required distance* d = r + robot_radius + safety_margin from the CoM.
-A wall is a half-plane {c : nᵀ(c − p) ≥ 0}: the free side is where its unit
-normal n points, and the CoM must stay robot_radius + safety_margin inside.
+An obstacle kind is a frozen dataclass that supplies
 
-Every function here is pure. :func:`clearance` measures the distance to
-spare (negative = collision); :func:`trajectory_clearance` samples an
-executed CoM trajectory inside every interval as well as at the samples.
+- ``required(robot_radius, margin)``: the CoM distance to keep from it;
+- ``clearance(c, t, required)``: the distance to spare of CoM point(s) at
+  time(s) t (negative: a collision), used by the audit and the env;
+- ``half_planes(group, ...)`` (a classmethod, vectorised over all the
+  obstacles of that kind): the linearised avoidance rows n_kᵀ(c_k − m_k)
+  ≥ d + δ at the samples, and any extra rows on the stop point (see
+  :class:`HalfPlanes`); :class:`~wpg_gym.avoidance.CollisionAvoidance`
+  stacks them;
+- ``shape(t, required, centre, reach)``: what to draw at time t (a
+  :class:`Shape`, read by the renderer and the walk plot);
+- ``speed`` (m/s) and ``moving``.
+
+Kinds here:
+
+- :class:`Circle`: a disc of radius r at m(t) = m₀ + v·t (t absolute
+  time), static or moving at constant velocity; d = r + robot_radius +
+  safety_margin. Its rows take the tangent half-plane at the reference
+  CoM, and a moving circle adds one row keeping the stop point off its
+  predicted path.
+- :class:`Wall`: the half-plane {c : nᵀ(c − p) ≥ 0}; the free side is
+  where its unit normal points, d = robot_radius + safety_margin. Already
+  linear: its rows are its own boundary, shifted.
+
+Register a new kind in :data:`KINDS` (by its ``kind`` name) so configs can
+name it.
 """
 
 from __future__ import annotations
 
-import functools
-from dataclasses import dataclass
-from typing import Sequence
+import math
+from dataclasses import dataclass, field
+from typing import ClassVar, Sequence
 
 import numpy as np
 
 from . import checks
-from .model import intra_interval_matrices
+from .geometry import required_distance
 
-__all__ = ["Circle", "Wall", "Obstacle", "from_spec", "clearance", "trajectory_clearance"]
+__all__ = ["Circle", "Wall", "Obstacle", "Shape", "HalfPlanes", "KINDS", "from_spec", "clearance",
+           "DEGENERATE_NORMAL"]
+
+#: normal used where the reference CoM coincides with a circle's centre (pointing backwards along x)
+DEGENERATE_NORMAL = np.array([-1.0, 0.0])
+#: points of a unit circle, for drawing
+_UNIT = np.stack([np.cos(np.linspace(0, 2 * math.pi, 65)), np.sin(np.linspace(0, 2 * math.pi, 65))], 1)
+
+
+@dataclass
+class Shape:
+    """What to draw of one obstacle at one time, in world coordinates.
+
+    body: filled polygons (a disc; a wall's half-plane, as far as ``reach``);
+    lines: its boundary lines; required: the outline at the required
+    distance; point: a marker for an obstacle with no extent; position and
+    velocity: where it is and how it moves (an arrow, when moving).
+    """
+
+    body: list[np.ndarray] = field(default_factory=list)
+    lines: list[np.ndarray] = field(default_factory=list)
+    required: list[np.ndarray] = field(default_factory=list)
+    point: np.ndarray | None = None
+    position: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+
+@dataclass
+class HalfPlanes:
+    """The avoidance rows of a group of K obstacles over N samples, in position space.
+
+    Row k of obstacle i: n[i, k]ᵀ (c_k − m[i, k]) ≥ d_i + δ_i (+ the stop
+    margin at k = N, where n[i, N−1] is also the capture-point row's
+    normal). clear (K, N): the reference path's clearance, for screening.
+    stop_rows: extra rows on the stop point c_N, as (normals (R, 2), points
+    (R, 2), right-hand sides (R,)), meaning nᵀ(c_N − q) ≥ b.
+    """
+
+    n: np.ndarray
+    m: np.ndarray
+    clear: np.ndarray
+    stop_rows: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+
+def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    """v / ‖v‖ along the last axis; ``fallback`` (broadcast) where ‖v‖ vanishes."""
+    norm = np.sqrt(np.einsum("...c,...c->...", v, v))
+    if norm.min(initial=np.inf) > 1e-12:
+        return v / norm[..., None]
+    return np.where((norm > 1e-12)[..., None], v / np.maximum(norm, 1e-300)[..., None], fallback)
 
 
 @dataclass(frozen=True)
@@ -35,7 +103,7 @@ class Circle:
     center: tuple[float, float]
     radius: float = 0.0
     velocity: tuple[float, float] = (0.0, 0.0)
-    kind = "circle"
+    kind: ClassVar[str] = "circle"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", checks.pair("Circle.center", self.center))
@@ -46,13 +114,94 @@ class Circle:
     def moving(self) -> bool:
         return self.velocity != (0.0, 0.0)
 
+    @property
+    def speed(self) -> float:
+        return math.hypot(*self.velocity)
+
     def position(self, t: float | np.ndarray) -> np.ndarray:
         """Centre at absolute time(s) t: shape (2,) or (len(t), 2)."""
         t = np.asarray(t, dtype=float)
         return np.asarray(self.center) + t[..., None] * np.asarray(self.velocity)
 
+    @classmethod
+    def from_spec(cls, spec) -> Circle:
+        return cls(spec.center, spec.radius, spec.velocity)
+
     def required(self, robot_radius: float, margin: float) -> float:
-        return self.radius + robot_radius + margin
+        return required_distance(self.radius, robot_radius, margin)
+
+    def clearance(self, c: np.ndarray, t: float | np.ndarray, required: float) -> np.ndarray:
+        return np.linalg.norm(np.asarray(c, dtype=float) - self.position(t), axis=-1) - required
+
+    @classmethod
+    def half_planes(cls, group: Sequence[Circle], ref: np.ndarray, xi_ref: np.ndarray, times: np.ndarray,
+                    now: float, required: np.ndarray, segment: bool) -> HalfPlanes:
+        """Tangent half-planes at the reference CoM ref (N, 2), the obstacles at the sample times.
+
+        The terminal normal (sample N and the capture-point row) is taken at
+        the point of the reference segment [c_N, ξ_N] nearest the obstacle
+        when ``segment``, at c_N otherwise. Moving circles add a row keeping
+        the stop point off their predicted path, with ``required`` (d + δ +
+        stop margin) as its right-hand side (see :meth:`path_rows`).
+        """
+        centers = np.array([ob.center for ob in group], dtype=float)
+        vels = np.array([ob.velocity for ob in group], dtype=float)
+        moving = np.array([ob.moving for ob in group])
+        if moving.any():
+            m = centers[:, None, :] + times[None, :, None] * vels[:, None, :]
+        else:
+            m = np.repeat(centers[:, None, :], len(times), axis=1)
+        diff = ref[None] - m
+        n = _unit(diff, DEGENERATE_NORMAL)
+        clear = np.sqrt(np.einsum("knc,knc->kn", diff, diff))
+        if segment:
+            mN, cN = m[:, -1, :], ref[-1]
+            seg = xi_ref - cN
+            L = float(seg @ seg)
+            if L > 1e-24:
+                tt = np.minimum(np.maximum((mN - cN) @ seg * (1.0 / L), 0.0), 1.0)
+                q = cN + tt[:, None] * seg - mN
+            else:
+                q = cN - mN
+            n[:, -1, :] = _unit(q, DEGENERATE_NORMAL)
+        stop = None
+        if moving.any():
+            stop = cls.path_rows(centers[moving] + now * vels[moving], vels[moving], ref[-1], required[moving])
+        return HalfPlanes(n, m, clear, stop)
+
+    @staticmethod
+    def path_rows(now: np.ndarray, vels: np.ndarray, stop: np.ndarray, required: np.ndarray):
+        """Rows keeping the stop point c_N off each moving circle's predicted path (formulation §5).
+
+        The path is the ray {m(t) + s·v̂, s ≥ 0} from where the obstacle is
+        now (``now`` (R, 2)): everywhere it will ever be at constant
+        velocity. Linearised at the committed plan's stop point ŝ:
+        n·(c_N − q) ≥ D with q the ray's point nearest ŝ and
+        n = (ŝ − q)/‖ŝ − q‖. As time goes on the ray only shrinks, so a stop
+        that was clear stays clear and the committed plan stays feasible. A
+        committed stop already inside (‖ŝ − q‖ < D: the robot stands in
+        someone's path) relaxes its row to ‖ŝ − q‖: the new stop may not get
+        deeper, and the QP stays feasible. On the ray itself the normal is
+        the ray's left perpendicular.
+        """
+        vhat = vels / np.hypot(vels[:, 0], vels[:, 1])[:, None]
+        along = np.maximum(np.einsum("kc,kc->k", stop[None] - now, vhat), 0.0)
+        q = now + along[:, None] * vhat
+        diff = stop[None] - q
+        dist = np.hypot(diff[:, 0], diff[:, 1])
+        n = _unit(diff, np.stack([-vhat[:, 1], vhat[:, 0]], 1))
+        return n, q, np.minimum(required, dist)
+
+    def shape(self, t: float, required: float | None, centre: np.ndarray, reach: float) -> Shape:
+        m = self.position(t)
+        s = Shape(position=m, velocity=np.asarray(self.velocity, dtype=float))
+        if self.radius > 0.0:
+            s.body.append(m + self.radius * _UNIT)
+        else:  # a point obstacle: still show where it is
+            s.point = m
+        if required is not None and required > 0.0:
+            s.required.append(m + required * _UNIT)
+        return s
 
 
 @dataclass(frozen=True)
@@ -61,10 +210,11 @@ class Wall:
 
     point: tuple[float, float]
     normal: tuple[float, float]
-    kind = "wall"
-    radius = 0.0
-    velocity = (0.0, 0.0)
-    moving = False
+    kind: ClassVar[str] = "wall"
+    radius: ClassVar[float] = 0.0
+    velocity: ClassVar[tuple[float, float]] = (0.0, 0.0)
+    moving: ClassVar[bool] = False
+    speed: ClassVar[float] = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "point", checks.pair("Wall.point", self.point))
@@ -82,70 +232,53 @@ class Wall:
         t = np.asarray(t, dtype=float)
         return np.broadcast_to(np.asarray(self.point), t.shape + (2,)).copy()
 
+    @classmethod
+    def from_spec(cls, spec) -> Wall:
+        return cls(spec.center, spec.normal)
+
     def required(self, robot_radius: float, margin: float) -> float:
-        return robot_radius + margin
+        return required_distance(0.0, robot_radius, margin)
+
+    def clearance(self, c: np.ndarray, t: float | np.ndarray, required: float) -> np.ndarray:
+        return (np.asarray(c, dtype=float) - np.asarray(self.point)) @ np.asarray(self.normal) - required
+
+    @classmethod
+    def half_planes(cls, group: Sequence[Wall], ref: np.ndarray, xi_ref: np.ndarray, times: np.ndarray,
+                    now: float, required: np.ndarray, segment: bool) -> HalfPlanes:
+        """A wall is its own half-plane: the same normal at every sample (clear: the reference's offset)."""
+        p = np.array([w.point for w in group], dtype=float)
+        normals = np.array([w.normal for w in group], dtype=float)
+        N = len(times)
+        n = np.repeat(normals[:, None, :], N, axis=1)
+        m = np.repeat(p[:, None, :], N, axis=1)
+        clear = np.einsum("knc,kc->kn", ref[None] - m, normals)
+        return HalfPlanes(n, m, clear)
+
+    def shape(self, t: float, required: float | None, centre: np.ndarray, reach: float) -> Shape:
+        p = np.asarray(self.point, dtype=float)
+        n = np.asarray(self.normal, dtype=float)
+        tng = np.array([-n[1], n[0]])
+        off = reach + float(np.hypot(*(p - np.asarray(centre, dtype=float))))  # covers the view wherever p is
+        s = Shape(position=p)
+        s.body.append(np.array([p + off * tng, p - off * tng, p - off * (tng + n), p + off * (tng - n)]))
+        s.lines.append(np.array([p - off * tng, p + off * tng]))
+        if required is not None:
+            q = p + required * n
+            s.required.append(np.array([q - off * tng, q + off * tng]))
+        return s
 
 
 Obstacle = Circle | Wall
 
+#: obstacle kinds by the name configs use
+KINDS: dict[str, type] = {"circle": Circle, "wall": Wall}
+
 
 def from_spec(spec) -> Obstacle:
-    """An obstacle from a config :class:`~wpg_gym.config.ObstacleSpec`."""
-    if spec.kind == "wall":
-        return Wall(spec.center, spec.normal)
-    return Circle(spec.center, spec.radius, spec.velocity)
+    """An obstacle from a config :class:`~wpg_gym.config.ObstacleSpec` (its kind's ``from_spec``)."""
+    return KINDS[spec.kind].from_spec(spec)
 
 
 def clearance(ob: Obstacle, c: np.ndarray, t: float | np.ndarray, required: float) -> np.ndarray:
     """Distance to spare between CoM position(s) c (…, 2) at time(s) t and an obstacle."""
-    c = np.asarray(c, dtype=float)
-    if ob.kind == "wall":
-        n = np.asarray(ob.normal)
-        return (c - np.asarray(ob.point)) @ n - required
-    m = ob.position(t)
-    return np.linalg.norm(c - m, axis=-1) - required
-
-
-@functools.lru_cache(maxsize=32)
-def _substep_matrices(T: float, w: float, substeps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Times inside an interval and the (A(t), B(t)) stacks that map (ĉ_k, z_{k+1}) to ĉ(t)."""
-    ts = np.linspace(0.0, T, substeps + 1)
-    mats = [intra_interval_matrices(t, T, w) for t in ts]
-    return ts, np.stack([m[0] for m in mats]), np.stack([m[1] for m in mats])
-
-
-def trajectory_clearance(
-    obstacles: Sequence[Obstacle],
-    required: Sequence[float],
-    times: np.ndarray,
-    com: np.ndarray,
-    cop_next: np.ndarray,
-    T: float,
-    w: float,
-    substeps: int = 10,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Clearance of an executed trajectory, at the samples and between them.
-
-    times (n,), com (n, 6): the state at the start of each cycle;
-    cop_next (n, 2): the CoP applied over it (at its end). Returns
-    (at_samples, between), each (n, n_obstacles): the clearance of the
-    state at the end of each interval, and the minimum over ``substeps``
-    points inside it (both ends included).
-    """
-    n = len(times)
-    k = len(obstacles)
-    at = np.full((n, k), np.inf)
-    between = np.full((n, k), np.inf)
-    if n == 0 or k == 0:
-        return at, between
-    ts, Ai, Bi = _substep_matrices(float(T), float(w), int(substeps))
-    # positions inside every interval: (n, S, 2)
-    px = np.einsum("sj,nj->ns", Ai[:, 0, :], com[:, 0:3]) + Bi[None, :, 0] * cop_next[:, 0:1]
-    py = np.einsum("sj,nj->ns", Ai[:, 0, :], com[:, 3:6]) + Bi[None, :, 0] * cop_next[:, 1:2]
-    pos = np.stack([px, py], -1)
-    tt = times[:, None] + ts[None, :]
-    for i, (ob, d) in enumerate(zip(obstacles, required)):
-        cl = clearance(ob, pos, tt, d)
-        at[:, i] = cl[:, -1]
-        between[:, i] = cl.min(axis=1)
-    return at, between
+    return ob.clearance(c, t, required)

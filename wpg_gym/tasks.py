@@ -16,16 +16,25 @@ on the horizon's structure let the MPC cache the level's Hessian
 
 from __future__ import annotations
 
+import importlib
+import math
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from .condensing import Condensed
-from .gait import Horizon
+from .gait import Feet, Horizon
+from .caching import memo
+from .geometry import feet_corners, hull_halfplanes, rot
+
+if TYPE_CHECKING:  # the plan type only (wpg_gym.plan imports nothing from here)
+    from .config import TaskSpec, WalkRunConfig
+    from .plan import Plan
 
 __all__ = [
     "FormContext",
+    "StepTargets",
     "Bounds",
     "Rows",
     "Objective",
@@ -33,6 +42,7 @@ __all__ = [
     "CoPBounds",
     "FootstepBounds",
     "TerminalConstraint",
+    "RestConstraint",
     "CoMVelocity",
     "CoPVelocity",
     "CoPPosition",
@@ -40,22 +50,39 @@ __all__ = [
     "FootstepFix",
     "TerminalCoPCentre",
     "DoubleSupportHull",
-    "RestConstraint",
     "landing_step",
-    "hull_halfplanes",
-    "convex_hull",
-    "project_to_polygon",
-    "feet_corners",
     "TASKS",
+    "register_task",
+    "task_class",
+    "build_task",
     "make_task",
 ]
+
+
+@dataclass(frozen=True)
+class StepTargets:
+    """What the safety filter asks of the landing step, in the preceding support's frame.
+
+    proposal: (Δx, Δy) the FootstepProposal objective pulls the landing to;
+    fixed_landing: (Δx, Δy) where FootstepFix pins it (the certified footstep).
+    """
+
+    proposal: np.ndarray | None = None
+    fixed_landing: np.ndarray | None = None
+
+    def copy(self) -> "StepTargets":
+        return StepTargets(*(None if v is None else np.array(v, dtype=float) for v in (self.proposal,
+                                                                                          self.fixed_landing)))
 
 
 @dataclass
 class FormContext:
     """Everything a task may read to form its rows for one MPC cycle.
 
-    s: the condensed offsets stacked (4 × 2N): s_p, s_v, s_a, s_ż.
+    s: the condensed offsets stacked (4 × 2N): s_p, s_v, s_a, s_ż; c0: the
+    CoM state; p0: the current support position; time: the absolute time of
+    this cycle; plan: the last accepted plan (for linearisations);
+    obstacles; feet: the current foot poses; targets: the filter's step.
     """
 
     horizon: Horizon
@@ -65,12 +92,12 @@ class FormContext:
     p0: np.ndarray
     omega: float
     time: float = 0.0
-    extra: dict[str, Any] = field(default_factory=dict)
     T: float = 0.1
     cycle: int = 0
-    plan: Any = None  # the last accepted plan (wpg_gym.mpc.Plan), for linearisations
+    plan: Plan | None = None
     obstacles: tuple = ()
-    feet: Any = None  # wpg_gym.gait.Feet, the current foot poses
+    feet: Feet | None = None
+    targets: StepTargets = field(default_factory=StepTargets)
 
     @property
     def nvar(self) -> int:
@@ -132,21 +159,71 @@ class Objective:
     select: np.ndarray | None = None
 
 
-class Task:
-    """Base class: a named source of rows for one level."""
+#: task classes by their config name (filled by :func:`register_task`)
+TASKS: dict[str, type[Task]] = {}
+#: modules whose tasks are registered when they are imported; looked up on first use
+_TASK_MODULES = ("wpg_gym.avoidance",)
 
-    name = "Task"
-    hard = False
-    structural = True  # A (and, for bounds, lb/ub) depend only on the horizon structure
-    bounds_only = False  # a hard task that returns simple Bounds only
-    #: an objective whose AᵀA is unchanged when every yaw of the horizon turns by the same angle
-    #: (A rotates by a block-diagonal rotation, or selects variables): its Hessian is cached by relative yaws
-    rotation_invariant = False
+
+def register_task(cls: type[Task]) -> type[Task]:
+    """Class decorator: make a task nameable in configs (``hierarchy: [[..., MyTask]]``)."""
+    if cls.name in TASKS and TASKS[cls.name] is not cls:
+        raise ValueError(f"task name {cls.name!r} is already registered by {TASKS[cls.name].__qualname__}")
+    TASKS[cls.name] = cls
+    return cls
+
+
+def task_class(name: str) -> type[Task]:
+    """The registered task class of a config name; ValueError naming the allowed names."""
+    for mod in _TASK_MODULES:
+        importlib.import_module(mod)
+    if name not in TASKS:
+        raise ValueError(f"unknown task {name!r}; allowed: {sorted(TASKS)}")
+    return TASKS[name]
+
+
+def build_task(spec: TaskSpec, config: WalkRunConfig) -> Task:
+    """The task a config's hierarchy entry names, built by its class."""
+    return task_class(spec.task).from_config(spec, config)
+
+
+def make_task(name: str, gain: float | None = None, options: dict[str, Any] | None = None) -> Task:
+    """Instantiate a registered task by name (its default gain unless given)."""
+    cls = task_class(name)
+    kwargs = dict(options or {})
+    kwargs["gain"] = cls.default_gain if gain is None else gain
+    return cls(**kwargs)
+
+
+class Task:
+    """Base class: a named source of rows for one level.
+
+    A task class says what it is once: ``name`` (as configs spell it),
+    ``hard`` (constraint rows on level 0, or an objective), ``structural``
+    (its A, and for bounds lb/ub, depend on the horizon's structure only, so
+    the MPC may reuse them), ``default_gain``, and ``rotation_invariant``
+    (an objective whose AᵀA is unchanged when every yaw of the horizon turns
+    by the same angle: its Hessian is reused by relative yaws). Register it
+    with :func:`register_task` to let configs name it;
+    :meth:`from_config` builds it from a hierarchy entry.
+    """
+
+    name: ClassVar[str] = "Task"
+    hard: ClassVar[bool] = False
+    structural: ClassVar[bool] = True
+    default_gain: ClassVar[float] = 1.0
+    rotation_invariant: ClassVar[bool] = False
 
     def __init__(self, gain: float = 1.0, **options: Any) -> None:
         if options:
             raise ValueError(f"{self.name}: unknown option(s) {sorted(options)}")
         self.gain = float(gain)
+
+    @classmethod
+    def from_config(cls, spec: TaskSpec, config: WalkRunConfig) -> Task:
+        """The task of a hierarchy entry: its gain (or the default) and its options."""
+        gain = cls.default_gain if spec.gain is None else spec.gain
+        return cls(gain=gain, **dict(spec.options))
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         raise NotImplementedError
@@ -155,24 +232,24 @@ class Task:
         return f"{self.name}(gain={self.gain:g})"
 
 
+@register_task
 class CoPBounds(Task):
     """Z_k inside the support rectangle of interval k, in its own frame."""
 
     name = "CoPBounds"
     hard = True
-    bounds_only = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         half = ctx.horizon.cop_half.ravel()
         return [Bounds(np.arange(2 * ctx.horizon.N), -half, half)]
 
 
+@register_task
 class FootstepBounds(Task):
     """P_j inside the reachable box relative to the preceding support (fixed where §2 says)."""
 
     name = "FootstepBounds"
     hard = True
-    bounds_only = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         h = ctx.horizon
@@ -182,6 +259,7 @@ class FootstepBounds(Task):
         return [Bounds(idx, h.step_lb.ravel(), h.step_ub.ravel())]
 
 
+@register_task
 class TerminalConstraint(Task):
     """ċ_N + c̈_N/ω = 0 per axis: the capture point stops moving at the horizon's end."""
 
@@ -196,6 +274,7 @@ class TerminalConstraint(Task):
         return [Rows(A, b, b.copy())]
 
 
+@register_task
 class RestConstraint(Task):
     """ċ_N = 0 per axis: the plan ends at rest, not only capturable (formulation §5).
 
@@ -215,60 +294,64 @@ class RestConstraint(Task):
         return [Rows(ctx.cond.S_v[-2:], b, b.copy())]
 
 
+@register_task
 class CoMVelocity(Task):
     """CoM velocity at the end of every interval tracks v_ref: S_v X = v_ref − s_v."""
 
     name = "CoMVelocity"
+    default_gain = math.sqrt(0.5)
     rotation_invariant = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
-        vref = ctx.extra.get("vref")
-        if vref is None:
-            vref = ctx.horizon.vref.ravel()
-        return [Objective(ctx.cond.S_v, vref - ctx.s_v, self.gain)]
+        return [Objective(ctx.cond.S_v, ctx.horizon.vref.ravel() - ctx.s_v, self.gain)]
 
 
+@register_task
 class CoPVelocity(Task):
     """CoP velocities ż_0..ż_{N−1} small: S_ż X = −s_ż."""
 
     name = "CoPVelocity"
+    default_gain = math.sqrt(0.05)
     rotation_invariant = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         return [Objective(ctx.cond.S_zd, -ctx.s_zd, self.gain)]
 
 
+@register_task
 class CoPPosition(Task):
     """CoP centred in its support: Z = 0."""
 
     name = "CoPPosition"
+    default_gain = math.sqrt(150.0)
     rotation_invariant = True
-
-    def __init__(self, gain: float = 1.0, **options: Any) -> None:
-        super().__init__(gain, **options)
-        self._cache: dict[int, np.ndarray] = {}
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         n, N2 = ctx.nvar, 2 * ctx.horizon.N
-        A = self._cache.get(n)
-        if A is None:
-            A = np.zeros((N2, n))
-            A[:, :N2] = np.eye(N2)
-            self._cache[n] = A
-        return [Objective(A, np.zeros(N2), self.gain, self._select(N2))]
-
-    def _select(self, N2: int) -> np.ndarray:
-        return np.arange(N2)
+        A, sel = _SELECTIONS.get((N2, n), lambda: _selection(N2, n))
+        return [Objective(A, np.zeros(N2), self.gain, sel)]
 
 
+_SELECTIONS = memo("tasks.selections", 64)
+
+
+def _selection(N2: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The rows of the identity selecting the first N2 of n variables, and their indices."""
+    A = np.zeros((N2, n))
+    A[:, :N2] = np.eye(N2)
+    return A, np.arange(N2)
+
+
+@register_task
 class FootstepProposal(Task):
-    """The first variable footstep P_1 pulled to a proposal (Δx, Δy), set in ctx.extra["proposal"]."""
+    """The landing footstep pulled to the filter's proposal (Δx, Δy), ``ctx.targets.proposal``."""
 
     name = "FootstepProposal"
+    default_gain = math.sqrt(2000.0)
     rotation_invariant = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
-        prop = ctx.extra.get("proposal")
+        prop = ctx.targets.proposal
         h = ctx.horizon
         j = landing_step(h)
         if prop is None or j is None:
@@ -288,16 +371,16 @@ def landing_step(h: Horizon) -> int | None:
     return None
 
 
+@register_task
 class FootstepFix(Task):
-    """Hard: the landing step fixed at ctx.extra["fixed_landing"] (the certified footstep)."""
+    """Hard: the landing step pinned at ``ctx.targets.fixed_landing`` (the certified footstep)."""
 
     name = "FootstepFix"
     hard = True
     structural = False
-    bounds_only = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
-        fix = ctx.extra.get("fixed_landing")
+        fix = ctx.targets.fixed_landing
         h = ctx.horizon
         j = landing_step(h)
         if fix is None or j is None:
@@ -307,12 +390,12 @@ class FootstepFix(Task):
         return [Bounds(idx, v, v)]
 
 
+@register_task
 class TerminalCoPCentre(Task):
     """Hard: a plan that ends in a final stance has its last CoP at the support's centre (Z_N = 0)."""
 
     name = "TerminalCoPCentre"
     hard = True
-    bounds_only = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         h = ctx.horizon
@@ -322,6 +405,7 @@ class TerminalCoPCentre(Task):
         return [Bounds(idx, np.zeros(2), np.zeros(2))]
 
 
+@register_task
 class DoubleSupportHull(Task):
     """Hard: in a hull DS the CoP stays in the convex hull of both feet (linear: the feet are fixed)."""
 
@@ -332,6 +416,12 @@ class DoubleSupportHull(Task):
     def __init__(self, gain: float = 1.0, foot_length: float = 0.1372, foot_width: float = 0.058) -> None:
         super().__init__(gain)
         self.half = np.array([foot_length / 2, foot_width / 2])
+
+    @classmethod
+    def from_config(cls, spec: TaskSpec, config: WalkRunConfig) -> Task:
+        r = config.robot
+        opts = {"foot_length": r.foot_length, "foot_width": r.foot_width, **spec.options}
+        return cls(gain=cls.default_gain if spec.gain is None else spec.gain, **opts)
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         h = ctx.horizon
@@ -344,8 +434,7 @@ class DoubleSupportHull(Task):
             # z_k = p0 + R(θ_k) Z_k (a hull DS is the current support: no variable step before it)
             if h.step_of[k] != 0:
                 raise ValueError("DoubleSupportHull: a hull DS must be the current support")
-            c, s = np.cos(h.yaw[k]), np.sin(h.yaw[k])
-            R = np.array([[c, -s], [s, c]])
+            R = rot(float(h.yaw[k]))
             A = np.zeros((len(normals), ctx.nvar))
             A[:, 2 * k : 2 * k + 2] = normals @ R
             rows_A.append(A)
@@ -353,76 +442,3 @@ class DoubleSupportHull(Task):
         A = np.vstack(rows_A)
         ub = np.concatenate(rows_ub)
         return [Rows(A, np.full(len(ub), -np.inf), ub)]
-
-
-def feet_corners(feet: Any, half: np.ndarray) -> np.ndarray:
-    """The 8 corners (8, 2) of both foot rectangles."""
-    pts = []
-    for f in (feet.left, feet.right):
-        c, s = np.cos(f[2]), np.sin(f[2])
-        R = np.array([[c, -s], [s, c]])
-        for sx in (-1, 1):
-            for sy in (-1, 1):
-                pts.append(f[:2] + R @ (half * (sx, sy)))
-    return np.array(pts)
-
-
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Vertices (counter-clockwise) of the convex hull of 2-D points, by the monotone chain."""
-    pts = sorted(map(tuple, np.round(np.asarray(points, dtype=float), 15)))
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
-
-
-def hull_halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Convex hull of 2-D points as half-planes aᵢᵀ z ≤ bᵢ (unit, outward aᵢ)."""
-    hull = convex_hull(points)
-    edges = np.roll(hull, -1, axis=0) - hull
-    normals = np.stack([edges[:, 1], -edges[:, 0]], 1)  # outward for a CCW polygon
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    offs = np.einsum("ij,ij->i", normals, hull)
-    return normals, offs
-
-
-def project_to_polygon(z: np.ndarray, vertices: np.ndarray) -> np.ndarray:
-    """The point of a convex polygon (CCW vertices) nearest to z."""
-    z = np.asarray(z, dtype=float)
-    a = vertices
-    b = np.roll(vertices, -1, axis=0)
-    e = b - a
-    if np.all(e[:, 0] * (z[1] - a[:, 1]) - e[:, 1] * (z[0] - a[:, 0]) >= 0):
-        return z.copy()  # inside (left of every edge)
-    t = np.clip(np.einsum("ij,ij->i", z - a, e) / np.maximum(np.einsum("ij,ij->i", e, e), 1e-300), 0.0, 1.0)
-    q = a + t[:, None] * e
-    return q[int(np.argmin(np.einsum("ij,ij->i", q - z, q - z)))]
-
-
-#: task classes by their config name; add a task here to make it configurable
-TASKS: dict[str, Callable[..., Task]] = {
-    cls.name: cls
-    for cls in (CoPBounds, FootstepBounds, TerminalConstraint, CoMVelocity, CoPVelocity, CoPPosition,
-                FootstepProposal, FootstepFix, TerminalCoPCentre, DoubleSupportHull, RestConstraint)
-}
-
-
-def make_task(name: str, gain: float | None = None, options: dict[str, Any] | None = None) -> Task:
-    """Instantiate a registered task by name."""
-    if name not in TASKS:
-        raise ValueError(f"unknown task {name!r}; allowed: {sorted(TASKS)}")
-    kwargs = dict(options or {})
-    if gain is not None:
-        kwargs["gain"] = gain
-    return TASKS[name](**kwargs)

@@ -316,10 +316,12 @@ class SafeWalkEnv(gym.Env):
         self.cfg = cfg
         self.scene = scene
         self.render_mode = render_mode
+        fc = section(FilterConfig, "filter_config", filter_config)
+        if isinstance(mpc, Mapping) and "N" not in mpc:  # the filter's horizon, not the walks' default
+            mpc = {**mpc, "N": (fc or FilterConfig()).horizon}
         self.filter = make_filter(safety_filter, robot=section(RobotConfig, "robot", robot),
                                   mpc=section(MPCConfig, "mpc", mpc),
-                                  avoidance=section(AvoidanceConfig, "avoidance", avoidance),
-                                  config=section(FilterConfig, "filter_config", filter_config))
+                                  avoidance=section(AvoidanceConfig, "avoidance", avoidance), config=fc)
         self.robot = self.filter.robot
         self.safety_filter = safety_filter
         K = cfg.n_obs_obstacles

@@ -1,0 +1,105 @@
+"""Every cache of the library, in one place: bounded, counted, and switchable off.
+
+The MPC reuses what depends on the structure of its preview only: horizon
+skeletons, condensed matrices, Hessians, selection matrices, the substep
+matrices of the clearance audit. Each such cache is a :class:`Memo`
+created here by :func:`memo`; a memo holds at most ``size`` entries (it is
+emptied when full: turning walks with ever-new yaws never grow it) and
+counts its hits and misses.
+
+``set_enabled(False)`` (or ``with disabled():``) turns every memo off:
+values are then rebuilt on every call, which is what a test uses to prove
+that cached and uncached runs are identical. Per-object memos (a horizon's
+derived matrices) live and die with their object and need no bound.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from typing import Any, Callable, Hashable, Iterator
+
+__all__ = ["Memo", "memo", "set_enabled", "enabled", "disabled", "clear_all", "stats", "DEFAULT_SIZE"]
+
+#: entries per memo: steady walking needs a few dozen; the bound keeps a long training run with
+#: ever-new yaws at a few tens of MB per process
+DEFAULT_SIZE = 512
+
+_ENABLED = [True]
+_MEMOS: dict[str, "Memo"] = {}
+
+
+class Memo:
+    """A bounded mapping from hashable keys to built values (see the module docstring)."""
+
+    __slots__ = ("name", "size", "data", "hits", "misses")
+
+    def __init__(self, name: str, size: int = DEFAULT_SIZE) -> None:
+        self.name = name
+        self.size = int(size)
+        self.data: dict[Hashable, Any] = {}
+        self.hits = 0
+        self.misses = 0
+
+    def get(self, key: Hashable, build: Callable[[], Any]) -> Any:
+        """The value for key, built (and kept, while caching is on) on a miss."""
+        if not _ENABLED[0]:
+            return build()
+        v = self.data.get(key, _MISSING)
+        if v is not _MISSING:
+            self.hits += 1
+            return v
+        self.misses += 1
+        v = build()
+        if len(self.data) >= self.size:
+            self.data.clear()
+        self.data[key] = v
+        return v
+
+    def clear(self) -> None:
+        self.data.clear()
+
+    def __len__(self) -> int:
+        return len(self.data)
+
+
+_MISSING = object()
+
+
+def memo(name: str, size: int = DEFAULT_SIZE) -> Memo:
+    """The process-wide memo of that name (created on first use)."""
+    m = _MEMOS.get(name)
+    if m is None:
+        m = _MEMOS[name] = Memo(name, size)
+    return m
+
+
+def set_enabled(on: bool) -> None:
+    """Turn every memo on or off (off also empties them)."""
+    _ENABLED[0] = bool(on)
+    if not on:
+        clear_all()
+
+
+def enabled() -> bool:
+    return _ENABLED[0]
+
+
+@contextlib.contextmanager
+def disabled() -> Iterator[None]:
+    """Run a block with every memo off; the previous state is restored afterwards."""
+    before = _ENABLED[0]
+    set_enabled(False)
+    try:
+        yield
+    finally:
+        set_enabled(before)
+
+
+def clear_all() -> None:
+    for m in _MEMOS.values():
+        m.clear()
+
+
+def stats() -> dict[str, tuple[int, int, int]]:
+    """(entries, hits, misses) per memo."""
+    return {name: (len(m), m.hits, m.misses) for name, m in _MEMOS.items()}

@@ -1,0 +1,78 @@
+"""Solving one cycle's QPProblem: the hierarchy, lazy rows, and the measure of a failure (§4).
+
+The hard rows and the soft levels go to :mod:`wpg_gym.hierarchy` (one QP
+for one soft level, a lexicographic cascade for more). Lazy rows (far
+obstacles, screened) are then checked on the solution; the violated ones
+are added and the problem solved again, so an accepted solution satisfies
+every row. An infeasible hard level is measured by a phase-1 QP
+(``phase1_slack`` of the result); measuring never raises.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .forming import QPProblem
+from .hierarchy import solve_hierarchy, solve_qp_level
+from .qp import Backend, QPResult, phase1_slack
+from .tasks import Rows
+
+__all__ = ["solve_problem"]
+
+#: a lazy row counts as violated beyond this (absolute)
+LAZY_TOL = 1e-12
+
+
+def _solve_once(problem: QPProblem, backend: Backend) -> QPResult:
+    p = problem
+    if p.H is not None:
+        return solve_qp_level(p.H, p.g, p.A, p.lb, p.ub, p.lb_x, p.ub_x, backend)
+    return solve_hierarchy(p.n, [(p.A, p.lb, p.ub)], p.lb_x, p.ub_x, p.soft, backend)
+
+
+def _violated(lazy: list[Rows], x: np.ndarray) -> tuple[list[tuple[np.ndarray, np.ndarray, np.ndarray]], list[Rows]]:
+    """(violated rows to add, rows still lazy)."""
+    added, remaining = [], []
+    for r in lazy:
+        v = r.A @ x
+        bad = (v < r.lb - LAZY_TOL) | (v > r.ub + LAZY_TOL)
+        if bad.any():
+            added.append((r.A[bad], r.lb[bad], r.ub[bad]))
+            if not bad.all():
+                keep = ~bad
+                remaining.append(Rows(r.A[keep], r.lb[keep], r.ub[keep], lazy=True, label=r.label))
+        else:
+            remaining.append(r)
+    return added, remaining
+
+
+def solve_problem(problem: QPProblem, backend: Backend) -> QPResult:
+    """Solve a cycle's problem; lazy rows violated by the solution are added and it is solved again.
+
+    Adds the violated lazy rows to ``problem`` (so it describes what was
+    solved). An infeasible hard level gets ``phase1_slack`` measured on
+    every hard row, the lazy ones included.
+    """
+    res = _solve_once(problem, backend)
+    total, iters = res.solve_time, res.iterations
+    lazy = list(problem.lazy)
+    while res.ok and lazy:
+        added, lazy = _violated(lazy, res.x)
+        if not added:
+            break
+        for A, lb, ub in added:
+            problem.add_rows(A, lb, ub)
+        res = _solve_once(problem, backend)
+        total += res.solve_time
+        iters += res.iterations
+    res.solve_time, res.iterations = total, iters
+    if not res.ok and not res.phase1_slack and res.status == "infeasible":
+        A_all = np.vstack([problem.A] + [r.A for r in lazy]) if lazy else problem.A
+        lb_all = np.concatenate([problem.lb] + [r.lb for r in lazy]) if lazy else problem.lb
+        ub_all = np.concatenate([problem.ub] + [r.ub for r in lazy]) if lazy else problem.ub
+        try:
+            slack, _ = phase1_slack(A_all, lb_all, ub_all, problem.lb_x, problem.ub_x, backend)
+        except Exception:  # measuring must never break the loop
+            slack = float("nan")
+        res.phase1_slack = slack
+    return res
