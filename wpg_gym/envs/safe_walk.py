@@ -17,10 +17,11 @@ from gymnasium import spaces
 
 from .. import checks
 from ..config import AvoidanceConfig, ConfigError, FilterConfig, MPCConfig, RobotConfig, section
-from ..filter import make_filter
-from ..audit import audit_trajectory
+from ..filter import StepOutcome, make_filter
+from ..audit import Audit, audit_trajectory
 from ..geometry import rot
 from ..obstacles import Circle, clearance
+from .observation import ObservationLayout, ObservedState, obs_layout
 
 __all__ = ["SafeWalkEnv", "EnvConfig", "SCENES", "obs_layout"]
 
@@ -28,16 +29,6 @@ __all__ = ["SafeWalkEnv", "EnvConfig", "SCENES", "obs_layout"]
 _TIMING_KEYS = ("solve_time", "step_solve_time")
 #: CoM samples kept for the rendered trail (0.1 s apart: the last 50 s), only when a render mode is set
 TRAIL_POINTS = 500
-
-
-def obs_layout(n_obstacles: int = 5) -> dict[str, slice]:
-    """Named slices of the observation vector (see the table above)."""
-    k = 14 + 6 * n_obstacles
-    return {
-        "goal": slice(0, 2), "com_pos": slice(2, 4), "com_vel": slice(4, 6), "com_acc": slice(6, 8),
-        "swing": slice(8, 12), "support": slice(12, 13), "standing": slice(13, 14),
-        "obstacles": slice(14, k), "correction": slice(k, k + 2), "intervened": slice(k + 2, k + 3),
-    }
 
 
 #: plausibility bounds of the environment's inputs, from the observation's bounds (see EnvConfig)
@@ -140,6 +131,19 @@ SCENES: dict[str, dict[str, Any]] = {
     "static": {"n_static": (3, 6), "n_people": (0, 0)},
     "crowd": {"n_static": (2, 4), "n_people": (1, 3)},
 }
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """One simulated policy step, as the step hooks pass it on."""
+
+    proposal: np.ndarray  # (Δx, Δy, Δθ) in the support frame
+    support: str  # the support foot the proposal was made from
+    outcome: StepOutcome
+    audit: Audit
+    distance: float  # CoM to goal after the step
+    progress: float  # decrease of that distance
+    reached: bool
 
 
 class SafeWalkEnv(gym.Env):
@@ -324,16 +328,8 @@ class SafeWalkEnv(gym.Env):
                                   avoidance=section(AvoidanceConfig, "avoidance", avoidance), config=fc)
         self.robot = self.filter.robot
         self.safety_filter = safety_filter
-        K = cfg.n_obs_obstacles
-        low = np.concatenate([
-            [-20, -20], [-2, -2, -3, -3, -30, -30], [-1, -1, -1, -1], [-1], [0],
-            np.tile([-20, -20, 0, -3, -3, 0], K), [-1, -1, 0],
-        ]).astype(np.float32)
-        high = np.concatenate([
-            [20, 20], [2, 2, 3, 3, 30, 30], [1, 1, 1, 1], [1], [1],
-            np.tile([20, 20, 5, 3, 3, 1], K), [1, 1, 1],
-        ]).astype(np.float32)
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.layout = ObservationLayout(cfg.n_obs_obstacles)
+        self.observation_space = self.layout.space()
         self.action_space = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
         self._renderer = None
         self.last_report = None  # the filter's full report of the last step (with its solve times)
@@ -493,69 +489,88 @@ class SafeWalkEnv(gym.Env):
         return float(np.hypot(*(self.filter.com[[0, 3]] - self.goal)))
 
     def step(self, action):
-        a = _checked_action(action)
-        cfg = self.cfg
+        step = self._simulate(_checked_action(action))
+        rewards = self._rewards(step)
+        reward = float(sum(rewards.values()))
+        terminated = self._is_terminated(step)
+        self._record(step, reward)
+        info = self._info(step, rewards)
+        if self.render_mode == "human":
+            self.render()
+        return self._obs(), reward, terminated, False, info
+
+    # ------------------------------------------------------------------ step hooks
+    def _simulate(self, action: np.ndarray) -> StepResult:
+        """Propose, filter and walk one policy step; audit the executed path between samples."""
         support = self.filter.support
-        proposal = self._proposal(a)
+        proposal = self._proposal(action)
         outcome = self.filter.step(proposal)
-        report = outcome.report
         # the executed path audited between samples, without the constraint rows
         au = audit_trajectory(self.obstacles, self.required, outcome.times, outcome.com, outcome.cop,
                               self.filter.mpc.T, self.filter.mpc.omega)
-        min_clear, collided, collision_standing = au.min_clearance, au.contact, au.contact_at_rest
-        self.last_outcome = outcome
         dist = self._goal_distance()
-        progress = self._dist - dist
-        self._dist = dist
-        reached = dist < cfg.goal_radius
-        # the observed correction, in the proposal's frame (a mirrored start is reported in it too)
-        correction = np.zeros(2) if np.isnan(report.certified).any() else report.certified[:2] - proposal[:2]
-        rewards = {
-            "progress": cfg.w_progress * progress,
-            "goal": cfg.goal_bonus if reached else 0.0,
+        progress, self._dist = self._dist - dist, dist
+        return StepResult(proposal, support, outcome, au, dist, progress, dist < self.cfg.goal_radius)
+
+    def _rewards(self, step: StepResult) -> dict[str, float]:
+        """The reward terms (their sum is the reward)."""
+        cfg, report = self.cfg, step.outcome.report
+        return {
+            "progress": cfg.w_progress * step.progress,
+            "goal": cfg.goal_bonus if step.reached else 0.0,
             "correction": -cfg.w_correction * report.correction,
             "step": -cfg.step_cost,
-            "collision": -cfg.collision_penalty if collided else 0.0,
+            "collision": -cfg.collision_penalty if step.audit.contact else 0.0,
             "fall": -cfg.fall_penalty if report.fell else 0.0,
         }
-        reward = float(sum(rewards.values()))
-        terminated = bool(reached or collided or report.fell)
+
+    def _is_terminated(self, step: StepResult) -> bool:
+        """Success, a collision or a fall ends the episode."""
+        return bool(step.reached or step.audit.contact or step.outcome.report.fell)
+
+    def _record(self, step: StepResult, reward: float) -> None:
+        """Keep what the observation, the rendering and the episode totals need of this step."""
+        report = step.outcome.report
         t = self._totals
         t["return"] += reward
         t["length"] += 1
-        t["collisions"] += int(collided)
+        t["collisions"] += int(step.audit.contact)
         t["interventions"] += int(report.intervened)
         t["fallbacks"] += int(report.fallback)
         t["standing_steps"] += int(report.standing)
         t["correction"] += report.correction
-        self._last = {"proposal": proposal, "support": support, "report": report,
+        # the observed correction, in the proposal's frame (a mirrored start is reported in it too)
+        certified = report.certified
+        correction = np.zeros(2) if np.isnan(certified).any() else certified[:2] - step.proposal[:2]
+        self._last = {"proposal": step.proposal, "support": step.support, "report": report,
                       "correction": np.clip(correction, -1, 1), "intervened": report.intervened,
-                      "collided": collided}
+                      "collided": step.audit.contact}
         if self._trail is not None:
-            self._trail.extend(map(tuple, outcome.com[:, [0, 3]].tolist()))
+            self._trail.extend(map(tuple, step.outcome.com[:, [0, 3]].tolist()))
         self.last_report = report
+        self.last_outcome = step.outcome
+
+    def _info(self, step: StepResult, rewards: dict[str, float]) -> dict[str, Any]:
+        report, au = step.outcome.report, step.audit
         filt = report.as_dict()
         for k in _TIMING_KEYS:  # wall-clock times would make identical runs differ: see last_report
             filt.pop(k)
-        info = {
+        return {
             "rewards": rewards,
-            "cost": 1.0 if collided else 0.0,
-            "collision": collided,
-            "collision_standing": collision_standing,
-            "collision_moving": bool(au.moving_contact),
-            "min_clearance": min_clear,
+            "cost": 1.0 if au.contact else 0.0,
+            "collision": au.contact,
+            "collision_standing": au.contact_at_rest,
+            "collision_moving": au.moving_contact,
+            "min_clearance": au.min_clearance,
             "filter": filt,
-            "is_success": bool(reached),
+            "is_success": bool(step.reached),
             "standing": bool(report.standing),
             "fell": bool(report.fell),
-            "distance_to_goal": dist,
+            "distance_to_goal": step.distance,
+            # running totals: on the last step (terminated, or truncated by a TimeLimit wrapper the
+            # env cannot see) they are the episode's
+            "episode_stats": self._episode_totals(),
         }
-        # running totals: on the last step (terminated, or truncated by a TimeLimit wrapper the
-        # env cannot see) they are the episode's
-        info["episode_stats"] = self._episode_totals()
-        if self.render_mode == "human":
-            self.render()
-        return self._obs(), reward, terminated, False, info
 
     def _episode_totals(self) -> dict[str, float]:
         t = dict(self._totals)
@@ -565,38 +580,12 @@ class SafeWalkEnv(gym.Env):
     # ------------------------------------------------------------------ observation
     def _obs(self) -> np.ndarray:
         f = self.filter
-        feet = f.feet
-        sup = feet.of(f.support)
-        swing = feet.of("left" if f.support == "right" else "right")
-        R = rot(float(sup[2]))
-        o = sup[:2]
-        com = f.com
-        goal = R.T @ (self.goal - o)
-        cpos = R.T @ (com[[0, 3]] - o)
-        cvel = R.T @ com[[1, 4]]
-        cacc = R.T @ com[[2, 5]]
-        sw = R.T @ (swing[:2] - o)
-        dth = float(swing[2] - sup[2])
-        parts = [goal, cpos, cvel, cacc, sw, [math.cos(dth), math.sin(dth)],
-                 [1.0 if f.support == "left" else -1.0], [1.0 if f.standing else 0.0]]
-        K = self.cfg.n_obs_obstacles
-        ob = np.zeros((K, 6))
-        if self.obstacles and K:
-            t = f.time
-            cl = np.array([float(clearance(x, com[[0, 3]], t, d)) for x, d in zip(self.obstacles, self.required)])
-            order = np.argsort(cl, kind="stable")[:K]
-            for i, j in enumerate(order):
-                x = self.obstacles[j]
-                ob[i, 0:2] = R.T @ (x.position(t) - o)
-                ob[i, 2] = x.radius
-                ob[i, 3:5] = R.T @ (np.asarray(x.velocity) - com[[1, 4]])
-                ob[i, 5] = 1.0
-        parts.append(ob.ravel())
         last = self._last or {}
-        parts.append(last.get("correction", np.zeros(2)))
-        parts.append([1.0 if last.get("intervened") else 0.0])
-        obs = np.concatenate([np.asarray(p, dtype=float).ravel() for p in parts])
-        return np.clip(obs, self.observation_space.low, self.observation_space.high).astype(np.float32)
+        return self.layout.fill(ObservedState(
+            goal=self.goal, com=f.com, support_foot=f.feet.of(f.support),
+            swing_foot=f.feet.of("left" if f.support == "right" else "right"), support_left=f.support == "left",
+            standing=f.standing, time=f.time, obstacles=self.obstacles, required=self.required,
+            correction=last.get("correction", np.zeros(2)), intervened=bool(last.get("intervened"))))
 
     # ------------------------------------------------------------------ rendering
     def _scene(self):
