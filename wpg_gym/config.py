@@ -217,7 +217,9 @@ class ObstacleSpec:
     normal: tuple[float, float] = (1.0, 0.0)
 
     def __post_init__(self) -> None:
-        _choice("obstacles.kind", self.kind, ("circle", "wall"))
+        from .obstacles import KINDS  # the one list of obstacle kinds
+
+        _choice("obstacles.kind", self.kind, tuple(KINDS))
         object.__setattr__(self, "center", _vec2("obstacles.center", self.center))
         object.__setattr__(self, "velocity", _vec2("obstacles.velocity", self.velocity))
         object.__setattr__(self, "normal", _vec2("obstacles.normal", self.normal))
