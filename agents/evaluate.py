@@ -4,7 +4,8 @@
     python -m agents.evaluate --model runs/ppo_safewalk1.zip --env wpg_gym/SafeWalk1-v0
 
 Prints (and optionally writes as JSON) the success rate, collision rate
-(episodes with a collision, checked between samples), falls, mean return,
+(episodes with a collision, checked between samples), collisions at rest
+and while moving (CoM faster than 1 cm/s), falls, in-step QP failures, mean return,
 mean episode length, interventions, fallbacks and standing per step, and the
 mean correction. Episodes are seeded 0..episodes−1, so runs are comparable.
 """
@@ -31,8 +32,9 @@ def evaluate(policy: Callable[[np.ndarray], np.ndarray], env_id: str, safety_fil
     if max_steps is not None:
         kwargs["max_episode_steps"] = max_steps
     env = gym.make(env_id, **kwargs)
-    out = {"success": 0, "collision_episodes": 0, "collisions_walking": 0, "falls": 0, "return": 0.0,
-           "length": 0, "interventions": 0, "fallbacks": 0, "standing": 0, "correction": 0.0}
+    out = {"success": 0, "collision_episodes": 0, "collisions_at_rest": 0, "collisions_moving": 0, "falls": 0,
+           "return": 0.0, "length": 0, "interventions": 0, "fallbacks": 0, "standing": 0, "correction": 0.0,
+           "in_step_failures": 0}
     steps = 0
     for ep in range(episodes):
         obs, _ = env.reset(seed=seed0 + ep)
@@ -48,9 +50,11 @@ def evaluate(policy: Callable[[np.ndarray], np.ndarray], env_id: str, safety_fil
             out["fallbacks"] += f["fallback"]
             out["standing"] += f["standing"]
             out["correction"] += f["correction"]
+            out["in_step_failures"] += f["infeasible_cycles"]
             if info["cost"] > 0:
                 collided = True
-                out["collisions_walking"] += not info["collision_standing"]
+                out["collisions_moving"] += bool(info["collision_moving"])
+                out["collisions_at_rest"] += bool(info["collision_standing"])
             out["falls"] += bool(info["fell"])
         out["success"] += bool(info["is_success"])
         out["collision_episodes"] += collided
@@ -59,7 +63,8 @@ def evaluate(policy: Callable[[np.ndarray], np.ndarray], env_id: str, safety_fil
     return {
         "env": env_id, "filter": safety_filter, "episodes": episodes,
         "success_rate": out["success"] / n, "collision_rate": out["collision_episodes"] / n,
-        "collisions_walking": out["collisions_walking"], "falls": out["falls"],
+        "collisions_at_rest": out["collisions_at_rest"], "collisions_moving": out["collisions_moving"],
+        "falls": out["falls"], "in_step_failures": out["in_step_failures"],
         "mean_return": out["return"] / n, "mean_length": steps / n,
         "interventions_per_step": out["interventions"] / max(1, steps),
         "fallbacks_per_step": out["fallbacks"] / max(1, steps),

@@ -7,10 +7,10 @@ import gymnasium as gym
 import numpy as np
 
 import wpg_gym  # noqa: F401
+from tests.conftest import CONFIGS
 from wpg_gym import caching
 from wpg_gym.config import load_config
 from wpg_gym.mpc import WalkingMPC
-from tests.conftest import CONFIGS
 
 
 def _episode(seed: int) -> list[np.ndarray]:

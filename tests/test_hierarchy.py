@@ -11,13 +11,13 @@ from hypothesis import strategies as st
 
 from wpg_gym.hierarchy import (
     Constraints,
+    HierarchyResult,
     Objective,
     condition_hessian,
     objective_terms,
     solve_hierarchy,
     solve_qp_level,
 )
-from wpg_gym.hierarchy import HierarchyResult
 from wpg_gym.qp import QP, DaqpBackend, OsqpBackend, QPResult, make_backend
 
 INF = np.inf

@@ -180,7 +180,7 @@ def test_stops_stay_off_a_crossing_persons_path():
     margin = av.required(person) + float(av.margins((person,), f.mpc.T)[0]) + av.stop_margin
     committed = f.com[[0, 3]].copy()
     checked = 0
-    for k in range(14):
+    for _ in range(14):
         o = f.step((0.2, 0.19 if f.support == "right" else -0.19, 0.0))
         for rec in o.records:
             if rec.plan is None:

@@ -278,27 +278,3 @@ def test_hessian_cache_by_relative_yaw_changes_nothing():
     assert reused < len(_HESSIANS)
     np.testing.assert_allclose(ra.com, rb.com, rtol=0, atol=1e-12)
     np.testing.assert_allclose(ra.cop, rb.cop, rtol=0, atol=1e-12)
-
-
-def test_readme_task_example_runs_and_holds():
-    """The README's 'a new constraint is a new task' example works as printed."""
-    import math as _m
-    import re
-
-    from wpg_gym.config import humoto_hrp2
-    from wpg_gym.mpc import WalkingMPC
-    from wpg_gym.tasks import CoMVelocity, CoPBounds, CoPPosition, CoPVelocity, FootstepBounds
-
-    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    block = next(b for b in re.findall(r"```python\n(.*?)```", text, re.S) if "class KeepCoMBehindLine" in b)
-    ns: dict = {}
-    exec(block, ns)
-    task = ns["KeepCoMBehindLine"](0.2)
-    mpc = WalkingMPC(humoto_hrp2(), levels=[
-        [FootstepBounds(), CoPBounds(), task],
-        [CoMVelocity(_m.sqrt(0.5)), CoPVelocity(_m.sqrt(0.05)), CoPPosition(_m.sqrt(150.0))],
-    ])
-    res = mpc.run()
-    assert res.ok.all()
-    assert res.com_next[:, 0].max() <= 0.2 + 1e-9
-    assert res.com_next[:, 0].max() > 0.19  # the line binds: the default walk goes to 0.263

@@ -16,7 +16,8 @@ derived matrices) live and die with their object and need no bound.
 from __future__ import annotations
 
 import contextlib
-from typing import Any, Callable, Hashable, Iterator
+from collections.abc import Callable, Hashable, Iterator
+from typing import Any
 
 __all__ = ["Memo", "memo", "set_enabled", "enabled", "disabled", "clear_all", "stats", "DEFAULT_SIZE"]
 
@@ -25,7 +26,7 @@ __all__ = ["Memo", "memo", "set_enabled", "enabled", "disabled", "clear_all", "s
 DEFAULT_SIZE = 512
 
 _ENABLED = [True]
-_MEMOS: dict[str, "Memo"] = {}
+_MEMOS: dict[str, Memo] = {}
 
 
 class Memo:

@@ -18,8 +18,8 @@ import dataclasses
 import sys
 import time
 import types
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, Sequence
 
 from .config import ConfigError, WalkRunConfig, humoto_hrp2, load_config
 

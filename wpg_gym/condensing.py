@@ -61,7 +61,6 @@ class Prediction:
 def prediction_matrices(T: float, w: float, N: int) -> Prediction:
     """Build the condensed per-axis model for N intervals of length T."""
     A, B, D, E = model_matrices(T, w)
-    F = np.zeros((N, 3, 3))  # F[k] = A^{k+1}
     Ak = np.eye(3)
     powers = [Ak]  # A^0 .. A^N
     for _ in range(N):

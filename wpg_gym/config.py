@@ -18,9 +18,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from . import checks
 
@@ -86,11 +87,13 @@ class RobotConfig:
     foot_length: float = 0.1372
     foot_width: float = 0.058
     feet_dist_default: float = 0.19
+    # the step box
     step_x_min: float = -0.2
     step_x_max: float = 0.2
     step_y_min: float = 0.19
     step_y_max: float = 0.3
     step_yaw_max: float = 0.4
+    # the collision model: a disc around the CoM
     robot_radius: float = 0.3
     safety_margin: float = 0.05
 
@@ -285,6 +288,7 @@ class FilterConfig:
     cop_position_weight: float = 10.0
     standing_gain: float = 1.0
     intervention_tolerance: float = 0.01
+    # plans end at rest, stop_cycles after the landing
     rest: bool = True
     stop_cycles: int = 7
 
@@ -377,7 +381,7 @@ class WalkRunConfig:
     def task_names(self) -> list[str]:
         return [t.task for level in self.hierarchy for t in level]
 
-    def with_changes(self, **sections: Any) -> "WalkRunConfig":
+    def with_changes(self, **sections: Any) -> WalkRunConfig:
         """A copy with whole sections or top-level fields replaced."""
         return dataclasses.replace(self, **sections)
 

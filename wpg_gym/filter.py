@@ -46,9 +46,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -68,9 +68,9 @@ from .tasks import (
     FootstepBounds,
     FootstepFix,
     FootstepProposal,
-    TerminalConstraint,
     RestConstraint,
     StepTargets,
+    TerminalConstraint,
     TerminalCoPCentre,
     landing_step,
 )
@@ -228,7 +228,6 @@ class SafetyFilter:
         if c.rest:
             hard.append(RestConstraint())
         if self.certifies:
-            a = self.avoidance_config
             hard.append(CollisionAvoidance.from_settings(self.avoidance_config, r))
         soft = [
             FootstepProposal(math.sqrt(c.proposal_weight)),

@@ -79,7 +79,7 @@ class Feet:
     left: np.ndarray
     right: np.ndarray
 
-    def copy(self) -> "Feet":
+    def copy(self) -> Feet:
         return Feet(self.left.copy(), self.right.copy())
 
     def midpoint(self) -> tuple[np.ndarray, float]:
@@ -192,26 +192,23 @@ class Horizon:
             self.cache["relsig"] = v
         return v
 
+    def _memo(self, key: str, build):
+        v = self.cache.get(key)
+        if v is None:
+            v = self.cache[key] = build()
+        return v
+
     @property
     def step_start_list(self) -> list[int]:
-        v = self.cache.get("starts")
-        if v is None:
-            v = self.cache["starts"] = self.step_start.tolist()
-        return v
+        return self._memo("starts", self.step_start.tolist)
 
     @property
     def cos_yaw(self) -> np.ndarray:
-        v = self.cache.get("cos")
-        if v is None:
-            v = self.cache["cos"] = np.cos(self.yaw)
-        return v
+        return self._memo("cos", lambda: np.cos(self.yaw))
 
     @property
     def sin_yaw(self) -> np.ndarray:
-        v = self.cache.get("sin")
-        if v is None:
-            v = self.cache["sin"] = np.sin(self.yaw)
-        return v
+        return self._memo("sin", lambda: np.sin(self.yaw))
 
 
 def _owner(stances: list[Stance], i: int) -> int:

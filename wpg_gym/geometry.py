@@ -8,7 +8,7 @@ of a convex polygon, the capture point, and the required distance.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

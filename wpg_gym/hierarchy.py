@@ -60,8 +60,8 @@ simple bounds, ``backend``, ``phase1_slack``) with the per-level results added.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Optional, Sequence, Union
 
 import numpy as np
 from scipy.linalg.lapack import dpotrf
@@ -101,7 +101,7 @@ class Objective:
 
     A: np.ndarray
     b: np.ndarray
-    gain: Union[float, np.ndarray] = 1.0
+    gain: float | np.ndarray = 1.0
 
     def __post_init__(self) -> None:
         self.A = np.atleast_2d(np.asarray(self.A, dtype=np.float64))
@@ -170,7 +170,7 @@ class LevelResult:
     solve_time: float
     objective: float  # level objective at this level's solution (nan if none)
     added_regularization: float = 0.0  # absolute multiple of I added to H
-    qp: Optional[QPResult] = None  # None when the level needed no solve
+    qp: QPResult | None = None  # None when the level needed no solve
     note: str = ""
 
 
@@ -190,7 +190,7 @@ class HierarchyResult(QPResult):
     """
 
     level_results: list = field(default_factory=list)
-    phase1_per_row: Optional[np.ndarray] = None
+    phase1_per_row: np.ndarray | None = None
 
 
 # --------------------------------------------------------------------------- #
@@ -269,7 +269,7 @@ def _condition(H: np.ndarray, g: np.ndarray, regularization: float):
 _DEFAULT_BACKENDS: dict = {}
 
 
-def _resolve_backend(backend: Union[str, Backend]) -> Backend:
+def _resolve_backend(backend: str | Backend) -> Backend:
     """A backend instance; names map to one shared default instance per name."""
     if isinstance(backend, Backend):
         return backend
@@ -281,7 +281,7 @@ def _resolve_backend(backend: Union[str, Backend]) -> Backend:
     raise TypeError(f"backend must be a Backend or a name, got {type(backend).__name__}")
 
 
-def solve_qp_level(H, g, A, lb, ub, lb_x, ub_x, backend: Union[str, Backend]) -> QPResult:
+def solve_qp_level(H, g, A, lb, ub, lb_x, ub_x, backend: str | Backend) -> QPResult:
     """Fast path: solve one QP level with a precomputed ``H``/``g``.
 
     No copies, no regularisation, no validation: ``H`` must be positive
@@ -316,7 +316,7 @@ def _extend_held_rows(E: np.ndarray, WA: np.ndarray) -> np.ndarray:
 # Cascade
 # --------------------------------------------------------------------------- #
 def solve_hierarchy(n: int, hard, lb_x, ub_x, soft_levels: Sequence[Sequence[Objective]],
-                    backend: Union[str, Backend], regularization: float = 0.0) -> HierarchyResult:
+                    backend: str | Backend, regularization: float = 0.0) -> HierarchyResult:
     """Solve hard rows + lexicographic soft levels (see module docstring).
 
     Parameters
@@ -350,12 +350,12 @@ def solve_hierarchy(n: int, hard, lb_x, ub_x, soft_levels: Sequence[Sequence[Obj
 
     results = []
     iterations = 0
-    x: Optional[np.ndarray] = None
-    first_qp: Optional[QP] = None  # level 1's QP: its rows and bounds are exactly the hard ones
+    x: np.ndarray | None = None
+    first_qp: QP | None = None  # level 1's QP: its rows and bounds are exactly the hard ones
     raw = ""
     E = np.zeros((0, n))  # orthonormal held rows:  E x = E x_prev
     last = len(levels) - 1
-    for j, (k, objs, (H, g, WA, Wb)) in enumerate(levels):
+    for j, (k, objs, (H, g, WA, _)) in enumerate(levels):
         if E.shape[0] >= n and x is not None:
             results.append(LevelResult(k, "solved", True, 0, 0.0, _level_value(objs, x),
                                        note="x fixed by higher levels"))
@@ -409,7 +409,7 @@ def solve_hierarchy(n: int, hard, lb_x, ub_x, soft_levels: Sequence[Sequence[Obj
                            max_violation(first_qp, x), be.name, raw, level_results=results)
 
 
-def _level_value(objs: Sequence[Objective], x: Optional[np.ndarray]) -> float:
+def _level_value(objs: Sequence[Objective], x: np.ndarray | None) -> float:
     if x is None:
         return float("nan")
     return float(sum(_objective_value(o, x) for o in objs))

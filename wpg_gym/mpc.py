@@ -25,8 +25,8 @@ with capture-point feedback (:class:`~wpg_gym.standing.Fallback`).
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 

@@ -11,14 +11,15 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
-from .gait import Feet
 from .audit import trajectory_clearance
+from .gait import Feet
 from .obstacles import Obstacle
 from .plan import Plan
 
@@ -51,6 +52,7 @@ class CycleRecord:
     p0_next: np.ndarray | None = None
     lfoot_next: np.ndarray | None = None
     rfoot_next: np.ndarray | None = None
+    # the solve
     status: str = "solved"
     ok: bool = True
     iterations: int = 0
@@ -59,6 +61,7 @@ class CycleRecord:
     solve_time: float = 0.0
     fallback: bool = False
     phase1_slack: float = 0.0
+    # what happened
     landed: str | None = None
     standing: bool = False
     fallen: bool = False
@@ -129,7 +132,7 @@ class WalkResult:
     def from_records(cls, records: list[CycleRecord], *, T: float, omega: float,
                      obstacles: Sequence[Obstacle] = (), required: Sequence[float] = (),
                      final_com: np.ndarray | None = None, final_feet: Feet | None = None,
-                     final_stance: str = "") -> "WalkResult":
+                     final_stance: str = "") -> WalkResult:
         """A walk from its cycle records; T and ω rebuild the path between samples for the clearance.
 
         The final state defaults to the last record's next state.

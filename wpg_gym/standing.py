@@ -20,8 +20,8 @@ saves and restores it with :meth:`Fallback.snapshot` and
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -41,7 +41,7 @@ class StandingState:
     target: np.ndarray | None = None
     fallen: bool = False
 
-    def copy(self) -> "StandingState":
+    def copy(self) -> StandingState:
         return StandingState(self.standing, None if self.target is None else self.target.copy(), self.fallen)
 
 

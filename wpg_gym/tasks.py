@@ -23,9 +23,9 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
+from .caching import memo
 from .condensing import Condensed
 from .gait import Feet, Horizon
-from .caching import memo
 from .geometry import feet_corners, hull_halfplanes, rot
 
 if TYPE_CHECKING:  # the plan type only (wpg_gym.plan imports nothing from here)
@@ -70,7 +70,7 @@ class StepTargets:
     proposal: np.ndarray | None = None
     fixed_landing: np.ndarray | None = None
 
-    def copy(self) -> "StepTargets":
+    def copy(self) -> StepTargets:
         return StepTargets(*(None if v is None else np.array(v, dtype=float) for v in (self.proposal,
                                                                                           self.fixed_landing)))
 
@@ -103,21 +103,11 @@ class FormContext:
     def nvar(self) -> int:
         return self.horizon.nvar
 
-    @property
-    def s_p(self) -> np.ndarray:
-        return self.s[0]
-
-    @property
-    def s_v(self) -> np.ndarray:
-        return self.s[1]
-
-    @property
-    def s_a(self) -> np.ndarray:
-        return self.s[2]
-
-    @property
-    def s_zd(self) -> np.ndarray:
-        return self.s[3]
+    # the rows of s: CoM positions, velocities, accelerations (samples 1..N), CoP velocities (0..N−1)
+    s_p = property(lambda self: self.s[0])
+    s_v = property(lambda self: self.s[1])
+    s_a = property(lambda self: self.s[2])
+    s_zd = property(lambda self: self.s[3])
 
 
 @dataclass
@@ -167,8 +157,9 @@ _TASK_MODULES = ("wpg_gym.avoidance",)
 
 def register_task(cls: type[Task]) -> type[Task]:
     """Class decorator: make a task nameable in configs (``hierarchy: [[..., MyTask]]``)."""
-    if cls.name in TASKS and TASKS[cls.name] is not cls:
-        raise ValueError(f"task name {cls.name!r} is already registered by {TASKS[cls.name].__qualname__}")
+    old = TASKS.get(cls.name)
+    if old is not None and old is not cls and (old.__module__, old.__qualname__) != (cls.__module__, cls.__qualname__):
+        raise ValueError(f"task name {cls.name!r} is already registered by {old.__module__}.{old.__qualname__}")
     TASKS[cls.name] = cls
     return cls
 

@@ -10,9 +10,13 @@ metres, seconds and radians. The entries, in order (K = ``n_obstacles``):
 | swing | swing foot (x, y, cos Δθ, sin Δθ) | ±1 |
 | support | support foot: +1 left, −1 right | ±1 |
 | standing | standing (1) or walking (0) | [0, 1] |
-| obstacles | per nearest obstacle (by clearance): relative centre (x, y), radius, velocity relative to the CoM (x, y), present (1) or absent (0; the other five entries are 0) | ±20, [0, 5], ±3, [0, 1] |
+| obstacles | per nearest obstacle (by clearance), 6 entries (below) | ±20, [0, 5], ±3, [0, 1] |
 | correction | the filter's last correction (certified − proposed Δx, Δy) | ±1 |
 | intervened | whether it intervened | [0, 1] |
+
+An obstacle's entries: its centre relative to the support foot (x, y), its
+radius, its velocity relative to the CoM (x, y), and present (1) or absent
+(0; then the other five are 0).
 
 Values beyond the bounds are clipped (the environment refuses inputs that
 could put them there: see ``SafeWalkEnv``).
@@ -21,8 +25,8 @@ could put them there: see ``SafeWalkEnv``).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 from gymnasium import spaces

@@ -8,17 +8,18 @@ from __future__ import annotations
 
 import collections
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from .. import checks
+from ..audit import Audit, audit_trajectory
 from ..config import AvoidanceConfig, ConfigError, FilterConfig, MPCConfig, RobotConfig, section
 from ..filter import StepOutcome, make_filter
-from ..audit import Audit, audit_trajectory
 from ..geometry import rot
 from ..obstacles import Circle, clearance
 from .observation import ObservationLayout, ObservedState, obs_layout
@@ -81,6 +82,7 @@ class EnvConfig:
     field_x: tuple[float, float] = (0.6, 5.0)
     field_y: tuple[float, float] = (-2.0, 2.0)
     n_obs_obstacles: int = 5
+    # reward weights
     w_progress: float = 1.0
     goal_bonus: float = 10.0
     w_correction: float = 1.0
@@ -342,7 +344,7 @@ class SafeWalkEnv(gym.Env):
 
     # ------------------------------------------------------------------ layout
     def _sample_layout(self) -> tuple[np.ndarray, list[Circle]]:
-        cfg, rng, r = self.cfg, self.np_random, self.robot
+        cfg, rng = self.cfg, self.np_random
         d = rng.uniform(*cfg.goal_distance)
         ang = rng.uniform(-cfg.goal_angle, cfg.goal_angle)
         goal = np.array([d * math.cos(ang), d * math.sin(ang)])
@@ -389,7 +391,7 @@ class SafeWalkEnv(gym.Env):
             raise ValueError(f"seed: expected None or an integer >= 0, got {checks.got(seed)}")  # as Gymnasium, named
         super().reset(seed=None if seed is None else int(seed))
         pinned_goal, pinned_obs = self._pinned(options)
-        for attempt in range(self.cfg.max_tries):
+        for _ in range(self.cfg.max_tries):
             goal, obs = self._sample_layout()
             goal = goal if pinned_goal is None else pinned_goal
             obs = obs if pinned_obs is None else pinned_obs

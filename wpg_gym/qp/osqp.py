@@ -9,7 +9,6 @@ from __future__ import annotations
 import sys
 import time
 from collections import OrderedDict
-from typing import Optional
 
 import numpy as np
 
@@ -50,7 +49,7 @@ class _OsqpEntry:
                  "last_px", "last_ax")
 
 
-def _build_pattern(H: np.ndarray, A: np.ndarray, base: Optional[_OsqpEntry]) -> _OsqpEntry:
+def _build_pattern(H: np.ndarray, A: np.ndarray, base: _OsqpEntry | None) -> _OsqpEntry:
     """Fixed CSC patterns for triu(H) and C = [I; A] (union with ``base``)."""
     import scipy.sparse as sp
 
@@ -173,7 +172,7 @@ class OsqpBackend(Backend):
 
     def __init__(self, eps_abs: float = 1e-7, eps_rel: float = 1e-7, polish: bool = True,
                  max_iter: int = 20000, warm_start: bool = True, feas_tol: float = FEAS_TOL,
-                 max_cached: int = 8, fallback: Optional[dict] = None, **settings) -> None:
+                 max_cached: int = 8, fallback: dict | None = None, **settings) -> None:
         import osqp  # imported lazily
 
         self._osqp = osqp
@@ -188,7 +187,7 @@ class OsqpBackend(Backend):
         if fallback is None:
             fallback = {} if "rho" in settings else {"rho": 1.0}
         self.fallback = dict(fallback) if fallback else {}
-        self._cache: "OrderedDict[tuple, _OsqpEntry]" = OrderedDict()
+        self._cache: OrderedDict[tuple, _OsqpEntry] = OrderedDict()
         self._last: dict = {}  # (n, m) -> (x, y) of the last successful solve
         self.setups = 0
         self.reuses = 0

@@ -68,7 +68,7 @@ def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-6, pro
 
     best = None
     z = None
-    for step in range(1 + max(0, int(prox_steps))):
+    for _ in range(1 + max(0, int(prox_steps))):
         g = c if z is None else c - eps * z
         res = backend.solve(QP(H, g, Ap, plb, pub, zlb, zub))
         if res.x is None or res.status not in ("solved", "inaccurate"):

@@ -59,7 +59,6 @@ from __future__ import annotations
 import abc
 import math
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
@@ -98,11 +97,11 @@ class QP:
 
     H: np.ndarray
     g: np.ndarray
-    A: Optional[np.ndarray] = None
-    lb: Optional[np.ndarray] = None
-    ub: Optional[np.ndarray] = None
-    lb_x: Optional[np.ndarray] = None
-    ub_x: Optional[np.ndarray] = None
+    A: np.ndarray | None = None
+    lb: np.ndarray | None = None
+    ub: np.ndarray | None = None
+    lb_x: np.ndarray | None = None
+    ub_x: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.H = _as_f64(self.H)
@@ -123,7 +122,7 @@ class QP:
     def m(self) -> int:
         return self.A.shape[0]
 
-    def validate(self) -> "QP":
+    def validate(self) -> QP:
         """Check shapes and values; raise ``ValueError`` naming the bad field.
 
         Rejects: wrong shapes, ``NaN`` in any field, ``±inf`` in ``H``, ``g`` or
@@ -168,7 +167,7 @@ class QPResult:
     every result (no ``getattr`` with a default needed).
     """
 
-    x: Optional[np.ndarray]
+    x: np.ndarray | None
     status: str
     ok: bool
     iterations: int
@@ -179,7 +178,7 @@ class QPResult:
     phase1_slack: float = 0.0
 
     @classmethod
-    def skipped(cls, backend: str = "none") -> "QPResult":
+    def skipped(cls, backend: str = "none") -> QPResult:
         """The result of a cycle that was not solved (e.g. one following the committed plan).
 
         Status ``"skipped"`` (a caller's status, not one a backend returns, so
@@ -192,7 +191,7 @@ class QPResult:
 # --------------------------------------------------------------------------- #
 # Violation and input checks
 # --------------------------------------------------------------------------- #
-def max_violation(qp: QP, x: Optional[np.ndarray]) -> float:
+def max_violation(qp: QP, x: np.ndarray | None) -> float:
     """Worst absolute violation of simple bounds and rows of ``qp`` at ``x``.
 
     ``0.0`` when everything holds, ``inf`` if ``x`` is ``None`` or not finite.
@@ -253,14 +252,14 @@ def _nonfinite_data(H: np.ndarray, g: np.ndarray, A: np.ndarray) -> bool:
     return not (np.isfinite(H).all() and np.isfinite(g).all() and np.isfinite(A).all())
 
 
-def _bounds_problem(bl: np.ndarray, bu: np.ndarray) -> Optional[str]:
+def _bounds_problem(bl: np.ndarray, bu: np.ndarray) -> str | None:
     """Call only when ``(bl <= bu).all()`` failed: NaN bound or crossed bounds."""
     if np.isnan(bl).any() or np.isnan(bu).any():
         return "nonfinite_input"
     return "infeasible"
 
 
-def _checked_input(qp: "QP", backend: str):
+def _checked_input(qp: QP, backend: str):
     """(lower, upper) bounds stacked [simple; rows], or the failed result for bad input.
 
     Non-finite H, g or A and NaN or crossed bounds never reach a solver; a
