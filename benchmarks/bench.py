@@ -84,7 +84,7 @@ def bench_obstacles(reps: int) -> None:
     root = Path(__file__).resolve().parents[1]
     print("== HuMoTo's obstacle test (configs/obstacles_humoto.yaml, 2 circles, 498 cycles)")
     for solver in ("daqp", "osqp"):
-        cfg = load_config(root / "configs" / "obstacles_humoto.yaml")
+        cfg = load_config(root / "wpg_gym" / "configs" / "obstacles_humoto.yaml")
         cfg = dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, solver=solver))
         mpc = WalkingMPC(cfg)
         # OSQP needs thousands of iterations per cycle here (seconds while the robot waits): its first 150 cycles

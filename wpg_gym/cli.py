@@ -2,6 +2,7 @@
 
     wpg-gym walk CONFIG.yaml [--csv OUT.csv] [--plot OUT.png] [--solver daqp|osqp] [--quiet]
     wpg-gym walk humoto_hrp2            # a preset name instead of a file
+    wpg-gym walk humoto_default         # a shipped config by name (wpg_gym/configs/)
 
 ``walk`` runs one walk of the MPC and prints a short summary. Exit codes:
 0 the walk ran (even if some cycles failed: see the summary), 2 the command
@@ -21,7 +22,7 @@ import types
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from .config import ConfigError, WalkRunConfig, humoto_hrp2, load_config
+from .config import ConfigError, WalkRunConfig, find_config, humoto_hrp2, load_config
 
 __all__ = ["main", "build_parser", "resolve_config", "PRESETS"]
 
@@ -30,15 +31,16 @@ PRESETS: dict[str, Callable[[], WalkRunConfig]] = {"humoto_hrp2": humoto_hrp2}
 
 
 def resolve_config(spec: str) -> WalkRunConfig:
-    """A YAML file path, or a preset name (a file of that name takes precedence)."""
+    """A YAML file path, a preset name, or a shipped config's name (in that order)."""
     path = Path(spec)
     if path.is_file():
         return load_config(path)
     if spec in PRESETS:
         return PRESETS[spec]()
-    if path.exists():
-        raise ConfigError(f"{spec}: not a file")
-    raise ConfigError(f"{spec}: no such file, and not a preset (presets: {sorted(PRESETS)})")
+    try:
+        return load_config(find_config(spec))
+    except ConfigError as exc:
+        raise ConfigError(f"{exc}; presets: {sorted(PRESETS)}") from None
 
 
 def _error(msg: str) -> int:
@@ -120,7 +122,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     w = sub.add_parser("walk", help="run one walk from a YAML config or a preset",
                        description="Run one walk of the MPC and print a summary.")
-    w.add_argument("config", metavar="CONFIG", help=f"a YAML config file, or a preset: {', '.join(PRESETS)}")
+    w.add_argument("config", metavar="CONFIG",
+                   help=f"a YAML config file, a shipped config's name (humoto_default, ...), or a preset: "
+                        f"{', '.join(PRESETS)}")
     w.add_argument("--csv", metavar="OUT.csv", help="write one row per MPC cycle (the reference CSV's columns)")
     w.add_argument("--plot", metavar="OUT.png", help="draw the walk from above")
     w.add_argument("--solver", choices=("daqp", "osqp"), help="override mpc.solver")

@@ -39,6 +39,9 @@ __all__ = [
     "load_config",
     "from_dict",
     "section",
+    "CONFIG_DIR",
+    "find_config",
+    "shipped_configs",
 ]
 
 class ConfigError(ValueError):
@@ -484,3 +487,41 @@ def load_config(path: str | Path) -> WalkRunConfig:
     if "name" not in (data or {}):
         cfg = dataclasses.replace(cfg, name=Path(path).stem)
     return cfg
+
+
+# --------------------------------------------------------------------------- shipped configs
+
+#: the configs shipped in the package: walks and scenarios here, ``train/`` for agents, ``zoo/`` for rl-zoo3
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+_SUFFIXES = (".yaml", ".yml")
+
+
+def shipped_configs(folder: str = "") -> list[str]:
+    """The shipped configs in ``folder`` ("" for walks, "train", "zoo"), named as :func:`find_config` takes them."""
+    base = CONFIG_DIR / folder
+    return sorted(str(p.relative_to(CONFIG_DIR).with_suffix("")) for p in base.glob("*") if p.suffix in _SUFFIXES)
+
+
+def find_config(spec: str | Path, folder: str = "") -> Path:
+    """A config file: ``spec`` itself if it is a file, else the shipped config of that name.
+
+    A name is looked up in ``CONFIG_DIR/folder``, then in ``CONFIG_DIR``, with or without its ``.yaml``
+    (``.yml``) suffix: ``humoto_default``, ``train/ppo_safewalk1``, ``ppo_safewalk1`` with
+    ``folder="train"``. A leading ``configs/`` (the checkout's former layout) is ignored, so
+    ``configs/humoto_default.yaml`` still names the shipped file. Raises :class:`ConfigError` naming
+    ``spec`` and the shipped names.
+    """
+    path = Path(spec)
+    if path.is_file():
+        return path
+    if path.exists():
+        raise ConfigError(f"{spec}: not a file")
+    parts = path.parts[1:] if path.parts[:1] == ("configs",) else path.parts
+    rel = Path(*parts) if parts else path
+    stems = [rel] if rel.suffix in _SUFFIXES else [rel.with_name(rel.name + s) for s in _SUFFIXES]
+    for base in dict.fromkeys((CONFIG_DIR / folder, CONFIG_DIR)):
+        for stem in stems:
+            if (base / stem).is_file():
+                return base / stem
+    names = shipped_configs(folder) + (shipped_configs() if folder else [])
+    raise ConfigError(f"{spec}: no such file, and not a shipped config (shipped: {', '.join(names)})")
