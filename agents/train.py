@@ -1,12 +1,20 @@
 """Train a stable-baselines3 agent on a SafeWalk environment.
 
-    python -m agents.train --config configs/train/ppo_safewalk1.yaml
-    python -m agents.train --config configs/train/ppo_safewalk1.yaml --timesteps 2048 --out runs/smoke
+    wpg-gym train ppo_safewalk1                               # a shipped config, by name
+    wpg-gym train my.yaml --timesteps 20000 --out runs/try    # a file; flags override it
+    wpg-gym train --resume runs/try                           # go on from the run's latest checkpoint
 
-The YAML file names the environment, the safety filter, the algorithm and
-its hyper-parameters (see configs/train/ppo_safewalk1.yaml); command-line flags
-override the budget and the output folder. The model is saved as
-``OUT/model.zip`` and evaluated on seeded episodes (``OUT/eval.json``).
+(``python -m agents.train`` takes the same arguments.) The config (:mod:`agents.config`) is checked
+whole before any env worker starts. A run folder (:mod:`agents.runs`) gets the resolved config, SB3's
+logs and TensorBoard events with the env's metrics (``tensorboard --logdir runs``), periodic
+evaluations on held-out seeded layouts (``evals.csv``, the best model kept), checkpoints, the final
+model with its VecNormalize statistics, and ``summary.json``. Ctrl-C saves a checkpoint to resume from.
+
+Seeds: the model and its action sampling from ``seed``; training env ``i`` resets first with seed
+``seed + i`` (after a resume at step N, ``seed + N + i``); evaluations use layouts ``eval_seed``,
+``eval_seed + 1``, ... (10000 on: never a training reset). A resumed run goes on from the checkpoint's
+weights, optimiser, statistics and step count, with fresh episodes: it is not bit-identical to a run
+that was never stopped.
 """
 
 from __future__ import annotations
@@ -15,107 +23,234 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-import wpg_gym
 from wpg_gym.config import ConfigError
 
-from .evaluate import evaluate
+from .config import OFF_POLICY, TrainConfig, load_train_config, model_kwargs
+from .runs import RunFiles, companion, resolve_model, run_config_path
 
-ALGOS = ("PPO", "SAC", "TD3", "A2C")
+__all__ = ["TrainConfig", "TrainResult", "load_train_config", "train", "main", "add_arguments", "config_from_args"]
 
 
 @dataclass(frozen=True)
-class TrainConfig:
-    env_id: str = "wpg_gym/SafeWalk1-v0"
-    safety_filter: str = "mpc"
-    algo: str = "PPO"
-    total_timesteps: int = 200_000
-    n_envs: int = 2
-    vec_env: str = "subproc"
-    seed: int = 0
-    max_episode_steps: int = 120
-    eval_episodes: int = 20
-    out: str = "runs/ppo_safewalk1"
-    hyperparameters: dict = field(default_factory=dict)
+class TrainResult:
+    out: str
+    model: str
+    best_model: str | None
+    timesteps: int
+    train_seconds: float
+    steps_per_second: float
+    resumed_from: str | None
+    tally: dict[str, int]
+    final: dict[str, Any] | None
+    config: dict[str, Any] = field(default_factory=dict)
 
-    def __post_init__(self) -> None:
-        if self.env_id not in wpg_gym.ENV_IDS:
-            raise ConfigError(f"train.env_id: must be one of {list(wpg_gym.ENV_IDS)}, got {self.env_id!r}")
-        if self.safety_filter not in ("mpc", "none"):
-            raise ConfigError(f"train.safety_filter: must be 'mpc' or 'none', got {self.safety_filter!r}")
-        if self.algo not in ALGOS:
-            raise ConfigError(f"train.algo: must be one of {list(ALGOS)}, got {self.algo!r}")
-        if self.vec_env not in ("dummy", "subproc"):
-            raise ConfigError(f"train.vec_env: must be 'dummy' or 'subproc', got {self.vec_env!r}")
-        for name, lo in (("total_timesteps", 1), ("n_envs", 1), ("max_episode_steps", 1), ("eval_episodes", 0)):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-                raise ConfigError(f"train.{name}: must be an integer >= {lo}, got {v!r}")
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
 
 
-def load_train_config(path: str | None, **overrides: Any) -> TrainConfig:
-    data = {}
-    if path:
-        data = yaml.safe_load(Path(path).read_text()) or {}
-        if not isinstance(data, dict):
-            raise ConfigError(f"{path}: the top level must be a mapping")
-    allowed = {f.name for f in fields(TrainConfig)}
-    unknown = sorted(set(data) - allowed)
-    if unknown:
-        raise ConfigError(f"train: unknown key(s) {unknown}; allowed: {sorted(allowed)}")
-    data.update({k: v for k, v in overrides.items() if v is not None})
-    return TrainConfig(**data)
+def _require(cfg: TrainConfig) -> None:
+    """Fail before any worker starts when an optional package the config asks for is missing."""
+    needs = [("stable_baselines3", "stable-baselines3", "train.algo"), ("torch", "torch", "train.algo")]
+    if cfg.tensorboard:
+        needs.append(("tensorboard", "tensorboard", "train.tensorboard (or set it false)"))
+    if cfg.progress_bar:
+        needs.append(("tqdm", "tqdm", "train.progress_bar (or --no-progress)"))
+    for module, package, why in needs:
+        try:
+            __import__(module)
+        except ImportError:
+            raise ConfigError(f"{why}: needs {package}, not installed: pip install 'wpg-gym[rl]'") from None
 
 
-def train(cfg: TrainConfig) -> dict[str, Any]:
-    import stable_baselines3 as sb3
+def make_env(cfg: TrainConfig, seed: int, vec_normalize: Path | None = None):
+    """The training VecEnv: ``n_envs`` Monitor-wrapped SafeWalk envs, with VecNormalize if configured."""
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
-    out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
     vec_cls = SubprocVecEnv if cfg.vec_env == "subproc" and cfg.n_envs > 1 else DummyVecEnv
-    env = make_vec_env(
-        "wpg_gym:" + cfg.env_id, n_envs=cfg.n_envs, seed=cfg.seed, vec_env_cls=vec_cls,
-        env_kwargs={"safety_filter": cfg.safety_filter, "max_episode_steps": cfg.max_episode_steps},
-    )
-    algo = getattr(sb3, cfg.algo)
-    model = algo("MlpPolicy", env, seed=cfg.seed, device="cpu", verbose=0, **dict(cfg.hyperparameters))
+    env_kwargs: dict[str, Any] = {"safety_filter": cfg.safety_filter, "max_episode_steps": cfg.max_episode_steps}
+    if cfg.env_config:
+        env_kwargs["config"] = dict(cfg.env_config)
+    # "wpg_gym:" makes every worker import wpg_gym (which registers the ids), whatever its start method
+    env = make_vec_env("wpg_gym:" + cfg.env_id, n_envs=cfg.n_envs, seed=seed, vec_env_cls=vec_cls,
+                       env_kwargs=env_kwargs)
+    if vec_normalize is not None and vec_normalize.is_file():
+        env = VecNormalize.load(str(vec_normalize), env)
+        env.training = True
+    elif cfg.normalize is not None:
+        n = cfg.normalize
+        env = VecNormalize(env, norm_obs=n.norm_obs, norm_reward=n.norm_reward, clip_obs=n.clip_obs,
+                           clip_reward=n.clip_reward, gamma=float(cfg.hyperparameters.get("gamma", 0.99)))
+    return env
+
+
+def _steps_of(checkpoint: Path) -> int:
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    data, _, _ = load_from_zip_file(checkpoint, device="cpu", load_data=True)
+    return int(data["num_timesteps"])
+
+
+def _load(cfg: TrainConfig, checkpoint: Path, steps: int):
+    import stable_baselines3 as sb3
+
+    from .callbacks import TrainTally
+
+    env = make_env(cfg, cfg.seed + steps, companion(checkpoint, "vecnormalize", ".pkl"))
+    model = getattr(sb3, cfg.algo).load(checkpoint, env=env, device="cpu")
+    model.set_random_seed(cfg.seed + steps)
+    buffer = companion(checkpoint, "replay_buffer", ".pkl")
+    if cfg.algo in OFF_POLICY:
+        if buffer.is_file():
+            model.load_replay_buffer(buffer)
+        else:
+            print(f"warning: {buffer.name} not found: {cfg.algo} goes on with an empty replay buffer", file=sys.stderr)
+    return model, env, TrainTally.load(companion(checkpoint, "tally", ".json"))
+
+
+def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
+    """Train (or go on from the checkpoint ``resume``: a model file, or a run folder's latest checkpoint)."""
+    _require(cfg)
+    import stable_baselines3 as sb3
+    import torch
+    from stable_baselines3.common.callbacks import CallbackList
+    from stable_baselines3.common.logger import configure
+
+    from .callbacks import Checkpoints, PeriodicEvaluation, ProgressBar, SafeWalkMetrics, TrainTally, save_model
+
+    files = RunFiles(Path(cfg.out))
+    checkpoint = _checkpoint_to_resume(resume) if resume is not None else None
+    files.root.mkdir(parents=True, exist_ok=True)
+    files.config.write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+    torch.set_num_threads(cfg.torch_threads)
+
+    start_steps = 0 if checkpoint is None else _steps_of(checkpoint)
+    remaining = cfg.total_timesteps - start_steps
+    if remaining <= 0:
+        raise ConfigError(f"train.total_timesteps: {cfg.total_timesteps} env steps, but the checkpoint is at "
+                          f"{start_steps}: ask for more (--timesteps)")
+    if checkpoint is not None:
+        model, env, tally = _load(cfg, checkpoint, start_steps)
+    else:
+        env = make_env(cfg, cfg.seed)
+        model = getattr(sb3, cfg.algo)(cfg.policy, env, seed=cfg.seed, device="cpu", verbose=0, **model_kwargs(cfg))
+        tally = TrainTally()
+    segment = "run" if checkpoint is None else f"resume_{start_steps}"
+    model.set_logger(configure(str(files.logs / segment), ["csv"] + (["tensorboard"] if cfg.tensorboard else [])))
+
     t0 = time.perf_counter()
-    model.learn(total_timesteps=cfg.total_timesteps)
+    metrics = SafeWalkMetrics(tally)
+    evaluation = PeriodicEvaluation(cfg, files, t0)
+    checkpoints = Checkpoints(cfg, files, tally)
+    callbacks = [metrics, checkpoints, evaluation]
+    if cfg.progress_bar:
+        def describe() -> dict[str, str]:
+            shown = {"moving collisions": str(tally.collisions_moving)}
+            if metrics.recent_success is not None:
+                shown["success"] = f"{metrics.recent_success:.2f}"
+            if evaluation.last_success is not None:
+                shown["eval success"] = f"{evaluation.last_success:.2f}"
+            return shown
+
+        callbacks.append(ProgressBar(cfg.total_timesteps, describe, label=Path(cfg.out).name))
+    try:
+        model.learn(total_timesteps=remaining, callback=CallbackList(callbacks), reset_num_timesteps=checkpoint is None)
+    except KeyboardInterrupt:
+        saved = checkpoints.save(model)
+        env.close()
+        print(f"\ninterrupted at {model.num_timesteps} env steps; saved {saved}\n"
+              f"go on with: wpg-gym train --resume {files.root}", file=sys.stderr)
+        raise
     wall = time.perf_counter() - t0
-    model.save(out / "model.zip")
+    save_model(model, files.model)
+    final = evaluation.run(model) if cfg.eval_episodes else None
+    if cfg.eval_episodes and not files.best_model.is_file():
+        save_model(model, files.best_model)
     env.close()
-    result: dict[str, Any] = {"config": cfg.__dict__, "train_seconds": wall,
-                              "steps_per_second": cfg.total_timesteps / max(wall, 1e-9)}
-    if cfg.eval_episodes:
-        policy = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
-        result["eval"] = evaluate(policy, cfg.env_id, cfg.safety_filter, cfg.eval_episodes,
-                                  cfg.max_episode_steps, seed0=10_000)
-    (out / "eval.json").write_text(json.dumps(result, indent=2, default=str))
+    result = TrainResult(
+        out=str(files.root), model=str(files.model),
+        best_model=str(files.best_model) if files.best_model.is_file() else None,
+        timesteps=int(model.num_timesteps), train_seconds=wall,
+        steps_per_second=(model.num_timesteps - start_steps) / max(wall, 1e-9),
+        resumed_from=None if checkpoint is None else str(checkpoint), tally=asdict(tally), final=final,
+        config=cfg.to_dict())
+    files.summary.write_text(json.dumps(result.to_dict(), indent=2, default=str))
     return result
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--config", default=None, help="YAML training config (configs/train/ppo_safewalk1.yaml)")
-    ap.add_argument("--timesteps", type=int, default=None, help="override total_timesteps")
-    ap.add_argument("--out", default=None, help="override the output folder")
-    ap.add_argument("--eval-episodes", type=int, default=None)
-    a = ap.parse_args(argv)
+def _checkpoint_to_resume(resume: str | Path) -> Path:
+    path = Path(resume)
+    if path.is_dir():
+        return resolve_model(path, "latest")
+    return resolve_model(path)
+
+
+# --------------------------------------------------------------------------- command line
+
+
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.add_argument("config", nargs="?", metavar="CONFIG",
+                    help="a training config: a YAML file or a shipped name (ppo_safewalk1, ppo_safewalk2, "
+                         "sac_safewalk1, td3_safewalk1; see `wpg-gym configs`); with --resume, default: the run's")
+    ap.add_argument("--timesteps", type=int, metavar="N", help="total env steps (overrides total_timesteps)")
+    ap.add_argument("--out", metavar="DIR", help="the run folder (overrides out)")
+    ap.add_argument("--seed", type=int, help="the training seed (overrides seed)")
+    ap.add_argument("--n-envs", type=int, metavar="N", help="parallel envs (overrides n_envs)")
+    ap.add_argument("--eval-freq", type=int, metavar="N", help="env steps between evaluations, 0: none")
+    ap.add_argument("--eval-episodes", type=int, metavar="N", help="held-out layouts per evaluation")
+    ap.add_argument("--checkpoint-freq", type=int, metavar="N", help="env steps between checkpoints, 0: none")
+    ap.add_argument("--resume", metavar="RUN|CKPT", help="go on from a checkpoint (.zip) or a run folder's latest")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar (logs still written)")
+    ap.add_argument("--no-tensorboard", action="store_true", help="no TensorBoard events (progress.csv only)")
+
+
+def config_from_args(a: argparse.Namespace) -> TrainConfig:
+    spec = a.config
+    if spec is None and a.resume:
+        found = run_config_path(resolve_model(a.resume, "latest") if Path(a.resume).is_dir() else Path(a.resume))
+        if found is None:
+            raise ConfigError(f"{a.resume}: no config.yaml in the run: name the CONFIG")
+        spec = str(found)
+    if spec is None:
+        raise ConfigError("CONFIG: name a training config (or --resume a run)")
+    return load_train_config(
+        spec, total_timesteps=a.timesteps, out=a.out, seed=a.seed, n_envs=a.n_envs, eval_freq=a.eval_freq,
+        eval_episodes=a.eval_episodes, checkpoint_freq=a.checkpoint_freq,
+        progress_bar=False if a.no_progress else None, tensorboard=False if a.no_tensorboard else None)
+
+
+def run(a: argparse.Namespace) -> int:
     try:
-        cfg = load_train_config(a.config, total_timesteps=a.timesteps, out=a.out, eval_episodes=a.eval_episodes)
-    except (ConfigError, OSError, TypeError) as exc:
+        cfg = config_from_args(a)
+        res = train(cfg, resume=a.resume)
+    except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    res = train(cfg)
-    print(json.dumps({k: v for k, v in res.items() if k != "config"}, indent=2, default=str))
+    except OSError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    brief = {"out": res.out, "timesteps": res.timesteps, "train_seconds": round(res.train_seconds, 1),
+             "steps_per_second": round(res.steps_per_second, 1), "tally": res.tally}
+    if res.final is not None:
+        brief["final"] = {k: res.final[k] for k in ("success_rate", "collision_rate", "collisions_moving",
+                                                     "interventions_per_step", "mean_length")}
+    print(json.dumps(brief, indent=2))
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m agents.train", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(ap)
+    return run(ap.parse_args(argv))
 
 
 if __name__ == "__main__":

@@ -50,7 +50,8 @@ def test_train_config_is_validated(tmp_path):
 def test_short_ppo_run_saves_and_evaluates(tmp_path):
     pytest.importorskip("stable_baselines3")  # the optional "rl" extra: `pip install -e ".[rl]"`
     cfg = TrainConfig(total_timesteps=128, n_envs=1, vec_env="dummy", max_episode_steps=20, eval_episodes=1,
-                      out=str(tmp_path / "run"), hyperparameters={"n_steps": 64, "batch_size": 32, "n_epochs": 1})
+                      out=str(tmp_path / "run"), hyperparameters={"n_steps": 64, "batch_size": 32, "n_epochs": 1},
+                      progress_bar=False)
     res = train(cfg)
     assert (tmp_path / "run" / "model.zip").is_file()
-    assert res["eval"]["episodes"] == 1 and res["eval"]["collision_rate"] == 0.0
+    assert res.final["episodes"] == 1 and res.final["collision_rate"] == 0.0

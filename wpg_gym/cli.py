@@ -130,6 +130,10 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--solver", choices=("daqp", "osqp"), help="override mpc.solver")
     w.add_argument("--quiet", "-q", action="store_true", help="print nothing on success")
     w.set_defaults(func=cmd_walk)
+
+    from agents.cli import add_commands  # train, eval, render, configs
+
+    add_commands(sub)
     return p
 
 
