@@ -1,0 +1,71 @@
+"""The wheel carries everything a user runs: installed into a fresh venv, the commands work from an empty folder.
+
+The venv sees the system's site-packages (numpy, torch, stable-baselines3 need no reinstall); the wheel is
+installed into it without dependencies, and every command runs with no PYTHONPATH from an empty folder, so
+``wpg_gym``, ``agents`` and the shipped configs can only come from the installed wheel.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import REPO
+
+pytest.importorskip("stable_baselines3")  # the tiny training needs the "rl" extra
+
+
+def _run(cmd: list[str], cwd: Path, env: dict[str, str], timeout: float = 240) -> str:
+    proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+    assert proc.returncode == 0, f"{' '.join(map(str, cmd))}\n{proc.stdout}\n{proc.stderr}"
+    return proc.stdout
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory) -> tuple[Path, dict[str, str]]:
+    """(the venv's bin folder, an environment without PYTHONPATH) with the freshly built wheel installed."""
+    tmp = tmp_path_factory.mktemp("install")
+    src = tmp / "src"  # build from a copy: the build's own folders stay out of the checkout
+    shutil.copytree(REPO, src, ignore=shutil.ignore_patterns(".git", "build", "*.egg-info", "runs", "__pycache__",
+                                                             ".pytest_cache", ".hypothesis", "logs", "results"))
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    wheels = tmp / "wheels"
+    _run([sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", "--no-build-isolation", "-q", "-w",
+          str(wheels)], tmp, env)
+    (wheel,) = wheels.glob("wpg_gym-*.whl")
+    venv = tmp / "venv"
+    _run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)], tmp, env)
+    python = venv / "bin" / "python"
+    _run([sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps", "-q", str(wheel)], tmp, env)
+    return venv / "bin", env
+
+
+def test_the_wheel_runs_walk_train_eval_from_an_empty_folder(installed, tmp_path):
+    bin_dir, env = installed
+    work = tmp_path / "empty"
+    work.mkdir()
+    where = _run([str(bin_dir / "python"), "-c", "import agents, wpg_gym, wpg_gym.config as c; "
+                  "print(agents.__file__); print(wpg_gym.__file__); print(c.find_config('train/ppo_safewalk1'))"],
+                 work, env).split()
+    venv = bin_dir.parent.resolve()
+    assert all(Path(p).resolve().is_relative_to(venv) for p in where), where
+
+    wpg = str(bin_dir / "wpg-gym")
+    out = _run([wpg, "walk", "humoto_default"], work, env)
+    assert "cycles            74" in out and "failed cycles     0" in out
+    # a shipped training config by name, cut down: 2 subprocess envs, one PPO rollout (2 x 512 steps)
+    _run([wpg, "train", "ppo_safewalk1", "--timesteps", "1024", "--out", "run", "--eval-freq", "0",
+          "--eval-episodes", "1", "--checkpoint-freq", "1024", "--no-progress"], work, env)
+    summary = json.loads((work / "run" / "summary.json").read_text())
+    assert summary["timesteps"] == 1024 and summary["config"]["n_envs"] == 2
+    assert (work / "run" / "vecnormalize.pkl").is_file() and (work / "run" / "checkpoints").is_dir()
+    _run([wpg, "eval", "run", "--episodes", "1", "--max-steps", "5", "--json", "eval.json"], work, env)
+    res = json.loads((work / "eval.json").read_text())
+    assert res["env"] == "wpg_gym/SafeWalk1-v0" and res["episodes"] == 1 and res["mean_length"] == 5
+    assert sorted(p.name for p in work.iterdir()) == ["eval.json", "run"]

@@ -1,0 +1,53 @@
+"""The configs ship in the package (wpg_gym/configs/) and the CLI finds them by name."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from wpg_gym.cli import main
+from wpg_gym.config import CONFIG_DIR, ConfigError, find_config, shipped_configs
+
+
+def test_names_resolve_to_the_shipped_files(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # outside the checkout
+    walk = CONFIG_DIR / "humoto_default.yaml"
+    assert find_config("humoto_default") == walk
+    assert find_config("humoto_default.yaml") == walk
+    assert find_config("configs/humoto_default.yaml") == walk  # the checkout's former layout
+    assert find_config("ppo_safewalk1", "train") == CONFIG_DIR / "train" / "ppo_safewalk1.yaml"
+    assert find_config("train/ppo_safewalk1") == CONFIG_DIR / "train" / "ppo_safewalk1.yaml"
+    assert find_config("zoo/td3") == CONFIG_DIR / "zoo" / "td3.yml"
+    mine = tmp_path / "humoto_default.yaml"
+    mine.write_text("walk: {num_steps: 3}\n")
+    assert find_config("humoto_default.yaml") == Path("humoto_default.yaml")  # a file of that name comes first
+
+
+def test_an_unknown_name_lists_the_shipped_ones(tmp_path):
+    with pytest.raises(ConfigError, match="nope: no such file.*humoto_default"):
+        find_config("nope")
+    with pytest.raises(ConfigError, match="ppo_safewalk1"):
+        find_config("nope", "train")
+    with pytest.raises(ConfigError, match="not a file"):
+        find_config(str(tmp_path))
+
+
+def test_shipped_lists():
+    assert "humoto_default" in shipped_configs()
+    assert {"train/ppo_safewalk1", "train/ppo_safewalk2"} <= set(shipped_configs("train"))
+    assert shipped_configs("zoo") == ["zoo/ppo", "zoo/sac", "zoo/td3"]
+
+
+def test_walk_and_configs_by_name(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["walk", "humoto_default"]) == 0
+    assert "cycles            74" in capsys.readouterr().out
+    assert main(["configs"]) == 0
+    listing = capsys.readouterr().out
+    assert "train/ppo_safewalk1" in listing and "zoo/ppo" in listing and "humoto_default" in listing
+    assert main(["configs", "zoo/ppo"]) == 0
+    assert capsys.readouterr().out.strip() == str(CONFIG_DIR / "zoo" / "ppo.yml")
+    assert main(["configs", "nope"]) == 2
+    assert main(["walk", "nope"]) == 2
+    assert "humoto_hrp2" in capsys.readouterr().err  # the presets are named too
