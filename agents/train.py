@@ -158,7 +158,8 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
                 shown["eval success"] = f"{evaluation.last_success:.2f}"
             return shown
 
-        callbacks.append(ProgressBar(cfg.total_timesteps, describe, label=Path(cfg.out).name))
+        bar_total = _steps_run(model, start_steps, cfg.total_timesteps)
+        callbacks.append(ProgressBar(bar_total, describe, label=Path(cfg.out).name))
     try:
         model.learn(total_timesteps=remaining, callback=CallbackList(callbacks), reset_num_timesteps=checkpoint is None)
     except KeyboardInterrupt:
@@ -182,6 +183,12 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
         config=cfg.to_dict())
     files.summary.write_text(json.dumps(result.to_dict(), indent=2, default=str))
     return result
+
+
+def _steps_run(model, start: int, total: int) -> int:
+    """The env steps learn() will have run: on-policy algorithms collect whole rollouts (n_steps × n_envs)."""
+    rollout = model.n_steps * model.n_envs if hasattr(model, "rollout_buffer") else model.n_envs
+    return start + -(-(total - start) // rollout) * rollout
 
 
 def _checkpoint_to_resume(resume: str | Path) -> Path:
@@ -250,7 +257,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m agents.train", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     add_arguments(ap)
-    return run(ap.parse_args(argv))
+    ap.add_argument("--config", dest="config_flag", metavar="CONFIG", help="the same as the positional CONFIG")
+    a = ap.parse_args(argv)
+    a.config = a.config or a.config_flag
+    return run(a)
 
 
 if __name__ == "__main__":

@@ -92,6 +92,12 @@ def test_every_shipped_training_config_is_valid(name):
     assert Path(cfg.out).name == Path(name).name  # runs/<config name>
 
 
+@pytest.mark.parametrize("path", sorted((Path(__file__).parents[1] / "experiments").glob("*.yaml")),
+                         ids=lambda p: p.stem)
+def test_every_experiment_config_is_valid(path):
+    assert Path(load_train_config(str(path)).out).name == path.stem
+
+
 @pytest.mark.parametrize("zoo", shipped_configs("zoo"))
 def test_every_zoo_entry_is_valid_for_its_algorithm(zoo):
     algo = Path(zoo).name.upper()
@@ -193,3 +199,17 @@ def test_results_table_and_learning_curve(tmp_path):
     # a second call reuses the runs and the cached evaluations
     again, _ = run_results([str(cfg)], [0, 1], tmp_path / "res", episodes=2, baselines=["forward"], models=["final"])
     assert again == rows
+
+
+def test_the_same_seed_gives_the_same_run(tmp_path):
+    from agents.train import train
+
+    def curve(name: str, seed: int) -> list[list[str]]:
+        cfg = TrainConfig(**{**TINY, "total_timesteps": 128, "eval_freq": 64, "checkpoint_freq": 0,
+                             "tensorboard": False, "seed": seed, "out": str(tmp_path / name)})
+        train(cfg)
+        return [[v for k, v in row.items() if k != "wall_seconds"] for row in _rows(tmp_path / name / "evals.csv")]
+
+    a = curve("a", 0)
+    assert curve("b", 0) == a
+    assert curve("c", 1) != a
