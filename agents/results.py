@@ -17,8 +17,8 @@ what the filter supplied. The baselines run on the same test layouts. Writes:
 - ``learning_curve.png``: periodic-evaluation success against env steps, every seed and their mean,
   one panel per config, with the best baseline's test success (filter on) for reference.
 
-Every evaluation is cached beside its run (``test_<model>_<filter>.json``) or under ``OUT/baselines``, so
-running the command again only does what is missing.
+Every evaluation is cached beside its run (``test_<model>_<filter>_<episodes>ep_<steps>.json``) or under
+``OUT/baselines``, so running the command again only does what is missing.
 """
 
 from __future__ import annotations
@@ -125,7 +125,8 @@ def evaluate_run(run: RunOutcome, models: Sequence[str], episodes: int) -> None:
                 policy = load_policy(run.files.root, which)
                 return evaluate(policy.act, run.cfg.env_id, f, episodes, run.cfg.max_episode_steps, seed0=TEST_SEED)
 
-            run.tests[(which, f)] = _cached(run.files.root / f"test_{which}_{f}_{episodes}.json", compute)
+            steps = run.summary["timesteps"]  # a run trained further gets new evaluations
+            run.tests[(which, f)] = _cached(run.files.root / f"test_{which}_{f}_{episodes}ep_{steps}.json", compute)
 
 
 def evaluate_baselines(envs: Sequence[str], names: Sequence[str], episodes: int, out: Path) -> dict:

@@ -27,6 +27,15 @@ def _run(cmd: list[str], cwd: Path, env: dict[str, str], timeout: float = 240) -
     return proc.stdout
 
 
+def _offline_build() -> list[str]:
+    """Build with the installed setuptools when it is recent enough (no download of a build environment)."""
+    try:
+        import setuptools
+    except ImportError:
+        return []
+    return ["--no-build-isolation"] if int(setuptools.__version__.split(".")[0]) >= 68 else []
+
+
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory) -> tuple[Path, dict[str, str]]:
     """(the venv's bin folder, an environment without PYTHONPATH) with the freshly built wheel installed."""
@@ -36,8 +45,8 @@ def installed(tmp_path_factory) -> tuple[Path, dict[str, str]]:
                                                              ".pytest_cache", ".hypothesis", "logs", "results"))
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     wheels = tmp / "wheels"
-    _run([sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", "--no-build-isolation", "-q", "-w",
-          str(wheels)], tmp, env)
+    _run([sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", *_offline_build(), "-q", "-w", str(wheels)],
+         tmp, env)
     (wheel,) = wheels.glob("wpg_gym-*.whl")
     venv = tmp / "venv"
     _run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)], tmp, env)
