@@ -89,6 +89,7 @@ class Row:
     seeds_reaching_80: int | None = None
     train_minutes: float | None = None
     train_collisions_moving: int | None = None
+    train_steps: int | None = None
 
 
 def _cached(path: Path, compute) -> dict[str, Any]:
@@ -167,13 +168,15 @@ def aggregate(runs: Sequence[RunOutcome], baselines: dict, models: Sequence[str]
         reached = [s for s in reach if s is not None]
         extra = {"steps_to_80": float(np.mean(reached)) if reached else None, "seeds_reaching_80": len(reached),
                  "train_minutes": float(np.mean([r.summary["train_seconds"] for r in group])) / 60,
-                 "train_collisions_moving": int(sum(r.summary["tally"]["collisions_moving"] for r in group))}
+                 "train_collisions_moving": int(sum(r.summary["tally"]["collisions_moving"] for r in group)),
+                 "train_steps": int(np.mean([r.summary["timesteps"] for r in group]))}
         for which in models:
             for f in FILTERS:
                 rows.append(_row(env, name, which, f, [r.tests[(which, f)] for r in group], **extra))
     for (env, name, f), res in baselines.items():
         rows.append(_row(env, name, "baseline", f, [res]))
-    return sorted(rows, key=lambda r: (r.env, r.model == "baseline", r.policy, r.model, r.filter))
+    order = {"final": 0, "best": 1, "baseline": 2}
+    return sorted(rows, key=lambda r: (r.env, r.model == "baseline", r.policy, order[r.model], r.filter))
 
 
 def _pct(mean: float, std: float, n: int) -> str:
@@ -184,7 +187,7 @@ def write_table(rows: Sequence[Row], out: Path, episodes: int) -> tuple[Path, Pa
     md, csv_path = out / "results.md", out / "results.csv"
     head = ["env", "policy", "model", "filter", "seeds", "success", "episodes with a collision",
             "collisions moving / at rest", "interventions / step", "fallbacks / step", "mean length",
-            f"steps to {REACH:.0%} (seeds)", "train min", "training moving collisions"]
+            f"steps to {REACH:.0%} (seeds)", "env steps", "train min", "training moving collisions"]
     lines = [f"Test layouts: {episodes} per evaluation, seeds {TEST_SEED}–{TEST_SEED + episodes - 1}; mean ± std "
              f"over training seeds.", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
@@ -196,6 +199,7 @@ def write_table(rows: Sequence[Row], out: Path, episodes: int) -> tuple[Path, Pa
                  f"{r.collisions_moving} / {r.collisions_at_rest}",
                  "–" if r.filter == "none" else f"{r.interventions_per_step:.2f}",
                  "–" if r.filter == "none" else f"{r.fallbacks_per_step:.3f}", f"{r.mean_length:.0f}", reach,
+                 "–" if r.train_steps is None else f"{r.train_steps / 1000:.0f}k",
                  "–" if r.train_minutes is None else f"{r.train_minutes:.1f}",
                  "–" if r.train_collisions_moving is None else str(r.train_collisions_moving)]
         lines.append("| " + " | ".join(cells) + " |")
@@ -241,7 +245,7 @@ def plot_learning_curve(runs: Sequence[RunOutcome], baselines: dict, out: Path) 
         ax.set_ylabel(f"success ({group[0].cfg.eval_episodes} validation layouts)")
         ax.set_ylim(-0.03, 1.03)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="lower right")
+        ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
     path = out / "learning_curve.png"
     fig.savefig(path)
