@@ -77,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--policy", choices=sorted(BASELINES), default="goal")
     ap.add_argument("--model", help="a stable-baselines3 model (.zip) to evaluate instead of a baseline")
-    ap.add_argument("--algo", default="PPO", help="the model's SB3 algorithm class (PPO, SAC, ...)")
+    ap.add_argument("--algo", default=None, help="the model's SB3 algorithm class (default: its run's, else PPO)")
     ap.add_argument("--env", default="wpg_gym/SafeWalk1-v0", choices=list(wpg_gym.ENV_IDS))
     ap.add_argument("--filter", default="mpc", choices=["mpc", "none"])
     ap.add_argument("--episodes", type=int, default=20)
@@ -87,11 +87,10 @@ def main(argv: list[str] | None = None) -> int:
     if a.episodes < 1:
         print("error: --episodes must be >= 1", file=sys.stderr)
         return 2
-    if a.model:
-        import stable_baselines3 as sb3
+    if a.model:  # with its VecNormalize statistics when it was trained with them
+        from .runs import load_policy
 
-        model = getattr(sb3, a.algo).load(a.model, device="cpu")
-        policy = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
+        policy = load_policy(a.model, algo=a.algo).act
     else:
         policy = BASELINES[a.policy]()
     res = evaluate(policy, a.env, a.filter, a.episodes, a.max_steps)

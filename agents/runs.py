@@ -9,6 +9,7 @@ A run folder (``train.out``) holds::
                                (off-policy: replay_buffer_<N>_steps.pkl, the latest only)
     evals.csv                  one row per periodic evaluation (the learning curve)
     logs/<segment>/            SB3's progress.csv and TensorBoard events (one segment per start or resume)
+    tally.json                 the training tally at the end (beside model.zip, as checkpoints have theirs)
     summary.json               the result: timings, the training tally, the final evaluation
 
 A model's companions share its name with ``model`` replaced (``best_model.zip`` →

@@ -164,12 +164,13 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
         model.learn(total_timesteps=remaining, callback=CallbackList(callbacks), reset_num_timesteps=checkpoint is None)
     except KeyboardInterrupt:
         saved = checkpoints.save(model)
-        env.close()
+        _close(env)  # the subprocess workers got the Ctrl-C too
         print(f"\ninterrupted at {model.num_timesteps} env steps; saved {saved}\n"
               f"go on with: wpg-gym train --resume {files.root}", file=sys.stderr)
         raise
     wall = time.perf_counter() - t0
     save_model(model, files.model)
+    tally.save(companion(files.model, "tally", ".json"))  # so that going on from model.zip keeps counting
     final = evaluation.run(model) if cfg.eval_episodes else None
     if cfg.eval_episodes and not files.best_model.is_file():
         save_model(model, files.best_model)
@@ -183,6 +184,13 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
         config=cfg.to_dict())
     files.summary.write_text(json.dumps(result.to_dict(), indent=2, default=str))
     return result
+
+
+def _close(env) -> None:
+    try:
+        env.close()
+    except (OSError, EOFError):  # workers already gone
+        pass
 
 
 def _steps_run(model, start: int, total: int) -> int:

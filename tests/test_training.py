@@ -213,3 +213,27 @@ def test_the_same_seed_gives_the_same_run(tmp_path):
     a = curve("a", 0)
     assert curve("b", 0) == a
     assert curve("c", 1) != a
+
+
+def test_ctrl_c_saves_a_checkpoint_to_resume_from(tmp_path, monkeypatch, capsys):
+    from agents import callbacks
+    from agents.train import train
+
+    cfg = TrainConfig(**{**TINY, "checkpoint_freq": 0, "eval_freq": 0, "tensorboard": False,
+                         "out": str(tmp_path / "run")})
+    step = callbacks.SafeWalkMetrics._on_step
+
+    def interrupted(self):
+        if self.num_timesteps >= 100:
+            raise KeyboardInterrupt
+        return step(self)
+
+    monkeypatch.setattr(callbacks.SafeWalkMetrics, "_on_step", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        train(cfg)
+    assert "wpg-gym train --resume" in capsys.readouterr().err
+    assert (tmp_path / "run" / "checkpoints" / "model_100_steps.zip").is_file()
+    monkeypatch.undo()
+    res = train(cfg, resume=tmp_path / "run")
+    assert res.timesteps == 100 + 2 * 128  # PPO goes on in whole rollouts (2 envs x 64 steps)
+    assert abs(res.tally["steps"] - res.timesteps) <= cfg.n_envs  # the interrupted call may not be counted
