@@ -11,11 +11,11 @@ wpg_gym/SafeWalk1-v0: &sac
   buffer_size: 200000
   learning_starts: 5000
   batch_size: 256
+  ent_coef: auto
   gamma: 0.99
   tau: 0.005
   train_freq: 1
   gradient_steps: 1
-  ent_coef: auto
   policy_kwargs: {net_arch: [256, 256]}
 wpg_gym/SafeWalk2-v0:
   <<: *sac
