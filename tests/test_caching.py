@@ -3,6 +3,8 @@ is reused by relative yaws, bit for bit in the pinned env episode)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 
@@ -14,7 +16,7 @@ from wpg_gym.mpc import WalkingMPC
 
 
 def _episode(seed: int) -> list[np.ndarray]:
-    env = gym.make("wpg_gym/SafeWalk1-v0")
+    env = gym.make("wpg_gym/SafeWalk1-v0", mpc={"engine": "numpy"})
     env.action_space.seed(seed)
     obs, _ = env.reset(seed=seed)
     out = [obs]
@@ -28,6 +30,7 @@ def _episode(seed: int) -> list[np.ndarray]:
 
 def test_walks_identical_with_and_without_caches():
     cfg = load_config(CONFIGS / "walk_turning.yaml")
+    cfg = cfg.with_changes(mpc=dataclasses.replace(cfg.mpc, engine="numpy"))  # the numpy path's memos
     WalkingMPC(cfg).run()
     before = caching.stats()
     cached = WalkingMPC(cfg).run()  # a second MPC reuses the process-wide memos

@@ -40,7 +40,7 @@ def _digest(values) -> str:
 
 
 def episode_hash(env_id: str, filt: str, seed: int) -> str:
-    env = gym.make(env_id, safety_filter=filt)
+    env = gym.make(env_id, safety_filter=filt, mpc={"engine": "numpy"})  # the reference path
     env.action_space.seed(seed)
     obs, _ = env.reset(seed=seed)
     vals = [obs]

@@ -23,7 +23,7 @@ from .caching import memo
 from .model import intra_interval_matrices
 from .obstacles import Obstacle, clearance
 
-__all__ = ["Audit", "audit_trajectory", "trajectory_clearance", "substep_path", "REST_SPEED"]
+__all__ = ["Audit", "audit_trajectory", "trajectory_clearance", "substep_path", "substep_matrices", "REST_SPEED"]
 
 #: CoM speed (m/s) below which the robot counts as at rest
 REST_SPEED = 0.01
@@ -54,7 +54,7 @@ class Audit:
 _SUBSTEPS = memo("audit.substeps", 32)
 
 
-def _substep_matrices(T: float, w: float, substeps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def substep_matrices(T: float, w: float, substeps: int = 10) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Times inside an interval and the (A(t), B(t)) stacks that map (ĉ_k, z_{k+1}) to ĉ(t)."""
     def build() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         ts = np.linspace(0.0, T, substeps + 1)
@@ -72,7 +72,7 @@ def substep_path(times: np.ndarray, com: np.ndarray, cop_next: np.ndarray, T: fl
     (n, 2): the CoP applied over it (at its end); S = substeps + 1 points
     per interval, both ends included.
     """
-    ts, Ai, Bi = _substep_matrices(float(T), float(w), int(substeps))
+    ts, Ai, Bi = substep_matrices(float(T), float(w), int(substeps))
     com = np.asarray(com, dtype=float).reshape(-1, 6)
     cop_next = np.asarray(cop_next, dtype=float).reshape(-1, 2)
     axis = [(com[:, 0:3], cop_next[:, 0:1]), (com[:, 3:6], cop_next[:, 1:2])]

@@ -122,11 +122,18 @@ class RobotConfig:
 
 @dataclass(frozen=True)
 class MPCConfig:
-    """The preview: sampling period T (s), horizon N (intervals), QP backend."""
+    """The preview: sampling period T (s), horizon N (intervals), QP backend, forming engine.
+
+    ``engine``: "numpy" (the reference path: task objects), "compiled" (the
+    numba kernels of :mod:`wpg_gym.compiled`; an error if numba is missing or
+    the hierarchy has a task they do not know), or "auto" (compiled when it
+    can, numpy otherwise).
+    """
 
     T: float = 0.1
     N: int = 16
     solver: str = "daqp"
+    engine: str = "auto"
 
     def __post_init__(self) -> None:
         _range("mpc.T", self.T, 1e-4, 10.0)
@@ -134,6 +141,7 @@ class MPCConfig:
             raise ConfigError(f"mpc.T: must be > 0, got {self.T}")
         object.__setattr__(self, "N", _int("mpc.N", self.N, 2, 500))
         _choice("mpc.solver", self.solver, ("daqp", "osqp"))
+        _choice("mpc.engine", self.engine, ("auto", "numpy", "compiled"))
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,6 @@ support position) when it forms the QP.
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass, field
 from enum import Enum
@@ -254,22 +253,27 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
     yaw_t = tuple(st.yaw for st in covered)
     yaws = np.array(yaw_t)
     vels = np.array([st.velocity for st in covered], dtype=float)
-    yaw = yaws[sk.owner]
-    vref_local = vels[sk.owner]
+    owner = sk.owner
+    yaw = yaws[owner]
+    vref_local = vels[owner]
     c, s = np.cos(yaw), np.sin(yaw)
-    vref = np.stack([c * vref_local[:, 0] - s * vref_local[:, 1], s * vref_local[:, 0] + c * vref_local[:, 1]], 1)
+    vref = np.empty((N, 2))
+    vref[:, 0] = c * vref_local[:, 0] - s * vref_local[:, 1]
+    vref[:, 1] = s * vref_local[:, 0] + c * vref_local[:, 1]
     step_lb, step_ub = sk.step_lb, sk.step_ub
-    if sk.step_fixed.any():
+    fixed = sk.cache["fixed"]
+    if fixed:
         step_lb, step_ub = step_lb.copy(), step_ub.copy()
-        for jj in np.flatnonzero(sk.step_fixed):
+        for jj in fixed:
             step_lb[jj] = step_ub[jj] = covered[sk.step_owner[jj]].fixed
-    h = copy.copy(sk)  # a shallow copy shares the skeleton's structural arrays
+    h = object.__new__(Horizon)  # a shallow copy: it shares the skeleton's structural arrays
+    h.__dict__.update(sk.__dict__)
     h.yaw, h.vref_local, h.vref = yaw, vref_local, vref
     h.step_frame_yaw = yaws[sk.step_prev_owner]
     h.step_lb, h.step_ub = step_lb, step_ub
     h.yaw0 = float(yaw[0])
     h.key = (sk.cache["serial"], yaw_t)
-    h.cache = {}
+    h.cache = {"cos": c, "sin": s}
     return h
 
 
@@ -280,6 +284,7 @@ def _skeleton(covered: list[Stance], elapsed: int, N: int, robot: RobotConfig) -
     sk = _build_preview(blank, 0, elapsed, N, robot)
     _SERIAL[0] += 1
     sk.cache["serial"] = _SERIAL[0]
+    sk.cache["fixed"] = np.flatnonzero(sk.step_fixed).tolist()
     return sk
 
 

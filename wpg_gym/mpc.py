@@ -56,13 +56,18 @@ _CONDENSED = memo("mpc.condensed")
 
 @dataclass
 class PendingCycle:
-    """A formed and solved cycle, not yet applied (problem is None for a cycle that follows its plan)."""
+    """A formed and solved cycle, not yet applied (problem is None for a cycle that follows its plan).
+
+    p0: the support position it was formed at; plan_data: what the engine
+    needs to turn the solution into a plan.
+    """
 
     horizon: Horizon
-    ctx: FormContext
+    p0: np.ndarray
     problem: QPProblem | None
     result: QPResult
     form_time: float
+    plan_data: object = None
 
 
 class WalkingMPC:
@@ -94,6 +99,7 @@ class WalkingMPC:
         self.hard_tasks = self.former.hard_tasks
         self.soft_levels = self.former.soft_levels
         self.backend = make_backend(m.solver)
+        self.engine = _engine(self, m.engine)
         self.fallback = Fallback(self.omega)
         # horizons by structure and by position in the stance sequence (this MPC's: they memoise
         # matrices formed with its tasks)
@@ -195,9 +201,11 @@ class WalkingMPC:
                                                     lambda: condense_structure(self.pred, h))
         return cond
 
-    def context(self, h: Horizon) -> FormContext:
+    def context(self, h: Horizon, p0: np.ndarray | None = None) -> FormContext:
+        """What the tasks read to form this cycle's rows (the numpy path)."""
         cond = self.condensed(h)
-        p0 = self.support_position(self.index + h.owner0)
+        if p0 is None:
+            p0 = self.support_position(self.index + h.owner0)
         s = offsets(self.pred, self.com, p0)
         return FormContext(h, cond, s, self.com, p0, self.omega, self.time, T=self.T, cycle=self.cycle,
                            plan=self.plan, obstacles=self.obstacles, feet=self.feet, targets=self.targets)
@@ -206,9 +214,16 @@ class WalkingMPC:
         """The hard rows and the soft levels of this cycle, ready for the solver."""
         return self.former.form(ctx)
 
-    def solve(self, ctx: FormContext, problem: QPProblem) -> QPResult:
+    def solve(self, problem: QPProblem) -> QPResult:
         """Solve the cycle's problem (lazy rows checked and added; a failure measured by phase 1)."""
         return solve_problem(problem, self.backend)
+
+    def plan_of(self, pending: PendingCycle, x: np.ndarray) -> Plan:
+        """The plan of a cycle's solution (by the engine that formed it)."""
+        data = pending.plan_data
+        if isinstance(data, FormContext):
+            return plan_from(pending.horizon, data.cond, data.s, data.p0, self.cycle, x)
+        return self.engine.plan(pending.horizon, data, self.cycle, x)
 
     # ------------------------------------------------------------------ cycle
     def prepare(self, force_fallback: bool = False) -> PendingCycle | None:
@@ -220,13 +235,19 @@ class WalkingMPC:
         h = self.horizon()
         if h is None:
             return None
-        ctx = self.context(h)
+        p0 = self.support_position(self.index + h.owner0)
         if force_fallback:
-            return PendingCycle(h, ctx, None, QPResult.skipped(), time.perf_counter() - t0)
-        problem = self.form(ctx)
-        t1 = time.perf_counter()
-        res = self.solve(ctx, problem)
-        return PendingCycle(h, ctx, problem, res, t1 - t0)
+            return PendingCycle(h, p0, None, QPResult.skipped(), time.perf_counter() - t0)
+        if self.engine is not None and self.engine.accepts(self.obstacles):
+            problem, data = self.engine.form(self, h, p0)
+            t1 = time.perf_counter()
+            res = self.engine.solve(problem, self.backend)
+        else:
+            ctx = self.context(h, p0)
+            problem, data = self.form(ctx), ctx
+            t1 = time.perf_counter()
+            res = self.solve(problem)
+        return PendingCycle(h, p0, problem, res, t1 - t0, data)
 
     def commit(self, pending: PendingCycle) -> CycleRecord:
         """Apply a prepared cycle: the first CoP, the landing, the shift of time."""
@@ -244,14 +265,14 @@ class WalkingMPC:
             stance_elapsed_ms=int(round(self.elapsed * self.T * 1000)),
             stance_duration_ms=int(round(st.duration * self.T * 1000)),
             nvar=h.nvar, n_var_steps=h.M, var_step_intervals=h.step_start_list, com=self.com.copy(),
-            cop=_NAN2, cop_local=_NAN2, step1=_NAN2, step1_rel=_NAN2, step2=_NAN2, p0=pending.ctx.p0,
+            cop=_NAN2, cop_local=_NAN2, step1=_NAN2, step1_rel=_NAN2, step2=_NAN2, p0=pending.p0,
             lfoot=self.feet.left, rfoot=self.feet.right, status=res.status, ok=bool(res.ok),
             iterations=int(res.iterations), form_time=pending.form_time, solve_time=res.solve_time,
             phase1_slack=float(res.phase1_slack),
         )
 
     def _apply(self, pending: PendingCycle) -> CycleRecord:
-        h, ctx, res = pending.horizon, pending.ctx, pending.result
+        h, res = pending.horizon, pending.result
         N = h.N
         rec = self._record(pending)
         x = res.x if res.ok else None
@@ -260,7 +281,7 @@ class WalkingMPC:
         landing: np.ndarray | None = None
         if x is not None:
             self.fallback.resume()
-            plan = plan_from(h, ctx.cond, ctx.s, ctx.p0, self.cycle, x)
+            plan = self.plan_of(pending, x)
             self.plan = plan
             rec.plan = plan
             z1 = plan.cop[0]
@@ -391,6 +412,26 @@ class WalkingMPC:
             records, T=self.T, omega=self.omega, obstacles=self.obstacles, required=self.required_distances(),
             final_com=self.com.copy(), final_feet=self.feet.copy(),
             final_stance=self.stance.type.value if self.index < len(self.stances) else "")
+
+
+def _engine(mpc: WalkingMPC, choice: str):
+    """The compiled engine for this MPC, or None for the numpy path (see MPCConfig.engine)."""
+    if choice == "numpy":
+        return None
+    from . import compiled
+
+    if not compiled.available():
+        if choice == "compiled":
+            raise ValueError("mpc.engine: 'compiled' needs numba (pip install numba)")
+        return None
+    from .compiled.engine import CompiledEngine, supports
+
+    why = supports(mpc)
+    if why:
+        if choice == "compiled":
+            raise ValueError(f"mpc.engine: 'compiled' cannot run this hierarchy: {why}")
+        return None
+    return CompiledEngine(mpc)
 
 
 def run_walk(config: WalkRunConfig, **kwargs) -> WalkResult:

@@ -17,7 +17,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .. import checks
-from ..audit import Audit, audit_trajectory
+from ..audit import REST_SPEED, Audit, audit_trajectory, substep_matrices
 from ..config import AvoidanceConfig, ConfigError, FilterConfig, MPCConfig, RobotConfig, section
 from ..filter import StepOutcome, make_filter
 from ..geometry import rot
@@ -25,6 +25,8 @@ from ..obstacles import Circle, clearance
 from .observation import ObservationLayout, ObservedState, obs_layout
 
 __all__ = ["SafeWalkEnv", "EnvConfig", "SCENES", "obs_layout"]
+
+_ZERO2 = np.zeros(2)
 
 #: report fields left out of info (wall-clock): read them from ``env.unwrapped.last_report``
 _TIMING_KEYS = ("solve_time", "step_solve_time")
@@ -329,6 +331,12 @@ class SafeWalkEnv(gym.Env):
                                   mpc=section(MPCConfig, "mpc", mpc),
                                   avoidance=section(AvoidanceConfig, "avoidance", avoidance), config=fc)
         self.robot = self.filter.robot
+        self._compiled = self.filter.mpc.engine is not None  # the per-step work compiled too
+        self._kernels = None
+        if self._compiled:
+            from ..compiled import env_kernels
+
+            self._kernels = env_kernels
         self.safety_filter = safety_filter
         self.layout = ObservationLayout(cfg.n_obs_obstacles)
         self.observation_space = self.layout.space()
@@ -410,6 +418,7 @@ class SafeWalkEnv(gym.Env):
         self.goal = goal
         self.obstacles = tuple(obs)
         self.required = np.array([self._required(o) for o in obs])
+        self._obstacle_arrays = self._kernels.obstacle_arrays(self.obstacles) if self._compiled else None
         self._dist = self._goal_distance()
         self._last = {"proposal": None, "report": None, "correction": np.zeros(2), "intervened": False,
                       "collided": False}
@@ -508,11 +517,22 @@ class SafeWalkEnv(gym.Env):
         proposal = self._proposal(action)
         outcome = self.filter.step(proposal)
         # the executed path audited between samples, without the constraint rows
-        au = audit_trajectory(self.obstacles, self.required, outcome.times, outcome.com, outcome.cop,
-                              self.filter.mpc.T, self.filter.mpc.omega)
+        au = self._audit(outcome)
         dist = self._goal_distance()
         progress, self._dist = self._dist - dist, dist
         return StepResult(proposal, support, outcome, au, dist, progress, dist < self.cfg.goal_radius)
+
+    def _audit(self, outcome: StepOutcome) -> Audit:
+        m = self.filter.mpc
+        if not self._compiled or not self.obstacles:
+            return audit_trajectory(self.obstacles, self.required, outcome.times, outcome.com, outcome.cop,
+                                    m.T, m.omega)
+        ts, Ai, Bi = substep_matrices(m.T, m.omega)
+        kind, center, vel, _, normal = self._obstacle_arrays
+        mn, per, contact, moving, vmax = self._kernels.audit_path(
+            outcome.times, outcome.com, outcome.cop, ts, Ai, Bi, kind, center, vel, normal, self.required,
+            REST_SPEED, 1e-9)
+        return Audit(mn, per, contact, moving, vmax)
 
     def _rewards(self, step: StepResult) -> dict[str, float]:
         """The reward terms (their sum is the reward)."""
@@ -583,6 +603,12 @@ class SafeWalkEnv(gym.Env):
     def _obs(self) -> np.ndarray:
         f = self.filter
         last = self._last or {}
+        if self._compiled:
+            return self._kernels.observe(
+                self.goal, f.com, f.feet.of(f.support), f.feet.of("left" if f.support == "right" else "right"),
+                f.support == "left", f.standing, f.time, *self._obstacle_arrays, self.required,
+                last.get("correction", _ZERO2), bool(last.get("intervened")), self.layout.n_obstacles,
+                self.layout.low, self.layout.high)
         return self.layout.fill(ObservedState(
             goal=self.goal, com=f.com, support_foot=f.feet.of(f.support),
             swing_foot=f.feet.of("left" if f.support == "right" else "right"), support_left=f.support == "left",

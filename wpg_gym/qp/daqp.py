@@ -7,6 +7,7 @@ It needs a positive-definite ``H``: a singular ``H`` is reported as
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -88,19 +89,27 @@ class DaqpBackend(Backend):
         if _count_nonzero(eq):
             sense = eq.astype(np.intc)
             sense *= _DAQP_EQUALITY
+        return self.solve_prepared(qp.H, qp.g, A, bl, bu, sense, lambda x: _violation(x, A, bl, bu))
 
+    def solve_prepared(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, bl: np.ndarray, bu: np.ndarray,
+                       sense: np.ndarray | None, measure: Callable[[np.ndarray], float]) -> QPResult:
+        """One DAQP call on inputs already checked and stacked (the compiled engine's thin path).
+
+        bl / bu: [simple; rows], clipped to ±DAQP_INF; sense: 5 on equalities
+        (or None); measure(x): the worst violation of every bound and row at
+        x, checked against feas_tol as in :meth:`solve`.
+        """
         t0 = _perf_counter()
-        x, _fval, flag, info = self._daqp_solve(qp.H, qp.g, A, bu, bl, sense, **self.settings)
+        x, _fval, flag, info = self._daqp_solve(H, g, A, bu, bl, sense, **self.settings)
         dt = _perf_counter() - t0
-
         status, raw = _DAQP_STATUS.get(flag, ("numerical_error", f"exitflag {flag}"))
         iters = int(info["iterations"])
         if status == "solved":
-            viol = _violation(x, A, bl, bu)
+            viol = float(measure(x))
             if viol <= self.feas_tol:
                 return QPResult(x, "solved", True, iters, dt, viol, self.name, raw)
             return _fail("inaccurate", self.name, f"{raw}; max_violation {viol:.3g}",
                          x, iters, dt, viol)
         if status in ("max_iter",):
-            return _fail(status, self.name, raw, x, iters, dt, _violation(x, A, bl, bu))
+            return _fail(status, self.name, raw, x, iters, dt, float(measure(x)))
         return _fail(status, self.name, raw, None, iters, dt)

@@ -1,0 +1,204 @@
+"""The compiled engine: one numba call forms a cycle's whole QP, one more turns the solution into the plan.
+
+:class:`CompiledEngine` stands in for the numpy reference path (the task
+objects, :class:`~wpg_gym.forming.Former`, the condensing and
+:func:`~wpg_gym.plan.plan_from`) when every task of the hierarchy is one it
+knows: the hard tasks CoPBounds, FootstepBounds, TerminalConstraint,
+RestConstraint, TerminalCoPCentre, FootstepFix, DoubleSupportHull and
+CollisionAvoidance (circles and walls), one soft level of CoMVelocity,
+CoPVelocity, CoPPosition and FootstepProposal. Anything else (a custom task,
+a cascade of soft levels, another obstacle kind) runs on the numpy path:
+:func:`supports` says which.
+
+The engine reads the tasks' settings (gains, avoidance options) once, so a
+task changed after the MPC was built is not seen: build a new MPC. It
+produces the same :class:`~wpg_gym.forming.QPProblem` as the numpy path,
+row for row, and the same plan; tests compare both on identical inputs.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..avoidance import CollisionAvoidance
+from ..forming import QPProblem
+from ..qp import Backend, DaqpBackend, QPResult
+from ..qp.daqp import DAQP_INF
+from ..solving import LAZY_TOL, solve_problem
+from ..gait import Horizon
+from ..geometry import feet_corners, hull_halfplanes
+from ..obstacles import Circle, Wall
+from ..plan import Plan
+from ..tasks import (
+    CoMVelocity,
+    CoPBounds,
+    CoPPosition,
+    CoPVelocity,
+    DoubleSupportHull,
+    FootstepBounds,
+    FootstepFix,
+    FootstepProposal,
+    RestConstraint,
+    Rows,
+    TerminalConstraint,
+    TerminalCoPCentre,
+    landing_step,
+)
+from . import kernels
+
+if TYPE_CHECKING:
+    from ..mpc import WalkingMPC
+
+__all__ = ["CompiledEngine", "supports"]
+
+_HARD = (CoPBounds, FootstepBounds, TerminalConstraint, RestConstraint, TerminalCoPCentre, FootstepFix,
+         DoubleSupportHull, CollisionAvoidance)
+_SOFT = (CoMVelocity, CoPVelocity, CoPPosition, FootstepProposal)
+_EMPTY2 = np.zeros((0, 2))
+_ZERO2 = np.zeros(2)
+
+
+def supports(mpc: WalkingMPC) -> str:
+    """'' when the compiled engine can run this MPC's hierarchy, else why not."""
+    hard = [type(t) for t in mpc.hard_tasks]
+    for t in mpc.hard_tasks:
+        if type(t) not in _HARD:
+            return f"hard task {t.name} has no compiled form"
+    if len(set(hard)) != len(hard):
+        return "a hard task appears twice"
+    if CoPBounds not in hard or FootstepBounds not in hard:
+        return "the compiled engine needs CoPBounds and FootstepBounds"
+    if len(mpc.soft_levels) != 1:
+        return "the compiled engine solves one soft level (no cascade)"
+    soft = [type(t) for t in mpc.soft_levels[0]]
+    for t in mpc.soft_levels[0]:
+        if type(t) not in _SOFT:
+            return f"objective {t.name} has no compiled form"
+    if len(set(soft)) != len(soft):
+        return "an objective appears twice"
+    return ""
+
+
+class CompiledEngine:
+    """Forms a cycle's QPProblem and its plan with the numba kernels (see the module docstring)."""
+
+    def __init__(self, mpc: WalkingMPC) -> None:
+        why = supports(mpc)
+        if why:
+            raise ValueError(f"compiled engine: {why}")
+        pred = mpc.pred
+        self.omega, self.T = float(mpc.omega), float(mpc.T)
+        self.K = np.ascontiguousarray(pred.K)
+        self.U = np.ascontiguousarray(np.stack([pred.U_p, pred.U_v, pred.U_a, pred.O_u]))
+        self.CU = np.ascontiguousarray(np.cumsum(self.U[:, :, ::-1], axis=2)[:, :, ::-1])
+        gains = {type(t): t.gain * t.gain for t in mpc.soft_levels[0]}
+        self.w_v = gains.get(CoMVelocity, 0.0)
+        self.w_zd = gains.get(CoPVelocity, 0.0)
+        self.w_z = gains.get(CoPPosition, 0.0)
+        self.w_p = gains.get(FootstepProposal, 0.0)
+        G = self.w_v * (pred.U_v.T @ pred.U_v) + self.w_zd * (pred.O_u.T @ pred.O_u)
+        C = np.cumsum(G[:, ::-1], axis=1)[:, ::-1]
+        self.G = np.ascontiguousarray(G)
+        self.C = np.ascontiguousarray(C)
+        self.D = np.ascontiguousarray(np.cumsum(C[::-1], axis=0)[::-1])
+        hard = {type(t): t for t in mpc.hard_tasks}
+        self.terminal = TerminalConstraint in hard
+        self.rest = RestConstraint in hard
+        self.centre = TerminalCoPCentre in hard
+        self.fix = FootstepFix in hard
+        self.hull = hard.get(DoubleSupportHull)
+        self.avoid: CollisionAvoidance | None = hard.get(CollisionAvoidance)
+        self._obstacles: tuple | None = None
+        self._arrays: tuple = ()
+
+    # ------------------------------------------------------------------ obstacles
+    def accepts(self, obstacles: tuple) -> bool:
+        """Obstacles of the kinds the kernels know (circles and walls)."""
+        if obstacles is self._obstacles:
+            return True
+        return all(type(o) in (Circle, Wall) for o in obstacles)
+
+    def _obstacle_arrays(self, obstacles: tuple) -> tuple:
+        if obstacles is not self._obstacles:
+            av = self.avoid
+            K = len(obstacles)
+            kind = np.array([1 if isinstance(o, Wall) else 0 for o in obstacles], dtype=np.int64)
+            center = np.array([o.center for o in obstacles], dtype=float).reshape(K, 2)
+            vel = np.array([o.velocity for o in obstacles], dtype=float).reshape(K, 2)
+            normal = np.array([o.normal if isinstance(o, Wall) else (0.0, 0.0) for o in obstacles],
+                              dtype=float).reshape(K, 2)
+            d = np.array([av.required(o) for o in obstacles], dtype=float) if av else np.zeros(K)
+            delta = np.asarray(av.margins(obstacles, self.T), dtype=float) if (av and K) else np.zeros(K)
+            self._arrays = (kind, center, vel, normal, d, delta)
+            self._obstacles = obstacles
+        return self._arrays
+
+    # ------------------------------------------------------------------ the cycle
+    def form(self, mpc: WalkingMPC, h: Horizon, p0: np.ndarray) -> tuple[QPProblem, tuple]:
+        """The cycle's QPProblem (as the numpy path forms it) and what :meth:`plan` needs."""
+        av = self.avoid
+        targets = mpc.targets
+        landing = landing_step(h)
+        landing = -1 if landing is None else landing
+        hull_k = np.flatnonzero(h.is_hull) if self.hull is not None else np.zeros(0, dtype=np.int64)
+        if len(hull_k):
+            normals, offs = hull_halfplanes(feet_corners(mpc.feet, self.hull.half))
+        else:
+            normals, offs = _EMPTY2, np.zeros(0)
+        plan = mpc.plan
+        rows_on = av is not None and bool(mpc.obstacles) and (plan is not None or av.first_cycle_rows)
+        kind, center, vel, normal, d, delta = self._obstacle_arrays(mpc.obstacles)
+        if not rows_on:
+            kind = kind[:0]
+        off = max(0, mpc.cycle - plan.cycle) if (plan is not None and av is not None and av.shift) else 0
+        prop = targets.proposal
+        fix = targets.fixed_landing if self.fix else None
+        out = kernels.form_cycle(
+            self.K, self.U, self.CU, self.G, self.C, self.D, self.omega, mpc.com, p0, h.yaw,
+            h.step_start, h.step_frame_yaw, h.cop_half, h.step_lb, h.step_ub, h.vref.ravel(),
+            bool(h.is_final[-1]), hull_k, normals, offs,
+            self.w_v, self.w_zd, self.w_z, self.w_p, landing, _ZERO2 if prop is None else prop, prop is not None,
+            self.terminal, self.rest, self.centre, _ZERO2 if fix is None else fix, fix is not None,
+            rows_on, plan.com if plan is not None else _EMPTY2.reshape(0, 6), plan is not None, off,
+            float(mpc.time), self.T, kind, center, vel, normal, d, delta,
+            av.stop_margin if av else 0.0, bool(av and av.capture_point_row),
+            bool(av and av.terminal_normal == "segment" and av.capture_point_row), bool(av and av.path_rows),
+            av.screen_distance if av else 0.0,
+        )
+        s, S, H, g, lb_x, ub_x, A, lb, ub, OA, olb, near, npath = out
+        A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, finite = kernels.assemble(
+            A, lb, ub, lb_x, ub_x, OA, olb, near, npath, DAQP_INF)
+        lazy = [Rows(lazy_A, lazy_lb, np.full(len(lazy_lb), np.inf), lazy=True, label=CollisionAvoidance.name)
+                ] if len(lazy_lb) else []
+        problem = QPProblem(A, lb, ub, lb_x, ub_x, [], lazy, H, g)
+        self._prepared = (bl, bu, sense, finite and kernels.finite_objective(H, g))
+        return problem, (S, s, p0)
+
+    def solve(self, problem: QPProblem, backend: Backend) -> QPResult:
+        """The thin path: one DAQP call on the kernels' stacked bounds, the lazy rows checked on its answer.
+
+        Falls back to :func:`~wpg_gym.solving.solve_problem` (the numpy path's
+        loop, which also measures an infeasible problem) for another backend
+        (or one whose ``solve`` was replaced on the instance), non-finite or
+        crossed inputs, a violated lazy row or a failed solve.
+        """
+        bl, bu, sense, clean = self._prepared
+        # a backend whose solve was replaced (instrumented, or failing on purpose in a test) is always called
+        if not (clean and isinstance(backend, DaqpBackend) and "solve" not in backend.__dict__):
+            return solve_problem(problem, backend)
+        A = problem.A
+        res = backend.solve_prepared(problem.H, problem.g, A, bl, bu, sense,
+                                     lambda x: kernels.violation(x, A, bl, bu))
+        if not res.ok:
+            return solve_problem(problem, backend)
+        for r in problem.lazy:
+            if kernels.lazy_violations(r.A, r.lb, res.x, LAZY_TOL).any():
+                return solve_problem(problem, backend)
+        return res
+
+    def plan(self, h: Horizon, data: tuple, cycle: int, x: np.ndarray) -> Plan:
+        S, s, p0 = data
+        com, cop, steps = kernels.plan_of(S, s, x, p0, h.step_of, h.yaw, h.step_frame_yaw)
+        return Plan(cycle, cop, com, steps, h, x)

@@ -1,0 +1,505 @@
+"""The compiled cycle's arithmetic: numba kernels, arrays in and arrays out.
+
+Each kernel computes, with explicit loops, exactly what the numpy reference
+path computes with task objects (``wpg_gym.condensing``, ``wpg_gym.tasks``,
+``wpg_gym.avoidance``, ``wpg_gym.forming``, ``wpg_gym.plan``); the tests
+compare them on identical inputs. :func:`form_cycle` is the one call per
+cycle: offsets, condensing, the Hessian by 2×2 rotations, the gradient, the
+merged bounds and every hard row. :func:`plan_of` turns a solution into the
+plan.
+
+Conventions are the numpy path's: X = [Z; P] with Z (2N) and P (2M)
+interleaved (x, y); rows of S interleaved [x₁, y₁, x₂, y₂, …].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["condense", "offsets", "hessian", "form_cycle", "plan_of", "lazy_violations"]
+
+_CACHE = True  # numba's on-disk cache (see wpg_gym.compiled for where it lives)
+
+
+@njit(cache=_CACHE)
+def offsets(K: np.ndarray, c0: np.ndarray, p0: np.ndarray, N: int) -> np.ndarray:
+    """s_p, s_v, s_a, s_ż stacked (4 × 2N) from ĉ₀ (6) and p0 (2): K @ [[c0x, c0y], [p0x, p0y]]."""
+    s = np.empty((4, 2 * N))
+    for r in range(4 * N):
+        blk, k = r // N, r % N
+        vx = K[r, 0] * c0[0] + K[r, 1] * c0[1] + K[r, 2] * c0[2] + K[r, 3] * p0[0]
+        vy = K[r, 0] * c0[3] + K[r, 1] * c0[4] + K[r, 2] * c0[5] + K[r, 3] * p0[1]
+        s[blk, 2 * k] = vx
+        s[blk, 2 * k + 1] = vy
+    return s
+
+
+@njit(cache=_CACHE)
+def condense(U: np.ndarray, CU: np.ndarray, yaw: np.ndarray, step_start: np.ndarray,
+             frame_yaw: np.ndarray, S: np.ndarray) -> None:
+    """S (4·2N × n) = kron(U, I2)·Mz, block by block (U (4, N, N) per axis: p, v, a, ż; CU reverse cumsums).
+
+    A Z_k column pair of row block i is U[i, k]·R(θ_k); a P_j pair is
+    CU[i, s_j]·R(φ_j) (the response to a step from s_j on).
+    """
+    N = yaw.shape[0]
+    M = step_start.shape[0]
+    c = np.cos(yaw)
+    s = np.sin(yaw)
+    cf = np.cos(frame_yaw)
+    sf = np.sin(frame_yaw)
+    for b in range(4):
+        for i in range(N):
+            rx = b * 2 * N + 2 * i
+            for k in range(N):
+                u = U[b, i, k]
+                S[rx, 2 * k] = u * c[k]
+                S[rx, 2 * k + 1] = -u * s[k]
+                S[rx + 1, 2 * k] = u * s[k]
+                S[rx + 1, 2 * k + 1] = u * c[k]
+            for j in range(M):
+                u = CU[b, i, step_start[j]]
+                col = 2 * N + 2 * j
+                S[rx, col] = u * cf[j]
+                S[rx, col + 1] = -u * sf[j]
+                S[rx + 1, col] = u * sf[j]
+                S[rx + 1, col + 1] = u * cf[j]
+
+
+@njit(cache=_CACHE)
+def _rot_block(H: np.ndarray, r: int, c: int, g: float, a: float) -> None:
+    """H[r:r+2, c:c+2] = g·R(a)."""
+    ca, sa = math.cos(a), math.sin(a)
+    H[r, c] = g * ca
+    H[r, c + 1] = -g * sa
+    H[r + 1, c] = g * sa
+    H[r + 1, c + 1] = g * ca
+
+
+@njit(cache=_CACHE)
+def hessian(G: np.ndarray, C: np.ndarray, D: np.ndarray, yaw: np.ndarray, step_start: np.ndarray,
+            frame_yaw: np.ndarray, w_z: float, landing: int, w_p: float, H: np.ndarray) -> None:
+    """H = Mzᵀ (G ⊗ I2) Mz + w_z·I on Z + w_p·I on the landing step, by 2×2 rotations of yaw differences.
+
+    G (N × N) is the per-axis Hessian of the objectives on the CoPs (Σ w·UᵀU),
+    C its reverse cumulative sums over columns, D over rows of C: the Z-Z block
+    (k, l) is G[k, l]·R(θ_l − θ_k), the Z-P block (k, j) C[k, s_j]·R(φ_j − θ_k),
+    the P-P block (i, j) D[s_i, s_j]·R(φ_j − φ_i).
+    """
+    N = yaw.shape[0]
+    M = step_start.shape[0]
+    for k in range(N):
+        for l in range(N):
+            _rot_block(H, 2 * k, 2 * l, G[k, l], yaw[l] - yaw[k])
+        for j in range(M):
+            col = 2 * N + 2 * j
+            _rot_block(H, 2 * k, col, C[k, step_start[j]], frame_yaw[j] - yaw[k])
+            _rot_block(H, col, 2 * k, C[k, step_start[j]], yaw[k] - frame_yaw[j])
+    for i in range(M):
+        for j in range(M):
+            _rot_block(H, 2 * N + 2 * i, 2 * N + 2 * j, D[step_start[i], step_start[j]], frame_yaw[j] - frame_yaw[i])
+    for k in range(2 * N):
+        H[k, k] += w_z
+    if landing >= 0:
+        H[2 * N + 2 * landing, 2 * N + 2 * landing] += w_p
+        H[2 * N + 2 * landing + 1, 2 * N + 2 * landing + 1] += w_p
+
+
+@njit(cache=_CACHE)
+def _gradient(S: np.ndarray, s: np.ndarray, vref: np.ndarray, w_v: float, w_zd: float, landing: int,
+              proposal: np.ndarray, has_proposal: bool, w_p: float, g: np.ndarray) -> None:
+    """g = −w_v S_vᵀ(v_ref − s_v) + w_ż S_żᵀ s_ż − w_p·(proposal on the landing step)."""
+    n = g.shape[0]
+    N2 = s.shape[1]
+    for c in range(n):
+        g[c] = 0.0
+    for r in range(N2):
+        bv = w_v * (vref[r] - s[1, r])
+        bz = w_zd * s[3, r]
+        for c in range(n):
+            g[c] += -bv * S[N2 + r, c] + bz * S[3 * N2 + r, c]
+    if landing >= 0 and has_proposal:
+        N = N2 // 2
+        g[2 * N + 2 * landing] -= w_p * proposal[0]
+        g[2 * N + 2 * landing + 1] -= w_p * proposal[1]
+
+
+@njit(cache=_CACHE)
+def _reference(plan_com: np.ndarray, has_plan: bool, off: int, c0: np.ndarray, N: int, w: float,
+               ref: np.ndarray, xi: np.ndarray) -> None:
+    """The reference CoM positions (N, 2) and capture point ξ_N (see avoidance.reference_positions)."""
+    if not has_plan:
+        for k in range(N):
+            ref[k, 0] = c0[0]
+            ref[k, 1] = c0[3]
+        xi[0] = c0[0] + c0[1] / w
+        xi[1] = c0[3] + c0[4] / w
+        return
+    L = plan_com.shape[0]
+    for k in range(N):
+        q = min(k + off, L - 1)
+        ref[k, 0] = plan_com[q, 0]
+        ref[k, 1] = plan_com[q, 3]
+    last = min(N - 1 + off, L - 1)
+    xi[0] = plan_com[last, 0] + plan_com[last, 1] / w
+    xi[1] = plan_com[last, 3] + plan_com[last, 4] / w
+
+
+@njit(cache=_CACHE)
+def _unit(x: float, y: float, fx: float, fy: float) -> tuple:
+    d = math.sqrt(x * x + y * y)
+    if d > 1e-12:
+        return x / d, y / d
+    return fx, fy
+
+
+@njit(cache=_CACHE)
+def _obstacle_rows(S: np.ndarray, s: np.ndarray, w: float, time: float, T: float, ref: np.ndarray,
+                   xi_ref: np.ndarray, kind: np.ndarray, center: np.ndarray, vel: np.ndarray,
+                   wall_normal: np.ndarray, d: np.ndarray, delta: np.ndarray, stop_margin: float,
+                   cp_row: bool, segment: bool, path_rows: bool, screen: float,
+                   A: np.ndarray, lb: np.ndarray, near: np.ndarray) -> int:
+    """Every obstacle's linearised rows (avoidance.CollisionAvoidance.form), written to A / lb.
+
+    Per obstacle i, rows i·R .. i·R + R − 1 with R = N (+1 with the
+    capture-point row); then, after all K obstacles, the path rows of the
+    moving circles (their count is returned). near[i]: obstacle i is
+    within the screening distance (its rows are not lazy).
+    """
+    N = ref.shape[0]
+    K = kind.shape[0]
+    n = S.shape[1]
+    N2 = 2 * N
+    R = N + 1 if cp_row else N
+    nx = np.empty(N)
+    ny = np.empty(N)
+    for i in range(K):
+        is_wall = kind[i] == 1
+        clear_min = 1e300
+        for k in range(N):
+            t = time + T * (k + 1)
+            mx = center[i, 0] + t * vel[i, 0]
+            my = center[i, 1] + t * vel[i, 1]
+            if is_wall:
+                nx[k], ny[k] = wall_normal[i, 0], wall_normal[i, 1]
+                cl = (ref[k, 0] - center[i, 0]) * nx[k] + (ref[k, 1] - center[i, 1]) * ny[k]
+            else:
+                dx, dy = ref[k, 0] - mx, ref[k, 1] - my
+                nx[k], ny[k] = _unit(dx, dy, -1.0, 0.0)
+                cl = math.sqrt(dx * dx + dy * dy)
+            clear_min = min(clear_min, cl - d[i])
+        tN = time + T * N
+        mNx = center[i, 0] + tN * vel[i, 0]
+        mNy = center[i, 1] + tN * vel[i, 1]
+        if is_wall:
+            mNx, mNy = center[i, 0], center[i, 1]
+        elif segment:
+            sx, sy = xi_ref[0] - ref[N - 1, 0], xi_ref[1] - ref[N - 1, 1]
+            L = sx * sx + sy * sy
+            if L > 1e-24:
+                tt = ((mNx - ref[N - 1, 0]) * sx + (mNy - ref[N - 1, 1]) * sy) * (1.0 / L)
+                tt = min(max(tt, 0.0), 1.0)
+                qx, qy = ref[N - 1, 0] + tt * sx - mNx, ref[N - 1, 1] + tt * sy - mNy
+            else:
+                qx, qy = ref[N - 1, 0] - mNx, ref[N - 1, 1] - mNy
+            nx[N - 1], ny[N - 1] = _unit(qx, qy, -1.0, 0.0)
+        near[i] = clear_min <= screen
+        base = i * R
+        for k in range(N):
+            t = time + T * (k + 1)
+            if is_wall:
+                mx, my = center[i, 0], center[i, 1]
+            else:
+                mx = center[i, 0] + t * vel[i, 0]
+                my = center[i, 1] + t * vel[i, 1]
+            row = base + k
+            for c in range(n):
+                A[row, c] = nx[k] * S[2 * k, c] + ny[k] * S[2 * k + 1, c]
+            lb[row] = nx[k] * (mx - s[0, 2 * k]) + ny[k] * (my - s[0, 2 * k + 1]) + (d[i] + delta[i])
+        lb[base + N - 1] += stop_margin
+        if cp_row:
+            row = base + N
+            iw = 1.0 / w
+            for c in range(n):
+                A[row, c] = (nx[N - 1] * (S[N2 - 2, c] + S[2 * N2 - 2, c] * iw)
+                             + ny[N - 1] * (S[N2 - 1, c] + S[2 * N2 - 1, c] * iw))
+            sxi_x = s[0, N2 - 2] + s[1, N2 - 2] * iw
+            sxi_y = s[0, N2 - 1] + s[1, N2 - 1] * iw
+            lb[row] = nx[N - 1] * (mNx - sxi_x) + ny[N - 1] * (mNy - sxi_y) + d[i] + delta[i] + stop_margin
+    npath = 0
+    if path_rows:
+        stop_x, stop_y = ref[N - 1, 0], ref[N - 1, 1]
+        for i in range(K):
+            speed = math.hypot(vel[i, 0], vel[i, 1])
+            if kind[i] == 1 or speed == 0.0:
+                continue
+            ux, uy = vel[i, 0] / speed, vel[i, 1] / speed
+            px, py = center[i, 0] + time * vel[i, 0], center[i, 1] + time * vel[i, 1]
+            along = max((stop_x - px) * ux + (stop_y - py) * uy, 0.0)
+            qx, qy = px + along * ux, py + along * uy
+            dx, dy = stop_x - qx, stop_y - qy
+            dist = math.hypot(dx, dy)
+            mx, my = _unit(dx, dy, -uy, ux)
+            row = K * R + npath
+            for c in range(n):
+                A[row, c] = mx * S[N2 - 2, c] + my * S[N2 - 1, c]
+            lb[row] = mx * (qx - s[0, N2 - 2]) + my * (qy - s[0, N2 - 1]) + min(d[i] + delta[i] + stop_margin, dist)
+            npath += 1
+    return npath
+
+
+@njit(cache=_CACHE)
+def form_cycle(
+    # model and structure
+    Kmat: np.ndarray, U: np.ndarray, CU: np.ndarray, G: np.ndarray, C: np.ndarray, D: np.ndarray,
+    w: float, c0: np.ndarray, p0: np.ndarray, yaw: np.ndarray, step_start: np.ndarray, frame_yaw: np.ndarray,
+    cop_half: np.ndarray, step_lb: np.ndarray, step_ub: np.ndarray, vref: np.ndarray, final_end: bool,
+    hull_k: np.ndarray, hull_normals: np.ndarray, hull_offs: np.ndarray,
+    # objectives
+    w_v: float, w_zd: float, w_z: float, w_p: float, landing: int, proposal: np.ndarray, has_proposal: bool,
+    # hard tasks
+    terminal: bool, rest: bool, centre: bool, fix: np.ndarray, has_fix: bool,
+    # obstacles
+    avoid: bool, plan_com: np.ndarray, has_plan: bool, off: int, time: float, T: float,
+    kind: np.ndarray, center: np.ndarray, vel: np.ndarray, wall_normal: np.ndarray, d: np.ndarray,
+    delta: np.ndarray, stop_margin: float, cp_row: bool, segment: bool, path_rows: bool, screen: float,
+) -> tuple:
+    """One cycle's QP, in the reference path's row order.
+
+    Returns (s, S, H, g, lb_x, ub_x, A, lb, ub, OA, olb, near, n_path): the
+    offsets (4 × 2N), the condensed S (4·2N × n), the objective, the merged
+    bounds, the fixed hard rows (the hull of both feet, the terminal
+    constraint, rest) and the obstacle rows OA / olb (K·R of them, grouped
+    per obstacle, R = N or N + 1 with the capture-point row, then n_path
+    path rows; lower bounds only), with near[i]: obstacle i within the
+    screening distance (its rows are not lazy).
+    """
+    N = yaw.shape[0]
+    M = step_start.shape[0]
+    n = 2 * N + 2 * M
+    K = kind.shape[0] if avoid else 0
+    R = N + 1 if cp_row else N
+    S = np.empty((8 * N, n))
+    H = np.empty((n, n))
+    g = np.empty(n)
+    lb_x = np.empty(n)
+    ub_x = np.empty(n)
+    nfix = hull_k.shape[0] * hull_normals.shape[0] + 2 * int(terminal) + 2 * int(rest)
+    A = np.empty((nfix, n))
+    lb = np.empty(nfix)
+    ub = np.empty(nfix)
+    OA = np.empty((K * R + K, n))
+    olb = np.empty(K * R + K)
+    near = np.zeros(K, dtype=np.bool_)
+    s = offsets(Kmat, c0, p0, N)
+    condense(U, CU, yaw, step_start, frame_yaw, S)
+    hessian(G, C, D, yaw, step_start, frame_yaw, w_z, landing, w_p, H)
+    _gradient(S, s, vref, w_v, w_zd, landing, proposal, has_proposal, w_p, g)
+    # simple bounds: CoP boxes, step boxes, the centred last CoP, the pinned landing
+    for k in range(N):
+        lb_x[2 * k] = -cop_half[k, 0]
+        ub_x[2 * k] = cop_half[k, 0]
+        lb_x[2 * k + 1] = -cop_half[k, 1]
+        ub_x[2 * k + 1] = cop_half[k, 1]
+    for j in range(M):
+        for a in range(2):
+            lb_x[2 * N + 2 * j + a] = step_lb[j, a]
+            ub_x[2 * N + 2 * j + a] = step_ub[j, a]
+    if centre and final_end:
+        for a in range(2):
+            lb_x[2 * N - 2 + a] = max(lb_x[2 * N - 2 + a], 0.0)
+            ub_x[2 * N - 2 + a] = min(ub_x[2 * N - 2 + a], 0.0)
+    if has_fix and landing >= 0:
+        for a in range(2):
+            lb_x[2 * N + 2 * landing + a] = max(lb_x[2 * N + 2 * landing + a], fix[a])
+            ub_x[2 * N + 2 * landing + a] = min(ub_x[2 * N + 2 * landing + a], fix[a])
+    # rows: the hull of both feet, the terminal constraint, rest
+    r = 0
+    L = hull_normals.shape[0]
+    for q in range(hull_k.shape[0]):
+        k = hull_k[q]
+        ck, sk = math.cos(yaw[k]), math.sin(yaw[k])
+        for e in range(L):
+            for c in range(n):
+                A[r, c] = 0.0
+            ax, ay = hull_normals[e, 0], hull_normals[e, 1]
+            A[r, 2 * k] = ax * ck + ay * sk
+            A[r, 2 * k + 1] = -ax * sk + ay * ck
+            lb[r] = -np.inf
+            ub[r] = hull_offs[e] - (ax * p0[0] + ay * p0[1])
+            r += 1
+    N2 = 2 * N
+    if terminal:
+        for a in range(2):
+            for c in range(n):
+                A[r, c] = S[2 * N2 - 2 + a, c] + S[3 * N2 - 2 + a, c] / w
+            b = -(s[1, N2 - 2 + a] + s[2, N2 - 2 + a] / w)
+            lb[r] = b
+            ub[r] = b
+            r += 1
+    if rest:
+        for a in range(2):
+            for c in range(n):
+                A[r, c] = S[2 * N2 - 2 + a, c]
+            b = -s[1, N2 - 2 + a]
+            lb[r] = b
+            ub[r] = b
+            r += 1
+    npath = 0
+    if K > 0:
+        ref = np.empty((N, 2))
+        xi = np.empty(2)
+        _reference(plan_com, has_plan, off, c0, N, w, ref, xi)
+        npath = _obstacle_rows(S, s, w, time, T, ref, xi, kind, center, vel, wall_normal, d, delta,
+                               stop_margin, cp_row, segment, path_rows, screen, OA, olb, near)
+    return s, S, H, g, lb_x, ub_x, A, lb, ub, OA[: K * R + npath], olb[: K * R + npath], near, npath
+
+
+@njit(cache=_CACHE)
+def plan_of(S: np.ndarray, s: np.ndarray, x: np.ndarray, p0: np.ndarray, step_of: np.ndarray,
+            yaw: np.ndarray, frame_yaw: np.ndarray) -> tuple:
+    """The plan of solution x (see wpg_gym.plan.plan_from): CoM states (N, 6), CoPs (N, 2), footsteps (M, 2)."""
+    N = yaw.shape[0]
+    M = frame_yaw.shape[0]
+    n = x.shape[0]
+    N2 = 2 * N
+    com = np.empty((N, 6))
+    cop = np.empty((N, 2))
+    steps = np.empty((M, 2))
+    for b in range(3):
+        for k in range(N):
+            for a in range(2):
+                row = b * N2 + 2 * k + a
+                v = 0.0
+                for c in range(n):
+                    v += S[row, c] * x[c]
+                com[k, 3 * a + b] = v + s[b, 2 * k + a]
+    px, py = p0[0], p0[1]
+    base = np.empty((M + 1, 2))
+    base[0, 0], base[0, 1] = px, py
+    for j in range(M):
+        c, sn = math.cos(frame_yaw[j]), math.sin(frame_yaw[j])
+        rx, ry = x[N2 + 2 * j], x[N2 + 2 * j + 1]
+        px, py = px + c * rx - sn * ry, py + sn * rx + c * ry
+        base[j + 1, 0], base[j + 1, 1] = px, py
+        steps[j, 0], steps[j, 1] = px, py
+    for k in range(N):
+        c, sn = math.cos(yaw[k]), math.sin(yaw[k])
+        zx, zy = x[2 * k], x[2 * k + 1]
+        cop[k, 0] = base[step_of[k], 0] + (c * zx - sn * zy)
+        cop[k, 1] = base[step_of[k], 1] + (sn * zx + c * zy)
+    return com, cop, steps
+
+
+@njit(cache=_CACHE)
+def lazy_violations(A: np.ndarray, lb: np.ndarray, x: np.ndarray, tol: float) -> np.ndarray:
+    """Which rows lb ≤ A x (upper sides infinite) x violates by more than tol."""
+    m, n = A.shape
+    bad = np.zeros(m, dtype=np.bool_)
+    for r in range(m):
+        v = 0.0
+        for c in range(n):
+            v += A[r, c] * x[c]
+        bad[r] = v < lb[r] - tol
+    return bad
+
+
+@njit(cache=_CACHE)
+def assemble(A: np.ndarray, lb: np.ndarray, ub: np.ndarray, lb_x: np.ndarray, ub_x: np.ndarray,
+             OA: np.ndarray, olb: np.ndarray, near: np.ndarray, npath: int, inf: float) -> tuple:
+    """The rows a first solve sees, stacked, and the solver's view of the bounds.
+
+    Rows: the fixed hard rows, the rows of the near obstacles, the path rows
+    (the numpy path's order); lazy: the far obstacles' rows. Returns
+    (A_all, lb_all, ub_all, lazy_A, lazy_lb, bl, bu, sense, finite): bl / bu
+    stacked [simple; rows] and clipped to ±inf (DAQP's infinity), sense 5
+    (an equality) where they meet, finite: H-free inputs all finite.
+    """
+    K = near.shape[0]
+    n = A.shape[1]
+    nobs = OA.shape[0] - npath
+    R = nobs // K if K > 0 else 0
+    nnear = 0
+    for i in range(K):
+        if near[i]:
+            nnear += 1
+    m0 = A.shape[0]
+    m = m0 + nnear * R + npath
+    nl = (K - nnear) * R
+    A_all = np.empty((m, n))
+    lb_all = np.empty(m)
+    ub_all = np.empty(m)
+    lazy_A = np.empty((nl, n))
+    lazy_lb = np.empty(nl)
+    A_all[:m0] = A
+    lb_all[:m0] = lb
+    ub_all[:m0] = ub
+    r, q = m0, 0
+    for i in range(K):
+        for k in range(R):
+            src = i * R + k
+            if near[i]:
+                A_all[r] = OA[src]
+                lb_all[r] = olb[src]
+                ub_all[r] = np.inf
+                r += 1
+            else:
+                lazy_A[q] = OA[src]
+                lazy_lb[q] = olb[src]
+                q += 1
+    for p in range(npath):
+        A_all[r] = OA[nobs + p]
+        lb_all[r] = olb[nobs + p]
+        ub_all[r] = np.inf
+        r += 1
+    bl = np.empty(n + m)
+    bu = np.empty(n + m)
+    sense = np.zeros(n + m, dtype=np.intc)
+    finite = True
+    for i in range(n + m):
+        lo = lb_x[i] if i < n else lb_all[i - n]
+        hi = ub_x[i] if i < n else ub_all[i - n]
+        if lo != lo or hi != hi:
+            finite = False
+        bl[i] = max(lo, -inf)
+        bu[i] = min(hi, inf)
+        if bl[i] == bu[i]:
+            sense[i] = 5
+        elif bl[i] > bu[i]:
+            finite = False
+    for r in range(m):
+        for c in range(n):
+            if not math.isfinite(A_all[r, c]):
+                finite = False
+    return A_all, lb_all, ub_all, lazy_A, lazy_lb, bl, bu, sense, finite
+
+
+@njit(cache=_CACHE)
+def finite_objective(H: np.ndarray, g: np.ndarray) -> bool:
+    for i in range(g.shape[0]):
+        if not math.isfinite(g[i]):
+            return False
+        for j in range(g.shape[0]):
+            if not math.isfinite(H[i, j]):
+                return False
+    return True
+
+
+@njit(cache=_CACHE)
+def violation(x: np.ndarray, A: np.ndarray, bl: np.ndarray, bu: np.ndarray) -> float:
+    """max(bl − [x; A x], [x; A x] − bu, 0); inf for a non-finite x."""
+    n = x.shape[0]
+    v = 0.0
+    for i in range(n):
+        if not math.isfinite(x[i]):
+            return np.inf
+        v = max(v, bl[i] - x[i], x[i] - bu[i])
+    for r in range(A.shape[0]):
+        z = 0.0
+        for c in range(n):
+            z += A[r, c] * x[c]
+        v = max(v, bl[n + r] - z, z - bu[n + r])
+    return v
