@@ -19,11 +19,11 @@ import numpy as np
 import pytest
 
 import wpg_gym  # noqa: F401
+from tests.conftest import CONFIGS
 from wpg_gym.compiled.engine import CompiledEngine, supports
 from wpg_gym.config import MPCConfig, load_config
 from wpg_gym.mpc import WalkingMPC
 from wpg_gym.tasks import CoMVelocity, CoPBounds, CoPPosition, CoPVelocity, FootstepBounds, Rows, Task
-from tests.conftest import CONFIGS
 
 RTOL = 1e-12
 
@@ -161,7 +161,7 @@ def test_unknown_task_falls_back_to_numpy_or_is_refused():
     assert mpc.engine is None and "CustomForCompiledTest" in supports(mpc)
     assert mpc.run().ok.all()
     cfg = humoto_hrp2().with_changes(mpc=MPCConfig(engine="compiled"))
-    with pytest.raises(ValueError, match="mpc.engine: .compiled. cannot run this hierarchy: hard task CustomForCompiledTest"):
+    with pytest.raises(ValueError, match="'compiled' cannot run this hierarchy: hard task CustomForCompiledTest"):
         WalkingMPC(cfg, levels=levels)
     two_levels = [[FootstepBounds(), CoPBounds()], [CoMVelocity(0.7)], [CoMVelocity(0.1)]]
     with pytest.raises(ValueError, match="one soft level"):

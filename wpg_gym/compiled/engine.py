@@ -24,13 +24,13 @@ import numpy as np
 
 from ..avoidance import CollisionAvoidance
 from ..forming import QPProblem
-from ..qp import Backend, DaqpBackend, QPResult
-from ..qp.daqp import DAQP_INF
-from ..solving import LAZY_TOL, solve_problem
 from ..gait import Horizon
 from ..geometry import feet_corners, hull_halfplanes
 from ..obstacles import Circle, Wall
 from ..plan import Plan
+from ..qp import Backend, DaqpBackend, QPResult
+from ..qp.daqp import DAQP_INF
+from ..solving import LAZY_TOL, solve_problem
 from ..tasks import (
     CoMVelocity,
     CoPBounds,
