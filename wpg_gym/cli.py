@@ -17,7 +17,6 @@ import argparse
 import dataclasses
 import sys
 import time
-import types
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -46,15 +45,12 @@ def _error(msg: str) -> int:
     return 2
 
 
-def _plot_obstacles(cfg: WalkRunConfig) -> list[types.SimpleNamespace]:
-    """The config's obstacles, with the required distance of formulation §5 (r + robot_radius + margin)."""
-    out = []
+def _required_distances(cfg: WalkRunConfig) -> list[float]:
+    """The CoM distance to keep from each config obstacle (formulation §5: its radius + robot_radius + margin)."""
+    from .obstacles import from_spec
+
     r = cfg.robot
-    for ob in cfg.obstacles:
-        d = dataclasses.asdict(ob)
-        d["required_distance"] = (ob.radius if ob.kind == "circle" else 0.0) + r.robot_radius + r.safety_margin
-        out.append(types.SimpleNamespace(**d))
-    return out
+    return [from_spec(ob).required(r.robot_radius, r.safety_margin) for ob in cfg.obstacles]
 
 
 def _format_summary(cfg: WalkRunConfig, s: dict, wall_s: float) -> str:
@@ -100,7 +96,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
     if args.plot:
         from .plotting import plot_walk
 
-        plot_walk(result, args.plot, title=cfg.name, obstacles=_plot_obstacles(cfg), robot=cfg.robot)
+        plot_walk(result, args.plot, title=cfg.name, obstacles=cfg.obstacles, robot=cfg.robot,
+                  required=_required_distances(cfg))
     if not args.quiet:
         print(_format_summary(cfg, result.summary(), wall))
         if args.csv:

@@ -57,6 +57,9 @@ class Shape:
     lines: its boundary lines; required: the outline at the required
     distance; point: a marker for an obstacle with no extent; position and
     velocity: where it is and how it moves (an arrow, when moving).
+    extent: the points a view fitted to the obstacle must hold; None (the
+    default) means every point of body, required, point and position, which
+    suits a bounded obstacle; an unbounded one (a wall) names its own.
     """
 
     body: list[np.ndarray] = field(default_factory=list)
@@ -65,6 +68,20 @@ class Shape:
     point: np.ndarray | None = None
     position: np.ndarray = field(default_factory=lambda: np.zeros(2))
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    extent: np.ndarray | None = None
+
+    @property
+    def moving(self) -> bool:
+        return bool(np.any(np.asarray(self.velocity) != 0.0))
+
+    def extent_points(self) -> np.ndarray:
+        """The points (k, 2) that a view showing this obstacle must hold (see ``extent``)."""
+        if self.extent is not None:
+            return np.asarray(self.extent, dtype=float).reshape(-1, 2)
+        parts = [*self.body, *self.required, np.asarray(self.position, dtype=float)]
+        if self.point is not None:
+            parts.append(np.asarray(self.point, dtype=float))
+        return np.vstack([np.asarray(q, dtype=float).reshape(-1, 2) for q in parts])
 
 
 @dataclass
@@ -259,7 +276,7 @@ class Wall:
         n = np.asarray(self.normal, dtype=float)
         tng = np.array([-n[1], n[0]])
         off = reach + float(np.hypot(*(p - np.asarray(centre, dtype=float))))  # covers the view wherever p is
-        s = Shape(position=p)
+        s = Shape(position=p, extent=np.array([p, p + (required or 0.0) * n]))
         s.body.append(np.array([p + off * tng, p - off * tng, p - off * (tng + n), p + off * (tng - n)]))
         s.lines.append(np.array([p - off * tng, p + off * tng]))
         if required is not None:

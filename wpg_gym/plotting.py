@@ -14,8 +14,10 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from .config import RobotConfig
+from .geometry import foot_polygon
+from .obstacles import from_spec
 
-__all__ = ["plot_walk", "foot_corners"]
+__all__ = ["plot_walk"]
 
 LEFT_COLOUR = "tab:blue"
 RIGHT_COLOUR = "tab:red"
@@ -23,21 +25,6 @@ COM_COLOUR = "black"
 COP_COLOUR = "tab:green"
 PLAN_COLOUR = "0.55"
 OBSTACLE_COLOUR = "tab:purple"
-
-
-def foot_corners(x: float, y: float, yaw: float, length: float, width: float) -> np.ndarray:
-    """The four corners (4×2, counter-clockwise) of a foot centred at (x, y) with heading yaw."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    hl, hw = length / 2.0, width / 2.0
-    local = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]])
-    R = np.array([[c, -s], [s, c]])
-    return local @ R.T + np.array([x, y])
-
-
-def _get(obj: Any, name: str, default: Any = None) -> Any:
-    if isinstance(obj, dict):
-        return obj.get(name, default)
-    return getattr(obj, name, default)
 
 
 def _planned_steps(result: Any) -> np.ndarray:
@@ -84,23 +71,26 @@ def plot_walk(
     obstacles: Iterable[Any] = (),
     robot: RobotConfig | None = None,
     dpi: int = 120,
+    required: Sequence[float | None] | None = None,
 ) -> Path:
     """Draw a walk from above (x forward, y left, equal aspect) and save it as a PNG.
 
     result: a :class:`wpg_gym.mpc.WalkResult` (uses ``com``, ``cop``,
     ``lfoot``/``rfoot``, ``landings``, ``records[i].plan.steps``, ``time``).
-    obstacles: objects or mappings with ``kind`` ("circle" or "wall"),
-    ``center``, ``radius``, ``normal``, optionally ``velocity`` and
-    ``required_distance`` (the distance the CoM must keep: a dashed circle
-    around a circle's centre, a dashed line parallel to a wall). A wall's
-    ``normal`` points to its free side.
+    obstacles: config :class:`~wpg_gym.config.ObstacleSpec` s (or obstacles
+    of :mod:`wpg_gym.obstacles`), turned into obstacles by
+    :func:`~wpg_gym.obstacles.from_spec`; each is drawn by its own
+    ``shape()`` (a disc, a wall's blocked half-plane, ...), and a moving one
+    also where it is at the end of the walk.
+    required: the CoM distance to keep from each obstacle (parallel to
+    ``obstacles``; None or 0: not drawn), a dashed outline.
     robot: the foot size comes from it (default :class:`RobotConfig`).
     Returns the path written.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
-    from matplotlib.patches import Circle, Patch, Polygon
+    from matplotlib.patches import Patch, Polygon
 
     robot = robot if robot is not None else RobotConfig()
     L, W = robot.foot_length, robot.foot_width
@@ -122,14 +112,14 @@ def plot_walk(
     colour = {"left": LEFT_COLOUR, "right": RIGHT_COLOUR}
     if len(lfoot):
         for side, pose in (("left", lfoot[0]), ("right", rfoot[0])):
-            corners = foot_corners(pose[0], pose[1], pose[2], L, W)
+            corners = foot_polygon(pose, L, W)
             ax.add_patch(Polygon(corners, closed=True, fill=False, edgecolor=colour[side],
                                  linestyle="--", linewidth=1.0, zorder=2))
             pts.append(corners)
     counts = {"left": 0, "right": 0}
     landings = list(getattr(result, "landings", ()) or ())
     for k, (side, pose) in enumerate(landings, start=1):
-        corners = foot_corners(pose[0], pose[1], pose[2], L, W)
+        corners = foot_polygon(pose, L, W)
         ax.add_patch(Polygon(corners, closed=True, facecolor=colour[side], edgecolor="none",
                              alpha=0.18, zorder=2))
         ax.add_patch(Polygon(corners, closed=True, fill=False, edgecolor=colour[side],
@@ -163,63 +153,41 @@ def plot_walk(
                 markersize=3, alpha=0.9, zorder=4)
         pts.append(cop[good])
 
-    # -- obstacles
-    obstacles = list(obstacles or ())
-    walls: list[tuple[np.ndarray, np.ndarray, float | None]] = []
-    has_required = False
-    has_moving = False
-    for ob in obstacles:
-        kind = _get(ob, "kind", "circle")
-        center = np.asarray(_get(ob, "center", (0.0, 0.0)), dtype=float)
-        if kind == "wall":
-            n = np.asarray(_get(ob, "normal", (1.0, 0.0)), dtype=float)
-            n = n / max(float(np.linalg.norm(n)), 1e-12)
-            req = _get(ob, "required_distance", None)
-            req = float(req) if req is not None and float(req) > 0 else None
-            walls.append((center, n, req))
-            pts.append(center[None, :])
-            if req is not None:
-                has_required = True
-                pts.append((center + req * n)[None, :])
-            continue
-        radius = float(_get(ob, "radius", 0.0) or 0.0)
-        ax.add_patch(Circle(center, radius, facecolor=OBSTACLE_COLOUR, edgecolor=OBSTACLE_COLOUR,
-                            alpha=0.35, zorder=3))
-        ax.plot(center[0], center[1], marker="+", color=OBSTACLE_COLOUR, zorder=3)
-        reach = radius
-        req = _get(ob, "required_distance", None)
-        if req is not None and float(req) > 0:
-            has_required = True
-            ax.add_patch(Circle(center, float(req), fill=False, edgecolor=OBSTACLE_COLOUR,
-                                linestyle="--", linewidth=1.0, zorder=3))
-            reach = max(reach, float(req))
-        vel = np.asarray(_get(ob, "velocity", (0.0, 0.0)) or (0.0, 0.0), dtype=float)
-        if np.any(vel != 0) and t_end > 0:
-            has_moving = True
-            end = center + vel * t_end
-            ax.plot([center[0], end[0]], [center[1], end[1]], color=OBSTACLE_COLOUR, linestyle=":",
-                    linewidth=1.0, zorder=3)
-            ax.add_patch(Circle(end, radius, fill=False, edgecolor=OBSTACLE_COLOUR, linestyle=":",
-                                linewidth=1.0, zorder=3))
-            pts.append(np.array([end - reach, end + reach]))
-        pts.append(np.array([center - reach, center + reach]))
+    # -- obstacles: what each kind draws of itself (obstacles.Shape), now and, when moving, at the end
+    obs = [from_spec(spec) for spec in obstacles or ()]
+    req = [None] * len(obs) if required is None else [float(d) if d and float(d) > 0 else None for d in required]
+    if len(req) != len(obs):
+        raise ValueError(f"plot_walk: one required distance per obstacle is needed, got {len(req)} for {len(obs)}")
 
-    # -- limits (walls are infinite lines: clip them to the view)
+    def shapes(t: float, centre: np.ndarray = np.zeros(2), reach: float = 0.0) -> list:
+        return [ob.shape(t, d, centre, reach) for ob, d in zip(obs, req)]
+
+    moving = [t_end > 0 and sh.moving for sh in shapes(0.0)]
+    pts += [sh.extent_points() for sh in shapes(0.0)]
+    pts += [sh.extent_points() for sh, m in zip(shapes(t_end), moving) if m]
+
+    # -- limits; unbounded shapes (a wall's half-plane) reach past them and are clipped
     allpts = np.vstack(pts) if pts else np.zeros((1, 2))
     lo, hi = allpts.min(axis=0), allpts.max(axis=0)
     pad = 0.1 * max(float(np.max(hi - lo)), 0.3)
     lo, hi = lo - pad, hi + pad
-    span = float(np.hypot(*(hi - lo)))
-    for center, n, req in walls:
-        d = np.array([-n[1], n[0]])
-        a, b = center - span * d, center + span * d
-        ax.plot([a[0], b[0]], [a[1], b[1]], color=OBSTACLE_COLOUR, linewidth=2.0, zorder=3)
-        if req is not None:
-            a, b = a + req * n, b + req * n
-            ax.plot([a[0], b[0]], [a[1], b[1]], color=OBSTACLE_COLOUR, linestyle="--", linewidth=1.0, zorder=3)
-        arrow = 0.05 * span
-        ax.annotate("", xy=center + arrow * n, xytext=center,
-                    arrowprops=dict(arrowstyle="->", color=OBSTACLE_COLOUR), zorder=3)
+    centre, span = 0.5 * (lo + hi), float(np.hypot(*(hi - lo)))
+    now, end = shapes(0.0, centre, span), shapes(t_end, centre, span)
+    for sh in now:
+        for body in sh.body:
+            ax.add_patch(Polygon(body, closed=True, facecolor=OBSTACLE_COLOUR, edgecolor=OBSTACLE_COLOUR,
+                                 alpha=0.35, zorder=3))
+        for xy in sh.lines:
+            ax.plot(xy[:, 0], xy[:, 1], color=OBSTACLE_COLOUR, linewidth=2.0, zorder=3)
+        for xy in sh.required:
+            ax.plot(xy[:, 0], xy[:, 1], color=OBSTACLE_COLOUR, linestyle="--", linewidth=1.0, zorder=3)
+        ax.plot(*sh.position, marker="+", color=OBSTACLE_COLOUR, zorder=3)
+    for a, b in (pair for pair, m in zip(zip(now, end), moving) if m):
+        ax.plot([a.position[0], b.position[0]], [a.position[1], b.position[1]], color=OBSTACLE_COLOUR,
+                linestyle=":", linewidth=1.0, zorder=3)
+        for body in b.body:
+            ax.add_patch(Polygon(body, closed=True, fill=False, edgecolor=OBSTACLE_COLOUR, linestyle=":",
+                                 linewidth=1.0, zorder=3))
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     _label_landings(ax, landings, colour, min_sep=0.025 * float(np.max(hi - lo)))
@@ -243,14 +211,14 @@ def plot_walk(
     if len(planned):
         handles.append(Line2D([], [], color=PLAN_COLOUR, marker="o", linestyle="", markersize=3,
                               alpha=0.6, label="planned footsteps"))
-    if any(_get(ob, "kind", "circle") != "wall" for ob in obstacles):
+    if any(sh.body for sh in now):
         handles.append(Patch(facecolor=OBSTACLE_COLOUR, alpha=0.35, label="obstacle"))
-    if has_required:
+    if any(sh.required for sh in now):
         handles.append(Line2D([], [], color=OBSTACLE_COLOUR, linestyle="--", label="required distance"))
-    if has_moving:
+    if any(moving):
         handles.append(Line2D([], [], color=OBSTACLE_COLOUR, linestyle=":", label="obstacle at end"))
-    if walls:
-        handles.append(Line2D([], [], color=OBSTACLE_COLOUR, linewidth=2.0, label="wall (→ free side)"))
+    if any(sh.lines for sh in now):
+        handles.append(Line2D([], [], color=OBSTACLE_COLOUR, linewidth=2.0, label="wall (blocked side shaded)"))
     # below the axes, so that it never hides a foot
     fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
     if title:
