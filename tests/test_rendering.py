@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from wpg_gym import rendering
+from wpg_gym.geometry import foot_polygon
 from wpg_gym.obstacles import Circle, Wall
-from wpg_gym.rendering import Renderer, Scene, foot_polygon
+from wpg_gym.rendering import Renderer, Scene
 
 W, H = 320, 240
 

@@ -118,7 +118,7 @@ def plot_walk(
             pts.append(corners)
     counts = {"left": 0, "right": 0}
     landings = list(getattr(result, "landings", ()) or ())
-    for k, (side, pose) in enumerate(landings, start=1):
+    for side, pose in landings:
         corners = foot_polygon(pose, L, W)
         ax.add_patch(Polygon(corners, closed=True, facecolor=colour[side], edgecolor="none",
                              alpha=0.18, zorder=2))
@@ -159,8 +159,9 @@ def plot_walk(
     if len(req) != len(obs):
         raise ValueError(f"plot_walk: one required distance per obstacle is needed, got {len(req)} for {len(obs)}")
 
-    def shapes(t: float, centre: np.ndarray = np.zeros(2), reach: float = 0.0) -> list:
-        return [ob.shape(t, d, centre, reach) for ob, d in zip(obs, req)]
+    def shapes(t: float, centre: np.ndarray | None = None, reach: float = 0.0) -> list:
+        at = np.zeros(2) if centre is None else centre
+        return [ob.shape(t, d, at, reach) for ob, d in zip(obs, req)]
 
     moving = [t_end > 0 and sh.moving for sh in shapes(0.0)]
     pts += [sh.extent_points() for sh in shapes(0.0)]
@@ -203,7 +204,8 @@ def plot_walk(
     handles = [
         Patch(facecolor=LEFT_COLOUR, edgecolor=LEFT_COLOUR, alpha=0.4,
               label=f"left foot ({counts['left']} landed; n = landing order, tick = toe)"),
-        Patch(facecolor=RIGHT_COLOUR, edgecolor=RIGHT_COLOUR, alpha=0.4, label=f"right foot ({counts['right']} landed)"),
+        Patch(facecolor=RIGHT_COLOUR, edgecolor=RIGHT_COLOUR, alpha=0.4,
+              label=f"right foot ({counts['right']} landed)"),
         Patch(fill=False, edgecolor="0.3", linestyle="--", label="initial feet"),
         Line2D([], [], color=COM_COLOUR, linewidth=1.6, label="CoM (○ start, □ end)"),
         Line2D([], [], color=COP_COLOUR, linewidth=0.9, marker=".", markersize=3, label="CoP"),

@@ -34,7 +34,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
-__all__ = ["Scene", "Renderer", "foot_polygon"]
+from .geometry import foot_polygon
+
+__all__ = ["Scene", "Renderer"]
 
 LEFT_COLOUR = "tab:blue"
 RIGHT_COLOUR = "tab:red"
@@ -69,7 +71,7 @@ class Scene:
     foot_size: tuple[float, float] = (0.1372, 0.058)  # length, width
     proposal: np.ndarray | None = None  # proposed landing pose: dashed outline
     certified: np.ndarray | None = None  # certified landing pose: solid outline
-    obstacles: Sequence = ()  # .kind ("circle"/"wall"), .center, .radius, .velocity, .normal
+    obstacles: Sequence = ()  # obstacles of wpg_gym.obstacles: each drawn by its shape()
     required: Sequence[float] = ()  # required CoM distance per obstacle (parallel to obstacles)
     time: float = 0.0  # moving circles are drawn at center + velocity * time
     plan_com: np.ndarray | None = None  # (N, 2)
@@ -82,34 +84,24 @@ class Scene:
     collided: bool = False  # red-tinted frame
 
 
-def foot_polygon(pose: Sequence[float], length: float, width: float) -> np.ndarray:
-    """The four corners (4×2, counter-clockwise) of a foot of the given size at pose (x, y, yaw)."""
-    x, y, yaw = (float(v) for v in np.asarray(pose, dtype=float).ravel()[:3])
-    c, s = math.cos(yaw), math.sin(yaw)
-    hl, hw = 0.5 * length, 0.5 * width
-    local = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]])
-    return local @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+def _vector(p: Any, what: str, n: int, name: str) -> np.ndarray | None:
+    """The first n entries of p as floats: None when p is absent or not finite; too few raise."""
+    if p is None:
+        return None
+    a = np.asarray(p, dtype=float).ravel()
+    if a.size < n:
+        raise ValueError(f"Scene.{what}: {name} is needed, got {p!r}")
+    return a[:n] if np.all(np.isfinite(a[:n])) else None
 
 
 def _pose(p: Any, what: str) -> np.ndarray | None:
     """A finite (x, y, yaw) pose, or None when absent or not finite."""
-    if p is None:
-        return None
-    a = np.asarray(p, dtype=float).ravel()
-    if a.size < 3:
-        raise ValueError(f"Scene.{what}: a pose (x, y, yaw) is needed, got {p!r}")
-    a = a[:3]
-    return a if np.all(np.isfinite(a)) else None
+    return _vector(p, what, 3, "a pose (x, y, yaw)")
 
 
 def _point(p: Any, what: str) -> np.ndarray | None:
-    if p is None:
-        return None
-    a = np.asarray(p, dtype=float).ravel()
-    if a.size < 2:
-        raise ValueError(f"Scene.{what}: a point (x, y) is needed, got {p!r}")
-    a = a[:2]
-    return a if np.all(np.isfinite(a)) else None
+    """A finite (x, y) point, or None when absent or not finite."""
+    return _vector(p, what, 2, "a point (x, y)")
 
 
 def _path(p: Any, what: str) -> np.ndarray | None:
@@ -212,18 +204,14 @@ class Renderer:
             return ax.add_patch(Polygon(np.zeros((3, 2)), closed=True, **kw))
 
         a: dict[str, Any] = {}
-        a["wall_fill"] = ax.add_collection(PolyCollection(
-            [], facecolors=to_rgba(OBSTACLE_FACE, 0.55), edgecolors="none", zorder=1))
         a["discs"] = ax.add_collection(PolyCollection(
             [], facecolors=OBSTACLE_FACE, edgecolors=OBSTACLE_EDGE, linewidths=1.0, zorder=2))
-        a["walls"] = ax.add_collection(LineCollection([], colors=OBSTACLE_EDGE, linewidths=2.0, zorder=2))
+        a["boundaries"] = ax.add_collection(LineCollection([], colors=OBSTACLE_EDGE, linewidths=2.0, zorder=2))
         a["points"] = line(marker="x", color=OBSTACLE_EDGE, markersize=6, linestyle="none", zorder=2.5)
         a["arrows"] = ax.add_collection(LineCollection([], colors=OBSTACLE_EDGE, linewidths=1.2, zorder=2.5))
         a["heads"] = ax.add_collection(PolyCollection(
             [], facecolors=OBSTACLE_EDGE, edgecolors="none", zorder=2.5))
-        a["rings"] = ax.add_collection(PolyCollection(
-            [], facecolors="none", edgecolors=REQUIRED_COLOUR, linewidths=1.2, linestyles="--", zorder=3))
-        a["req_lines"] = ax.add_collection(LineCollection(
+        a["rings"] = ax.add_collection(LineCollection(
             [], colors=REQUIRED_COLOUR, linewidths=1.2, linestyles="--", zorder=3))
         a["goal_disc"] = poly(facecolor=to_rgba(GOAL_COLOUR, 0.25), edgecolor=GOAL_EDGE, linewidth=1.0, zorder=3.4)
         a["goal"] = line(marker="*", markersize=16, color=GOAL_COLOUR, markeredgecolor=GOAL_EDGE,
@@ -253,7 +241,8 @@ class Renderer:
         self._canvas.draw()
         buf = np.asarray(self._canvas.buffer_rgba())
         if buf.shape[:2] != (self.height, self.width):  # pragma: no cover - guarded by the figsize nudge
-            raise RuntimeError(f"Renderer: canvas is {buf.shape[1]}x{buf.shape[0]}, expected {self.width}x{self.height}")
+            raise RuntimeError(
+                f"Renderer: canvas is {buf.shape[1]}x{buf.shape[0]}, expected {self.width}x{self.height}")
         return np.ascontiguousarray(buf[:, :, :3])
 
     def world_to_pixel(self, x: float, y: float) -> tuple[int, int]:
@@ -353,7 +342,8 @@ class Renderer:
         required = [float(d) for d in scene.required]
         if required and len(required) != len(obstacles):
             raise ValueError(
-                f"Scene.required: one distance per obstacle is needed, got {len(required)} for {len(obstacles)} obstacles"
+                f"Scene.required: one distance per obstacle is needed, got {len(required)} "
+                f"for {len(obstacles)} obstacles"
             )
         com = _point(scene.com, "com")
         goal = _point(scene.goal, "goal")
@@ -385,45 +375,22 @@ class Renderer:
             sp.set_edgecolor(COLLIDED_EDGE if collided else "black")
             sp.set_linewidth(4.0 if collided else 0.8)
 
-        # ---- obstacles and required distances
-        fills, walls, reqs, discs, rings, points, shafts, heads = [], [], [], [], [], [], [], []
+        # ---- obstacles: what each kind draws of itself (obstacles.Shape), at the scene's time
+        bodies, lines, reqs, points, shafts, heads = [], [], [], [], [], []
         for i, ob in enumerate(obstacles):
-            d = required[i] if required else None
-            if getattr(ob, "kind", "circle") == "wall":
-                p = np.asarray(ob.center, dtype=float)[:2]
-                n = np.asarray(ob.normal, dtype=float)[:2]
-                n = n / max(float(np.hypot(*n)), 1e-12)
-                tng = np.array([-n[1], n[0]])
-                off = reach + float(np.hypot(*(p - self.center)))  # covers the window wherever p is
-                fills.append([p + off * tng, p - off * tng, p - off * (tng + n), p + off * (tng - n)])
-                walls.append([p - off * tng, p + off * tng])
-                if d is not None:
-                    q = p + d * n
-                    reqs.append([q - off * tng, q + off * tng])
-                continue
-            c = np.asarray(ob.center, dtype=float)[:2]
-            v = np.asarray(getattr(ob, "velocity", (0.0, 0.0)), dtype=float)[:2]
-            m = c + v * t
-            radius = float(getattr(ob, "radius", 0.0))
-            if radius > 0.0:
-                discs.append(m + radius * _UNIT_CIRCLE)
-            else:  # a point obstacle: still show where it is
-                points.append(m)
-            if d is not None and d > 0.0:
-                rings.append(m + d * _UNIT_CIRCLE)
-            speed = float(np.hypot(*v))
-            if speed > 0.0:
-                tip = m + ARROW_TIME * v
-                u = v / speed
-                nrm = np.array([-u[1], u[0]])
-                h = min(head, 0.6 * ARROW_TIME * speed)
-                shafts.append([m, tip - 0.5 * h * u])
-                heads.append([tip, tip - h * u + 0.4 * h * nrm, tip - h * u - 0.4 * h * nrm])
-        a["wall_fill"].set_verts(fills)
-        a["walls"].set_segments(walls)
-        a["req_lines"].set_segments(reqs)
-        a["discs"].set_verts(discs)
-        a["rings"].set_verts(rings)
+            sh = ob.shape(t, required[i] if required else None, self.center, reach)
+            bodies += sh.body
+            lines += sh.lines
+            reqs += sh.required
+            if sh.point is not None:
+                points.append(sh.point)
+            if sh.moving:
+                shaft, tip = _arrow(np.asarray(sh.position, dtype=float), ARROW_TIME * np.asarray(sh.velocity), head)
+                shafts.append(shaft)
+                heads.append(tip)
+        a["discs"].set_verts(bodies)
+        a["boundaries"].set_segments(lines)
+        a["rings"].set_segments(reqs)
         a["arrows"].set_segments(shafts)
         a["heads"].set_verts(heads)
         _set_points(a["points"], np.array(points).reshape(-1, 2))
@@ -476,6 +443,17 @@ class Renderer:
 #: a closed unit circle as a polygon (fine enough for radii up to the window size)
 _UNIT_CIRCLE = np.column_stack([np.cos(np.linspace(0.0, 2.0 * math.pi, 97)[:-1]),
                                 np.sin(np.linspace(0.0, 2.0 * math.pi, 97)[:-1])])
+
+
+def _arrow(base: np.ndarray, d: np.ndarray, head: float) -> tuple[np.ndarray, np.ndarray]:
+    """The shaft (2, 2) and head (3, 2) of an arrow from base along d (head length at most ``head``, m)."""
+    length = float(np.hypot(*d))
+    u = d / length
+    nrm = np.array([-u[1], u[0]])
+    tip = base + d
+    h = min(head, 0.6 * length)
+    back = tip - h * u
+    return np.array([base, tip - 0.5 * h * u]), np.array([tip, back + 0.4 * h * nrm, back - 0.4 * h * nrm])
 
 
 def _set_points(artist: Any, pts: np.ndarray | None) -> None:
