@@ -15,7 +15,7 @@ from wpg_gym.geometry import foot_polygon
 from wpg_gym.obstacles import Circle, Wall
 from wpg_gym.rendering import Renderer, Scene
 
-W, H = 320, 240
+W, H = 480, 400
 
 
 def _scene(**kw) -> Scene:
@@ -36,7 +36,25 @@ def _scene(**kw) -> Scene:
 
 def _grey(px: np.ndarray) -> bool:
     r, g, b = (int(v) for v in px)
-    return max(r, g, b) - min(r, g, b) <= 12 and 100 <= r <= 210  # obstacle grey; not the grid (217) or white
+    return max(r, g, b) - min(r, g, b) <= 12 and 100 <= r <= 210  # obstacle grey; not the grid (222) or white
+
+
+def _rgb(colour: str) -> np.ndarray:
+    from matplotlib.colors import to_rgb
+
+    return 255.0 * np.array(to_rgb(colour))
+
+
+def _near(frame: np.ndarray, rc: tuple[int, int], colour: str, radius: int = 2, tol: float = 60.0) -> bool:
+    """Whether a pixel within ``radius`` of (row, col) has about the given colour (an outline of a few px)."""
+    r, c = rc
+    patch = frame[max(r - radius, 0):r + radius + 1, max(c - radius, 0):c + radius + 1].astype(float)
+    return bool((np.linalg.norm(patch - _rgb(colour), axis=-1) < tol).any())
+
+
+def _mean_colour(frame: np.ndarray, rc: tuple[int, int], radius: int = 4) -> np.ndarray:
+    r, c = rc
+    return frame[r - radius:r + radius + 1, c - radius:c + radius + 1].reshape(-1, 3).astype(float).mean(axis=0)
 
 
 @pytest.fixture
@@ -77,8 +95,9 @@ def test_obstacle_centre_is_grey_and_absent_without_it(renderer):
 def test_moving_circle_drawn_where_it_is_at_scene_time(renderer):
     ob = Circle((1.0, -1.5), 0.25, velocity=(0.0, 0.5))
     frame = renderer.rgb_array(_scene(obstacles=[ob], time=2.0))  # centre now at (1.0, -0.5)
-    assert _grey(frame[renderer.world_to_pixel(1.0, -0.5 - 0.1)])  # inside, clear of the velocity arrow
-    assert not _grey(frame[renderer.world_to_pixel(1.1, -1.4)])  # not at its t = 0 place
+    inside = _mean_colour(frame, renderer.world_to_pixel(1.1, -0.5 - 0.1))  # clear of the velocity arrow
+    assert inside[0] > inside[2] + 50  # the person's orange, hatched
+    assert tuple(_mean_colour(frame, renderer.world_to_pixel(1.1, -1.4), 1)) == (255, 255, 255)  # not at t = 0
 
 
 def test_wall_shades_the_blocked_side(renderer):
@@ -108,8 +127,9 @@ def test_feet_colours_and_support_filled():
 
 def test_equal_aspect_and_follow_cam(renderer):
     renderer.rgb_array(_scene(com=np.array([5.0, -3.0]), feet=(np.array([5.0, -2.9, 0.0]), np.array([5.0, -3.1, 0.0]))))
+    top, left, bottom, right = renderer.layout()["view"]
     r0, c0 = renderer.world_to_pixel(5.0, -3.0)
-    assert abs(c0 - W / 2) <= 25 and abs(r0 - H / 2) <= 25  # CoM near the middle (axes margins aside)
+    assert abs(c0 - (left + right) / 2) <= 2 and abs(r0 - (top + bottom) / 2) <= 2  # CoM in the middle of the view
     r1, c1 = renderer.world_to_pixel(6.0, -3.0)
     r2, c2 = renderer.world_to_pixel(5.0, -2.0)
     assert r1 == r0 and c2 == c0
@@ -281,3 +301,4 @@ def test_human_reuses_one_window(renderer, monkeypatch):
         assert set(plt.get_fignums()) == before
     finally:
         plt.interactive(was_interactive)
+

@@ -38,28 +38,41 @@ from .geometry import foot_polygon
 
 __all__ = ["Scene", "Renderer"]
 
-LEFT_COLOUR = "tab:blue"
-RIGHT_COLOUR = "tab:red"
-OBSTACLE_FACE = "0.62"
-OBSTACLE_EDGE = "0.35"
-REQUIRED_COLOUR = "tab:orange"
-PROPOSAL_COLOUR = "tab:green"
-CERTIFIED_COLOUR = "darkgreen"
+# colours: one per thing a frame tells apart (the legend lists them)
+LEFT_COLOUR = "#1f77b4"
+RIGHT_COLOUR = "#d62728"
+PROPOSAL_COLOUR = "#e0218a"  # dashed outline
+CERTIFIED_COLOUR = "#138a36"  # solid outline
+STATIC_FACE = "0.6"
+STATIC_EDGE = "0.3"
+PERSON_FACE = "#f59b42"  # hatched
+PERSON_EDGE = "#a3530a"  # also its velocity arrow and predicted path
+REQUIRED_COLOUR = "#7b3fa0"
 GOAL_COLOUR = "gold"
 GOAL_EDGE = "darkgoldenrod"
 COM_COLOUR = "black"
-PLAN_COM_COLOUR = "tab:purple"
-PLAN_COP_COLOUR = "tab:brown"
-TRAIL_COLOUR = "0.25"
+PLAN_COM_COLOUR = "#0f8b8d"
+PLAN_COP_COLOUR = "#8c564b"
+TRAIL_COLOUR = "0.35"
 COLLIDED_FACE = "#ffe3e3"
 COLLIDED_EDGE = "#d62728"
 
 #: pixels per inch of the figure (only fixes the size of text and lines)
 _DPI = 100.0
-#: the axes box inside the figure, in pixels: left, right, bottom, top margins
-_MARGINS = (42, 8, 28, 8)
-#: the velocity arrow of a moving circle shows its displacement over this time (s)
+#: rows of status text in the strip above the axes; more lines are joined onto the last row
+TEXT_ROWS = 2
+#: pixels: per status-text row, per legend row; the narrowest legend column; padding of both strips
+_TEXT_ROW_PX, _LEGEND_ROW_PX, _LEGEND_COLUMN_PX, _PAD_PX = 13, 14, 150, 4
+#: pixels around the axes box: left (tick labels), right, and below it (tick labels, x label)
+_LEFT_PX, _RIGHT_PX, _BELOW_PX = 40, 8, 24
+#: the velocity arrow of a moving obstacle shows its displacement over this time (s)
 ARROW_TIME = 1.0
+#: a moving obstacle's predicted path (dashed) is drawn this far ahead (s)
+PATH_TIME = 3.0
+#: the camera moves off the CoM by at most this fraction of the half-extents, to show the goal
+MAX_SHIFT = 0.5
+#: a proposal and its certificate farther apart than this (m) are joined by an arrow
+CORRECTION_SHOWN = 0.01
 
 
 @dataclass
@@ -152,12 +165,15 @@ def _warn_no_window(reason: str) -> None:
 class Renderer:
     """Renders :class:`Scene` s top-down: ``rgb_array`` (Agg, headless) or ``human`` (a pyplot window, if any).
 
-    width, height: frame size in pixels; view: half-width (m) of the window.
-    All artists are created once; a frame only updates their data, so a frame
-    depends on its scene alone (not on the frames drawn before it).
+    width, height: frame size in pixels; view: half-width (m) of the window
+    (at 640 px and the default 1.3 m, a 0.14 m foot is about 32 px long).
+    legend: draw the legend strip below the axes. The status text goes in a
+    strip above the axes and the legend in one below, so neither hides the
+    episode. All artists are created once; a frame only updates their data,
+    so a frame depends on its scene alone (not on the frames drawn before it).
     """
 
-    def __init__(self, width: int = 640, height: int = 640, view: float = 3.0) -> None:
+    def __init__(self, width: int = 640, height: int = 640, view: float = 1.3, legend: bool = True) -> None:
         width, height = int(width), int(height)
         if width < 64 or height < 64:
             raise ValueError(f"Renderer: width and height must be >= 64 pixels, got {width}x{height}")
@@ -168,70 +184,59 @@ class Renderer:
         self._image: Any = None
 
         from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.collections import LineCollection, PolyCollection
-        from matplotlib.colors import to_rgba
         from matplotlib.figure import Figure
-        from matplotlib.lines import Line2D
-        from matplotlib.patches import Polygon
         from matplotlib.ticker import MultipleLocator
 
         # a hair over the pixel count: Agg truncates width*dpi to an int
         self._fig = Figure(figsize=((width + 1e-3) / _DPI, (height + 1e-3) / _DPI), dpi=_DPI)
         self._canvas = FigureCanvasAgg(self._fig)
         self._fig.patch.set_facecolor("white")
-        left, right, bottom, top = _MARGINS
-        ax_w, ax_h = width - left - right, height - bottom - top
-        ax = self._fig.add_axes([left / width, bottom / height, ax_w / width, ax_h / height])
+        entries = _legend_entries() if legend else []
+        columns = max(1, min(len(entries), width // _LEGEND_COLUMN_PX)) if entries else 1
+        legend_px = (-(-len(entries) // columns) * _LEGEND_ROW_PX + 2 * _PAD_PX) if entries else 0
+        text_px = TEXT_ROWS * _TEXT_ROW_PX + 2 * _PAD_PX
+        bottom = legend_px + _BELOW_PX
+        ax_w, ax_h = width - _LEFT_PX - _RIGHT_PX, height - bottom - text_px
+        if ax_h < 32:
+            raise ValueError(f"Renderer: {width}x{height} pixels leave no room for the view; "
+                             "use a larger frame or legend=False")
+        ax = self._fig.add_axes([_LEFT_PX / width, bottom / height, ax_w / width, ax_h / height])
         ax.set_autoscale_on(False)
         ax.set_axisbelow(True)
-        ax.grid(True, color="0.85", linewidth=0.6)
+        ax.grid(True, color="0.87", linewidth=0.6)
         step = _tick_step(2.0 * self.view)
         ax.xaxis.set_major_locator(MultipleLocator(step))
         ax.yaxis.set_major_locator(MultipleLocator(step))
         ax.tick_params(labelsize=7, length=3, pad=2)
-        ax.set_xlabel("x (m)", fontsize=7, labelpad=1)
-        ax.set_ylabel("y (m)", fontsize=7, labelpad=1)
+        ax.set_xlabel("x (m)", fontsize=7, labelpad=0)
+        ax.set_ylabel("y (m)", fontsize=7, labelpad=0)
         self._ax = ax
         # half-extents of the window (m): equal aspect by construction (same m/pixel on both axes)
         self._half = (self.view, self.view * ax_h / ax_w)
+        self._m_per_px = 2.0 * self.view / ax_w
         self.center = np.zeros(2)  # centre of the last frame's window (world, m)
         self._set_limits(self.center)
+        self._artists = _make_artists(ax)
+        self._artists["text"] = self._fig.text(
+            _PAD_PX / width, 1.0 - _PAD_PX / height, "", ha="left", va="top", family="monospace", fontsize=8,
+            linespacing=1.15)
+        self._legend: Any = None
+        if entries:
+            from matplotlib.legend_handler import HandlerTuple
 
-        def line(**kw: Any) -> Any:
-            return ax.add_line(Line2D([], [], **kw))
-
-        def poly(**kw: Any) -> Any:
-            return ax.add_patch(Polygon(np.zeros((3, 2)), closed=True, **kw))
-
-        a: dict[str, Any] = {}
-        a["discs"] = ax.add_collection(PolyCollection(
-            [], facecolors=OBSTACLE_FACE, edgecolors=OBSTACLE_EDGE, linewidths=1.0, zorder=2))
-        a["boundaries"] = ax.add_collection(LineCollection([], colors=OBSTACLE_EDGE, linewidths=2.0, zorder=2))
-        a["points"] = line(marker="x", color=OBSTACLE_EDGE, markersize=6, linestyle="none", zorder=2.5)
-        a["arrows"] = ax.add_collection(LineCollection([], colors=OBSTACLE_EDGE, linewidths=1.2, zorder=2.5))
-        a["heads"] = ax.add_collection(PolyCollection(
-            [], facecolors=OBSTACLE_EDGE, edgecolors="none", zorder=2.5))
-        a["rings"] = ax.add_collection(LineCollection(
-            [], colors=REQUIRED_COLOUR, linewidths=1.2, linestyles="--", zorder=3))
-        a["goal_disc"] = poly(facecolor=to_rgba(GOAL_COLOUR, 0.25), edgecolor=GOAL_EDGE, linewidth=1.0, zorder=3.4)
-        a["goal"] = line(marker="*", markersize=16, color=GOAL_COLOUR, markeredgecolor=GOAL_EDGE,
-                         markeredgewidth=0.8, linestyle="none", zorder=3.6)
-        a["trail"] = line(color=TRAIL_COLOUR, linewidth=1.0, alpha=0.8, zorder=4)
-        a["plan_cop"] = line(color=PLAN_COP_COLOUR, linewidth=0.8, zorder=4.1)
-        a["plan_com"] = line(color=PLAN_COM_COLOUR, linewidth=0.8, marker="o", markersize=2.0, zorder=4.2)
-        for side, colour in (("left", LEFT_COLOUR), ("right", RIGHT_COLOUR)):
-            a[side] = poly(edgecolor=colour, linewidth=1.6, zorder=5)
-            a[side + "_toe"] = line(linewidth=1.0, zorder=5.1)
-        a["proposal"] = poly(facecolor="none", edgecolor=PROPOSAL_COLOUR, linewidth=1.6, linestyle="--", zorder=6.0)
-        a["certified"] = poly(facecolor="none", edgecolor=CERTIFIED_COLOUR, linewidth=1.6, zorder=6.1)
-        a["com"] = line(marker="o", markersize=7, markerfacecolor="white", markeredgecolor=COM_COLOUR,
-                        markeredgewidth=1.5, linestyle="none", zorder=7)
-        a["com_cross"] = line(marker="+", markersize=7, color=COM_COLOUR, markeredgewidth=1.2,
-                              linestyle="none", zorder=7.1)
-        a["text"] = ax.text(0.012, 0.988, "", transform=ax.transAxes, ha="left", va="top", family="monospace",
-                            fontsize=8, zorder=10,
-                            bbox=dict(boxstyle="round,pad=0.3", facecolor="white", edgecolor="0.7", alpha=0.85))
-        self._artists = a
+            self._legend = self._fig.legend(
+                [h for h, _ in entries], [label for _, label in entries], ncols=columns,
+                loc="center", bbox_to_anchor=(_PAD_PX / width, _PAD_PX / height, 1.0 - 2 * _PAD_PX / width,
+                                              (legend_px - 2 * _PAD_PX) / height),
+                fontsize=7, frameon=False, borderpad=0.0, borderaxespad=0.0, labelspacing=0.3,
+                handlelength=2.2, handleheight=0.9, handletextpad=0.5, columnspacing=1.6,
+                handler_map={tuple: HandlerTuple(ndivide=None, pad=0.3)})
+            # the legend never changes: draw it once, keep its strip's pixels and paste them into every frame
+            # (half the cost of a frame otherwise)
+            self._canvas.draw()
+            self._legend_rows = slice(height - legend_px, height)
+            self._legend_pixels = np.asarray(self._canvas.buffer_rgba())[self._legend_rows].copy()
+            self._legend.set_visible(False)
 
     # ------------------------------------------------------------------ public API
     def rgb_array(self, scene: Scene) -> np.ndarray:
@@ -240,6 +245,8 @@ class Renderer:
         self._draw(scene)
         self._canvas.draw()
         buf = np.asarray(self._canvas.buffer_rgba())
+        if self._legend is not None:
+            buf[self._legend_rows] = self._legend_pixels
         if buf.shape[:2] != (self.height, self.width):  # pragma: no cover - guarded by the figsize nudge
             raise RuntimeError(
                 f"Renderer: canvas is {buf.shape[1]}x{buf.shape[0]}, expected {self.width}x{self.height}")
@@ -253,6 +260,24 @@ class Renderer:
         self._check_open()
         dx, dy = self._ax.transData.transform((float(x), float(y)))
         return int(math.floor(self.height - dy)), int(math.floor(dx))
+
+    def layout(self) -> dict[str, tuple[int, int, int, int]]:
+        """Where the parts of the last frame lie: pixel boxes (top, left, bottom, right), bottom and right exclusive.
+
+        "view": the axes, which show the world; "legend": the legend strip's
+        legend (absent with ``legend=False``); "text": the status text
+        (absent when the scene had none).
+        """
+        self._check_open()
+        r = self._canvas.get_renderer()
+        boxes = {"view": self._ax.get_window_extent(r)}
+        if self._legend is not None:
+            boxes["legend"] = self._legend.get_window_extent(r)
+        if self._artists["text"].get_visible():
+            boxes["text"] = self._artists["text"].get_window_extent(r)
+        h = self.height
+        return {k: (int(math.floor(h - b.y1)), int(math.floor(b.x0)), int(math.ceil(h - b.y0)), int(math.ceil(b.x1)))
+                for k, b in boxes.items()}
 
     def human(self, scene: Scene) -> None:
         """Show the frame in one interactive pyplot window (created on first use, reused after).
@@ -286,7 +311,7 @@ class Renderer:
             self._window = self._image = None
         if self._fig is not None:
             self._fig.clear()
-            self._fig = self._canvas = self._ax = None
+            self._fig = self._canvas = self._ax = self._legend = None
             self._artists = {}
 
     # ------------------------------------------------------------------ internals
@@ -316,7 +341,10 @@ class Renderer:
         self._ax.set_ylim(center[1] - hy, center[1] + hy)
 
     def _view_center(self, robot: np.ndarray, anchor: np.ndarray, goal: np.ndarray | None, goal_r: float) -> np.ndarray:
-        """Centre on ``anchor`` (the CoM), shifted minimally to show robot + goal when they fit."""
+        """Centre on ``anchor`` (the CoM), shifted minimally to show robot + goal when they fit.
+
+        The shift is at most ``MAX_SHIFT`` of the half-extents per axis, so the robot stays off the edges.
+        """
         if goal is None:
             return anchor.copy()
         half = np.array(self._half)
@@ -328,7 +356,8 @@ class Renderer:
         fitted = np.where(a <= b, np.clip(anchor, a, b), 0.5 * (a + b))
         excess = float(np.max((hi - lo) - 2.0 * (half - margin)))  # > 0: they do not fit
         w = min(max(excess / half.min(), 0.0), 1.0)  # 0: fitted ... 1: follow the CoM
-        return (1.0 - w) * fitted + w * anchor
+        shift = np.clip((1.0 - w) * (fitted - anchor), -MAX_SHIFT * half, MAX_SHIFT * half)
+        return anchor + shift
 
     def _draw(self, scene: Scene) -> None:
         a = self._artists
@@ -347,12 +376,6 @@ class Renderer:
             )
         com = _point(scene.com, "com")
         goal = _point(scene.goal, "goal")
-        proposal = _pose(scene.proposal, "proposal")
-        certified = _pose(scene.certified, "certified")
-        trail = _path(scene.com_trail, "com_trail")
-        plan_cop = _path(scene.plan_cop, "plan_cop")
-        plan_com = _path(scene.plan_com, "plan_com")
-        t = float(scene.time)
 
         # ---- view: follow the CoM (or the feet), fit the goal in when possible
         foot_pts = [foot_polygon(p, length, width) for p in feet if p is not None]
@@ -364,9 +387,6 @@ class Renderer:
             anchor = np.zeros(2)
         self.center = self._view_center(np.vstack([*foot_pts, anchor[None, :]]), anchor, goal, scene.goal_radius)
         self._set_limits(self.center)
-        hx, hy = self._half
-        reach = 2.0 * math.hypot(hx, hy)  # longer than any line across the window
-        head = 0.025 * self.view  # arrow head length (m)
 
         # ---- frame
         collided = bool(scene.collided)
@@ -375,69 +395,208 @@ class Renderer:
             sp.set_edgecolor(COLLIDED_EDGE if collided else "black")
             sp.set_linewidth(4.0 if collided else 0.8)
 
-        # ---- obstacles: what each kind draws of itself (obstacles.Shape), at the scene's time
-        bodies, lines, reqs, points, shafts, heads = [], [], [], [], [], []
-        for i, ob in enumerate(obstacles):
-            sh = ob.shape(t, required[i] if required else None, self.center, reach)
-            bodies += sh.body
-            lines += sh.lines
-            reqs += sh.required
-            if sh.point is not None:
-                points.append(sh.point)
-            if sh.moving:
-                shaft, tip = _arrow(np.asarray(sh.position, dtype=float), ARROW_TIME * np.asarray(sh.velocity), head)
-                shafts.append(shaft)
-                heads.append(tip)
-        a["discs"].set_verts(bodies)
-        a["boundaries"].set_segments(lines)
-        a["rings"].set_segments(reqs)
-        a["arrows"].set_segments(shafts)
-        a["heads"].set_verts(heads)
-        _set_points(a["points"], np.array(points).reshape(-1, 2))
-
-        # ---- goal
-        if goal is not None and scene.goal_radius > 0:
-            a["goal_disc"].set_xy(goal + float(scene.goal_radius) * _UNIT_CIRCLE)
-            a["goal_disc"].set_visible(True)
-        else:
-            a["goal_disc"].set_visible(False)
-        _set_points(a["goal"], goal)
+        self._draw_obstacles(obstacles, required, float(scene.time))
+        self._draw_goal(goal, float(scene.goal_radius), anchor)
 
         # ---- paths
-        _set_points(a["trail"], trail)
-        _set_points(a["plan_cop"], plan_cop)
-        _set_points(a["plan_com"], plan_com)
+        _set_points(a["trail"], _path(scene.com_trail, "com_trail"))
+        _set_points(a["plan_cop"], _path(scene.plan_cop, "plan_cop"))
+        _set_points(a["plan_com"], _path(scene.plan_com, "plan_com"))
 
-        # ---- feet, proposal, certificate
-        for side, pose, colour in (("left", feet[0], LEFT_COLOUR), ("right", feet[1], RIGHT_COLOUR)):
-            support = side == scene.support
-            self._set_foot(a[side], pose, length, width)
-            a[side].set_facecolor(colour if support else "none")
-            toe = None
-            if pose is not None:
-                tip = pose[:2] + 0.5 * length * np.array([math.cos(pose[2]), math.sin(pose[2])])
-                toe = np.array([pose[:2], tip])
-            _set_points(a[side + "_toe"], toe)
-            a[side + "_toe"].set_color("white" if support else colour)
-        self._set_foot(a["proposal"], proposal, length, width)
-        self._set_foot(a["certified"], certified, length, width)
+        self._draw_feet(scene.support, feet, _pose(scene.proposal, "proposal"), _pose(scene.certified, "certified"),
+                        length, width)
 
         # ---- CoM
         _set_points(a["com"], com)
         _set_points(a["com_cross"], com)
 
-        # ---- text
+        # ---- status text, in the strip above the axes
         lines = [str(s) for s in scene.text if str(s)]
+        if len(lines) > TEXT_ROWS:
+            lines = lines[:TEXT_ROWS - 1] + ["   ".join(lines[TEXT_ROWS - 1:])]
         a["text"].set_text("\n".join(lines))
         a["text"].set_visible(bool(lines))
 
-    @staticmethod
-    def _set_foot(patch: Any, pose: np.ndarray | None, length: float, width: float) -> None:
-        if pose is None:
-            patch.set_visible(False)
+    def _draw_obstacles(self, obstacles: list, required: list[float], t: float) -> None:
+        """Each obstacle as its kind draws itself (obstacles.Shape); moving ones also show where they go."""
+        a = self._artists
+        hx, hy = self._half
+        reach = 2.0 * math.hypot(hx, hy)  # longer than any line across the window
+        head = 0.04 * self.view  # arrow head length (m)
+        parts: dict[str, list] = {k: [] for k in ("static", "people", "boundaries", "rings", "points",
+                                                  "people_points", "paths", "arrows", "heads")}
+        for i, ob in enumerate(obstacles):
+            sh = ob.shape(t, required[i] if required else None, self.center, reach)
+            moving = sh.moving
+            parts["people" if moving else "static"] += sh.body
+            parts["boundaries"] += sh.lines
+            parts["rings"] += sh.required
+            if sh.point is not None:
+                parts["people_points" if moving else "points"].append(sh.point)
+            if moving:
+                m, v = np.asarray(sh.position, dtype=float), np.asarray(sh.velocity, dtype=float)
+                parts["paths"].append(np.array([m, m + PATH_TIME * v]))
+                shaft, tip = _arrow(m, ARROW_TIME * v, head)
+                parts["arrows"].append(shaft)
+                parts["heads"].append(tip)
+        for k in ("static", "people", "heads"):
+            a[k].set_verts(parts[k])
+        for k in ("boundaries", "rings", "paths", "arrows"):
+            a[k].set_segments(parts[k])
+        for k in ("points", "people_points"):
+            _set_points(a[k], np.array(parts[k]).reshape(-1, 2))
+
+    def _draw_goal(self, goal: np.ndarray | None, radius: float, robot: np.ndarray) -> None:
+        """The goal disc and star; out of view, an arrow at the edge of the window pointing to it."""
+        a = self._artists
+        if goal is not None and radius > 0:
+            a["goal_disc"].set_xy(goal + radius * _UNIT_CIRCLE)
+            a["goal_disc"].set_visible(True)
+        else:
+            a["goal_disc"].set_visible(False)
+        _set_points(a["goal"], goal)
+        half = np.array(self._half)
+        inset = 0.04 * self.view
+        off = None if goal is None else goal - self.center
+        if off is None or np.all(np.abs(off) <= half - inset):
+            a["goal_arrow"].set_visible(False)
+            a["goal_label"].set_visible(False)
             return
-        patch.set_xy(foot_polygon(pose, length, width))
-        patch.set_visible(True)
+        u = off / float(np.hypot(*off))
+        with np.errstate(divide="ignore"):
+            tip = self.center + float(np.min((half - inset) / np.abs(u))) * u
+        size = 0.22 * self.view
+        nrm = np.array([-u[1], u[0]])
+        back, neck = tip - size * u, tip - 0.45 * size * u
+        a["goal_arrow"].set_xy(np.array([tip, neck + 0.3 * size * nrm, neck + 0.12 * size * nrm,
+                                         back + 0.12 * size * nrm, back - 0.12 * size * nrm,
+                                         neck - 0.12 * size * nrm, neck - 0.3 * size * nrm]))
+        a["goal_arrow"].set_visible(True)
+        label = a["goal_label"]
+        label.set_position(back - 0.05 * self.view * u)
+        label.set_horizontalalignment("right" if u[0] > 0.4 else "left" if u[0] < -0.4 else "center")
+        label.set_verticalalignment("top" if u[1] > 0.4 else "bottom" if u[1] < -0.4 else "center")
+        label.set_text(f"goal {float(np.hypot(*(goal - robot))):.1f} m")
+        label.set_visible(True)
+
+    def _draw_feet(self, support: str, feet: list, proposal: np.ndarray | None, certified: np.ndarray | None,
+                   length: float, width: float) -> None:
+        """Both feet (the support one filled, a toe line for the heading), the proposal and its certificate."""
+        a = self._artists
+        for side, pose, colour in (("left", feet[0], LEFT_COLOUR), ("right", feet[1], RIGHT_COLOUR)):
+            on = side == support
+            _set_foot(a[side], pose, length, width)
+            a[side].set_facecolor(colour if on else "none")
+            toe = None
+            if pose is not None:
+                tip = pose[:2] + 0.5 * length * np.array([math.cos(pose[2]), math.sin(pose[2])])
+                toe = np.array([pose[:2], tip])
+            _set_points(a[side + "_toe"], toe)
+            a[side + "_toe"].set_color("white" if on else colour)
+        # both a few pixels larger than a foot, so that the foot that landed there still shows its own edge
+        grow = 5.0 * self._m_per_px
+        _set_foot(a["certified"], certified, length + grow, width + grow)
+        _set_foot(a["proposal"], proposal, length + grow, width + grow)
+        shown = proposal is not None and certified is not None
+        if shown and float(np.hypot(*(certified[:2] - proposal[:2]))) > CORRECTION_SHOWN:
+            shaft, tip = _arrow(proposal[:2], certified[:2] - proposal[:2], 0.035 * self.view)
+            _set_points(a["correction"], shaft)
+            a["correction_head"].set_xy(tip)
+            a["correction_head"].set_visible(True)
+        else:
+            _set_points(a["correction"], None)
+            a["correction_head"].set_visible(False)
+
+
+def _make_artists(ax: Any) -> dict[str, Any]:
+    """Every artist of the view, empty; a frame fills in their data (zorder: back to front)."""
+    from matplotlib.collections import LineCollection, PolyCollection
+    from matplotlib.colors import to_rgba
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Polygon
+
+    def line(**kw: Any) -> Any:
+        return ax.add_line(Line2D([], [], **kw))
+
+    def poly(**kw: Any) -> Any:
+        return ax.add_patch(Polygon(np.zeros((3, 2)), closed=True, **kw))
+
+    def lines(**kw: Any) -> Any:
+        return ax.add_collection(LineCollection([], **kw))
+
+    def polys(**kw: Any) -> Any:
+        return ax.add_collection(PolyCollection([], **kw))
+
+    a: dict[str, Any] = {}
+    a["static"] = polys(facecolors=to_rgba(STATIC_FACE, 0.8), edgecolors=STATIC_EDGE, linewidths=1.0, zorder=2)
+    a["people"] = polys(facecolors=to_rgba(PERSON_FACE, 0.55), edgecolors=PERSON_EDGE, linewidths=1.2, hatch="///",
+                        zorder=2.1)
+    a["boundaries"] = lines(colors=STATIC_EDGE, linewidths=2.0, zorder=2.2)
+    a["points"] = line(marker="x", color=STATIC_EDGE, markersize=6, linestyle="none", zorder=2.5)
+    a["people_points"] = line(marker="x", color=PERSON_EDGE, markersize=6, linestyle="none", zorder=2.5)
+    a["paths"] = lines(colors=PERSON_EDGE, linewidths=1.2, linestyles=(0, (4, 3)), zorder=2.4)
+    a["arrows"] = lines(colors=PERSON_EDGE, linewidths=2.0, zorder=2.6)
+    a["heads"] = polys(facecolors=PERSON_EDGE, edgecolors="none", zorder=2.6)
+    a["rings"] = lines(colors=REQUIRED_COLOUR, linewidths=1.1, linestyles=(0, (5, 3)), zorder=3)
+    a["goal_disc"] = poly(facecolor=to_rgba(GOAL_COLOUR, 0.25), edgecolor=GOAL_EDGE, linewidth=1.0, zorder=3.4)
+    a["goal"] = line(marker="*", markersize=16, color=GOAL_COLOUR, markeredgecolor=GOAL_EDGE,
+                     markeredgewidth=0.8, linestyle="none", zorder=3.6)
+    a["trail"] = line(color=TRAIL_COLOUR, linewidth=1.0, alpha=0.8, zorder=4)
+    a["plan_cop"] = line(color=PLAN_COP_COLOUR, linewidth=1.0, zorder=4.1)
+    a["plan_com"] = line(color=PLAN_COM_COLOUR, linewidth=1.0, marker="o", markersize=2.2, zorder=4.2)
+    for side, colour in (("left", LEFT_COLOUR), ("right", RIGHT_COLOUR)):
+        a[side] = poly(edgecolor=colour, linewidth=1.6, zorder=5)
+        a[side + "_toe"] = line(linewidth=1.2, zorder=5.1)
+    a["certified"] = poly(facecolor="none", edgecolor=CERTIFIED_COLOUR, linewidth=2.2, zorder=6.0)
+    a["proposal"] = poly(facecolor="none", edgecolor=PROPOSAL_COLOUR, linewidth=1.8, linestyle=(0, (3, 2)),
+                         zorder=6.1)
+    a["correction"] = line(color=PROPOSAL_COLOUR, linewidth=1.2, zorder=6.2)
+    a["correction_head"] = poly(facecolor=PROPOSAL_COLOUR, edgecolor="none", zorder=6.2)
+    a["com"] = line(marker="o", markersize=7, markerfacecolor="white", markeredgecolor=COM_COLOUR,
+                    markeredgewidth=1.5, linestyle="none", zorder=7)
+    a["com_cross"] = line(marker="+", markersize=7, color=COM_COLOUR, markeredgewidth=1.2,
+                          linestyle="none", zorder=7.1)
+    a["goal_arrow"] = poly(facecolor=GOAL_COLOUR, edgecolor=GOAL_EDGE, linewidth=1.0, zorder=8)
+    a["goal_label"] = ax.text(0.0, 0.0, "", fontsize=8, color="black", zorder=8, clip_on=True,
+                              bbox=dict(boxstyle="round,pad=0.2", facecolor="white", edgecolor=GOAL_EDGE, alpha=0.85))
+    return a
+
+
+def _legend_entries() -> list[tuple[Any, str]]:
+    """(handle, label) of everything a frame can show, in the legend's order."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    def foot(**kw: Any) -> Any:
+        return Patch(**{"facecolor": "none", "linewidth": 1.6, **kw})
+
+    return [
+        (foot(edgecolor=LEFT_COLOUR), "left foot"),
+        (foot(edgecolor=RIGHT_COLOUR), "right foot"),
+        ((foot(facecolor=LEFT_COLOUR, edgecolor=LEFT_COLOUR), foot(facecolor=RIGHT_COLOUR, edgecolor=RIGHT_COLOUR)),
+         "support (filled)"),
+        (foot(edgecolor=PROPOSAL_COLOUR, linestyle=(0, (3, 2)), linewidth=1.8), "proposed footstep"),
+        (foot(edgecolor=CERTIFIED_COLOUR, linewidth=2.2), "certified footstep"),
+        (Patch(facecolor=STATIC_FACE, edgecolor=STATIC_EDGE, alpha=0.8), "static obstacle"),
+        ((Patch(facecolor=PERSON_FACE, edgecolor=PERSON_EDGE, hatch="///", alpha=0.7),
+          Line2D([], [], color=PERSON_EDGE, linewidth=1.2, linestyle=(0, (4, 3)))),
+         f"person, path {PATH_TIME:g} s"),
+        (Line2D([], [], color=REQUIRED_COLOUR, linewidth=1.1, linestyle=(0, (5, 3))), "required distance"),
+        ((Line2D([], [], color=PLAN_COM_COLOUR, linewidth=1.0, marker="o", markersize=2.2),
+          Line2D([], [], color=PLAN_COP_COLOUR, linewidth=1.0)), "planned CoM / CoP"),
+        (Line2D([], [], color=TRAIL_COLOUR, marker="o", markersize=5, markerfacecolor="white",
+                markeredgecolor=COM_COLOUR), "CoM and its trail"),
+        (Line2D([], [], marker="*", markersize=10, color=GOAL_COLOUR, markeredgecolor=GOAL_EDGE,
+                linestyle="none"), "goal"),
+    ]
+
+
+def _set_foot(patch: Any, pose: np.ndarray | None, length: float, width: float) -> None:
+    if pose is None:
+        patch.set_visible(False)
+        return
+    patch.set_xy(foot_polygon(pose, length, width))
+    patch.set_visible(True)
 
 
 #: a closed unit circle as a polygon (fine enough for radii up to the window size)

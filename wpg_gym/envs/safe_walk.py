@@ -622,11 +622,18 @@ class SafeWalkEnv(gym.Env):
             if c is not None:
                 certified = np.array([*(ref[:2] + R @ c[:2]), ref[2] + c[2]])
         plan = f.mpc.plan
-        text = [f"t = {f.time:5.1f} s   filter: {self.safety_filter}",
-                f"distance to goal {self._dist:.2f} m" if hasattr(self, "_dist") else ""]
+        text = [f"t = {f.time:5.1f} s   filter: {self.safety_filter}"
+                + (f"   goal {self._dist:.2f} m away" if hasattr(self, "_dist") else "")]
         if report is not None:
-            text.append(("intervened " if report.intervened else "") + ("fallback " if report.fallback else "")
-                        + ("standing" if report.standing else ""))
+            if certified is None:
+                step = "no footstep certified"
+            elif report.intervened:
+                step = f"footstep corrected by {100.0 * report.correction:.1f} cm"
+            else:
+                step = "footstep certified as proposed"
+            flags = [("fallback plan", report.fallback), ("standing", report.standing),
+                     ("COLLISION", bool(last.get("collided")))]
+            text.append("   ".join([step, *(name for name, on in flags if on)]))
         return Scene(
             feet=(f.feet.left.copy(), f.feet.right.copy()), support=f.support,
             foot_size=(self.robot.foot_length, self.robot.foot_width), proposal=proposal, certified=certified,
@@ -645,7 +652,7 @@ class SafeWalkEnv(gym.Env):
         from ..rendering import Renderer
 
         if self._renderer is None:
-            self._renderer = Renderer(view=2.0)
+            self._renderer = Renderer()
         scene = self._scene()
         if self.render_mode == "rgb_array":
             return self._renderer.rgb_array(scene)
