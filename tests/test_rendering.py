@@ -6,7 +6,9 @@ import dataclasses
 import sys
 import time
 import warnings
+from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -302,3 +304,141 @@ def test_human_reuses_one_window(renderer, monkeypatch):
     finally:
         plt.interactive(was_interactive)
 
+
+# --------------------------------------------------------------------------- what a frame tells apart
+def _toe_mid(pose, grow: float = 0.0) -> np.ndarray:
+    """Midpoint of the front edge of a foot outline at pose, grown by ``grow`` metres in length."""
+    x, y, yaw = pose
+    return np.array([x, y]) + 0.5 * (0.1372 + grow) * np.array([np.cos(yaw), np.sin(yaw)])
+
+
+def test_proposal_and_certificate_in_different_colours_joined_when_apart():
+    r = Renderer()  # the env's frame: 640 x 640, default view
+    try:
+        proposal, certified = np.array([0.3, -0.35, 0.0]), np.array([0.3, -0.12, 0.0])
+        frame = r.rgb_array(_scene(proposal=proposal, certified=certified))
+        grow = 5.0 * r._m_per_px  # both outlines are drawn a few pixels larger than a foot
+        p_px, c_px = r.world_to_pixel(*_toe_mid(proposal, grow)), r.world_to_pixel(*_toe_mid(certified, grow))
+        assert _near(frame, p_px, rendering.PROPOSAL_COLOUR) and not _near(frame, p_px, rendering.CERTIFIED_COLOUR)
+        assert _near(frame, c_px, rendering.CERTIFIED_COLOUR) and not _near(frame, c_px, rendering.PROPOSAL_COLOUR)
+        # along the front edges: the certificate's outline is solid, the proposal's dashed
+        def edge(pose: np.ndarray, colour: str) -> float:
+            toe = _toe_mid(pose, grow)
+            rows = range(r.world_to_pixel(*(toe + [0.0, 0.025]))[0], r.world_to_pixel(*(toe - [0.0, 0.025]))[0] + 1)
+            col = r.world_to_pixel(*toe)[1]
+            return float(np.mean([_near(frame, (row, col), colour, 1) for row in rows]))
+
+        assert edge(certified, rendering.CERTIFIED_COLOUR) == 1.0
+        assert 0.2 < edge(proposal, rendering.PROPOSAL_COLOUR) < 0.9
+        # 23 cm apart: an arrow from the proposal to the certificate
+        assert _near(frame, r.world_to_pixel(0.3, -0.235), rendering.PROPOSAL_COLOUR)
+        assert r._artists["correction"].get_visible()
+        r.rgb_array(_scene(proposal=proposal, certified=proposal + np.array([0.005, 0.0, 0.0])))
+        assert not r._artists["correction"].get_visible()  # within 1 cm: no arrow
+    finally:
+        r.close()
+
+
+def test_person_told_apart_from_static_obstacle_with_arrow_and_predicted_path(renderer):
+    static, person = Circle((1.0, 0.8), 0.3), Circle((1.0, -0.8), 0.3, velocity=(-0.3, 0.0))
+    frame = renderer.rgb_array(_scene(obstacles=[static, person], required=[0.6, 0.6]))
+    grey = _mean_colour(frame, renderer.world_to_pixel(1.0, 0.8))
+    orange = _mean_colour(frame, renderer.world_to_pixel(1.0, -0.8 + 0.15))  # clear of the arrow
+    assert max(grey) - min(grey) < 12  # static: grey
+    assert orange[0] > orange[2] + 50  # person: orange
+    assert np.linalg.norm(grey - orange) > 60
+    # the velocity arrow (1 s) and the dashed predicted path (3 s), beyond the disc, in the person's edge colour
+    assert _near(frame, renderer.world_to_pixel(1.0 - 0.2, -0.8), rendering.PERSON_EDGE)
+    along = [renderer.world_to_pixel(1.0 - 0.3 * t, -0.8) for t in np.linspace(1.4, 2.9, 16)]
+    hits = [_near(frame, rc, rendering.PERSON_EDGE, 1) for rc in along]
+    assert 0.3 < np.mean(hits) < 1.0  # dashed
+    assert not _near(frame, renderer.world_to_pixel(1.0 - 0.3 * 2.0, 0.8), rendering.PERSON_EDGE, 3)  # static: none
+
+
+def test_env_frame_feet_at_least_30_px_and_layout_in_frame():
+    env = gym.make("wpg_gym/SafeWalk2-v0", render_mode="rgb_array")
+    try:
+        env.reset(seed=3)
+        frame = env.render()
+        u = env.unwrapped
+        r = u._renderer
+        assert frame.shape == (640, 640, 3)
+        foot = u.filter.feet.left
+        heel, toe = (foot[:2] + s * 0.5 * u.robot.foot_length * np.array([np.cos(foot[2]), np.sin(foot[2])])
+                     for s in (-1.0, 1.0))
+        assert np.hypot(*np.subtract(r.world_to_pixel(*toe), r.world_to_pixel(*heel))) >= 30
+        boxes = r.layout()
+        for name in ("view", "legend", "text"):
+            top, left, bottom, right = boxes[name]
+            assert 0 <= top < bottom <= 640 and 0 <= left < right <= 640, (name, boxes[name])
+        view = boxes["view"]
+        for name in ("legend", "text"):  # beside the view, so they never hide the robot
+            top, left, bottom, right = boxes[name]
+            assert bottom <= view[0] or top >= view[2], (name, boxes[name], view)
+        # the legend is drawn: its strip holds the foot colours
+        top, left, bottom, right = boxes["legend"]
+        strip = frame[top:bottom, left:right].reshape(-1, 3).astype(float)
+        for colour in (rendering.LEFT_COLOUR, rendering.PROPOSAL_COLOUR, rendering.PERSON_FACE):
+            assert (np.linalg.norm(strip - _rgb(colour), axis=-1) < 40).any(), colour
+    finally:
+        env.close()
+
+
+def test_goal_out_of_view_gets_an_arrow_at_the_edge(renderer):
+    frame = renderer.rgb_array(_scene(goal=np.array([12.0, 0.0])))
+    top, left, bottom, right = renderer.layout()["view"]
+    gold = np.linalg.norm(frame.astype(float) - _rgb(rendering.GOAL_COLOUR), axis=-1) < 40
+    cols = np.nonzero(gold[top:bottom, left:right].any(axis=0))[0]
+    assert len(cols) and cols.min() > 0.8 * (right - left)  # at the right edge, towards the goal
+    assert renderer._artists["goal_label"].get_text() == "goal 12.0 m"
+    frame = renderer.rgb_array(_scene(goal=np.array([1.0, 0.2])))  # in view: the star, no arrow
+    assert not renderer._artists["goal_arrow"].get_visible()
+    assert _near(frame, renderer.world_to_pixel(1.0, 0.2), rendering.GOAL_COLOUR)
+
+
+def test_legend_can_be_left_out_and_small_frames_without_room_are_refused():
+    r = Renderer(160, 120, view=1.0, legend=False)
+    try:
+        r.rgb_array(_scene())
+        assert "legend" not in r.layout()
+    finally:
+        r.close()
+    with pytest.raises(ValueError, match="legend=False"):
+        Renderer(160, 120)
+
+
+def _safewalk2_frames(seed: int) -> tuple[list[np.ndarray], Any]:
+    """A pinned SafeWalk2 layout (a person crossing ahead, a static circle): a few long strides, corrected."""
+    env = gym.make("wpg_gym/SafeWalk2-v0", render_mode="rgb_array")
+    try:
+        env.reset(seed=seed, options={"obstacles": [(1.4, 0.75, 0.25), (1.3, -1.4, 0.25, 0.0, 0.3)],
+                                      "goal": (3.5, 0.0)})
+        frames = []
+        for _ in range(6):
+            env.step(np.array([1.0, -1.0, 0.0], dtype=np.float32))
+            frames.append(env.render())
+        return frames, env.unwrapped
+    finally:
+        env.close()
+
+
+def test_safewalk2_frame_shows_person_correction_and_is_deterministic():
+    frames, u = _safewalk2_frames(0)
+    again, _ = _safewalk2_frames(0)
+    assert all(np.array_equal(a, b) for a, b in zip(frames, again))  # same episode, same pixels
+    frame = frames[-1]
+    report = u.last_report
+    assert report.intervened and report.correction > 0.05  # the person is in the way: the filter corrected
+    scene = u._scene()
+    r = Renderer()  # the env's renderer is closed with it: draw the last scene again
+    try:
+        assert np.array_equal(r.rgb_array(scene), frame)
+        grow = 5.0 * r._m_per_px
+        assert _near(frame, r.world_to_pixel(*_toe_mid(scene.proposal, grow)), rendering.PROPOSAL_COLOUR)
+        assert _near(frame, r.world_to_pixel(*_toe_mid(scene.certified, grow)), rendering.CERTIFIED_COLOUR)
+        person = u.obstacles[1].position(scene.time)
+        assert _mean_colour(frame, r.world_to_pixel(person[0] + 0.12, person[1]))[0] > 200  # orange, hatched
+        static = _mean_colour(frame, r.world_to_pixel(1.4, 0.75))
+        assert max(static) - min(static) < 12
+    finally:
+        r.close()
