@@ -5,16 +5,18 @@ from __future__ import annotations
 import dataclasses
 import sys
 import time
+import types
 import warnings
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from matplotlib.colors import to_rgb
 
 from wpg_gym import rendering
 from wpg_gym.geometry import foot_polygon
-from wpg_gym.obstacles import Circle, Wall
+from wpg_gym.obstacles import Circle, Shape, Wall
 from wpg_gym.rendering import Renderer, Scene
 
 W, H = 480, 400
@@ -42,8 +44,6 @@ def _grey(px: np.ndarray) -> bool:
 
 
 def _rgb(colour: str) -> np.ndarray:
-    from matplotlib.colors import to_rgb
-
     return 255.0 * np.array(to_rgb(colour))
 
 
@@ -442,3 +442,48 @@ def test_safewalk2_frame_shows_person_correction_and_is_deterministic():
         assert max(static) - min(static) < 12
     finally:
         r.close()
+
+
+# --------------------------------------------------------------------------- a new obstacle kind
+@dataclasses.dataclass(frozen=True)
+class _Ellipse:
+    """An obstacle kind neither renderer has heard of: it only describes its drawing."""
+
+    center: tuple[float, float]
+    a: float
+    b: float
+    kind: ClassVar[str] = "ellipse"
+
+    @classmethod
+    def from_spec(cls, spec: Any) -> _Ellipse:
+        return cls(spec.center, spec.a, spec.b)
+
+    def shape(self, t: float, required: float | None, centre: np.ndarray, reach: float) -> Shape:
+        th = np.linspace(0.0, 2.0 * np.pi, 65)
+        c = np.asarray(self.center, dtype=float)
+        s = Shape(position=c, body=[c + np.column_stack([self.a * np.cos(th), self.b * np.sin(th)])])
+        if required:
+            s.required.append(c + np.column_stack([(self.a + required) * np.cos(th), (self.b + required) * np.sin(th)]))
+        return s
+
+
+def test_a_new_obstacle_kind_is_drawn_by_its_shape_alone(renderer, tmp_path, monkeypatch):
+    ell = _Ellipse((1.0, 0.6), 0.5, 0.12)
+    frame = renderer.rgb_array(_scene(obstacles=[ell], required=[0.3]))
+    assert _grey(frame[renderer.world_to_pixel(1.4, 0.6)])  # inside the ellipse, beyond a circle of radius b
+    assert not _grey(frame[renderer.world_to_pixel(1.0, 0.6 + 0.2)])  # above it: outside
+    assert _near(frame, renderer.world_to_pixel(1.0, 0.6 + 0.12 + 0.3), rendering.REQUIRED_COLOUR, 3)
+
+    from wpg_gym import obstacles, plotting
+
+    monkeypatch.setitem(obstacles.KINDS, "ellipse", _Ellipse)
+    n = 5
+    walk = types.SimpleNamespace(
+        com=np.zeros((n, 6)), cop=np.zeros((n, 2)), time=np.linspace(0.0, 0.4, n),
+        lfoot=np.tile([0.0, 0.1, 0.0], (n, 1)), rfoot=np.tile([0.0, -0.1, 0.0], (n, 1)), landings=[], records=[])
+    png = plotting.plot_walk(walk, tmp_path / "walk.png", obstacles=[ell], required=[0.3])
+    from matplotlib.image import imread
+
+    img = 255.0 * imread(png)[..., :3]
+    lavender = 255.0 * (1.0 - 0.35 * (1.0 - np.array(to_rgb(plotting.OBSTACLE_COLOUR))))  # its fill, alpha 0.35
+    assert (np.linalg.norm(img - lavender, axis=-1) < 12).sum() > 500  # the ellipse's body is in the plot

@@ -3,19 +3,39 @@
 :class:`Scene` is a plain snapshot of what to draw (world frame, metres);
 :class:`Renderer` turns it into an RGB array or shows it in a window.
 
+A frame has three strips: the status text on top, the view (the world,
+with tick labels in metres) and the legend below. Neither text nor legend
+lies over the view, so they never hide the robot. In the view: the feet
+(the support foot filled; a toe line shows the heading), the proposed
+footstep as a dashed outline, the certified one as a solid outline (both a
+few pixels larger than a foot, so the foot that lands there keeps its own
+edge; an arrow joins them when they are more than ``CORRECTION_SHOWN``
+apart), static obstacles in grey, moving ones (people) hatched orange with
+a velocity arrow (``ARROW_TIME``) and a dashed predicted path
+(``PATH_TIME``), the required distances dashed, the planned CoM and CoP,
+the CoM and its trail, and the goal. Obstacles are drawn only through
+their ``shape()`` (:class:`wpg_gym.obstacles.Shape`), so a new kind needs
+no change here.
+
 ``rgb_array`` draws with :class:`matplotlib.figure.Figure` on an Agg canvas,
 without pyplot (no global figure state, no display needed). matplotlib is
 imported inside :class:`Renderer`, so ``import wpg_gym`` stays light. One
 figure is kept per renderer and every artist is created once; a frame only
-updates their data and visibility (about 20 ms of CPU at 640×640, most of it
-text), so a frame depends on its scene alone, not on earlier frames.
+updates their data and visibility, so a frame depends on its scene alone,
+not on earlier frames. The legend never changes: it is drawn once and its
+pixels are pasted into every frame (about 25 ms of CPU a frame at 640×640,
+most of it text).
 
 The view has a fixed scale: ``view`` metres from the centre to the left and
-right edges (the vertical half-extent follows the pixel aspect). It follows
-the CoM, and when the robot and the goal circle fit in the window together it
-shifts — as little as possible — so that both are shown. Between "fits" and
-"misses fitting by ``view`` metres" the centre blends linearly from
-the fitted centre back to the CoM, so the camera never jumps.
+right edges (the vertical half-extent follows the pixel aspect; the default
+1.3 m makes a foot about 30 px long at 640 px). It follows the CoM, and
+when the robot and the goal circle fit in the window together it shifts —
+as little as possible, and by at most ``MAX_SHIFT`` of the half-extents, so
+that the robot stays off the edges — so that both are shown. Between "fits"
+and "misses fitting by ``view`` metres" the centre blends linearly from the
+fitted centre back to the CoM, so the camera never jumps. A goal out of
+view is shown by an arrow at the edge of the view, pointing at it, with its
+distance from the CoM.
 
 :meth:`Renderer.human` shows the ``rgb_array`` frame in one pyplot window,
 updated in place. Without a display (or with a matplotlib backend that opens
@@ -86,7 +106,7 @@ class Scene:
     certified: np.ndarray | None = None  # certified landing pose: solid outline
     obstacles: Sequence = ()  # obstacles of wpg_gym.obstacles: each drawn by its shape()
     required: Sequence[float] = ()  # required CoM distance per obstacle (parallel to obstacles)
-    time: float = 0.0  # moving circles are drawn at center + velocity * time
+    time: float = 0.0  # obstacles are drawn where their shape() puts them at this time
     plan_com: np.ndarray | None = None  # (N, 2)
     plan_cop: np.ndarray | None = None  # (N, 2)
     com: np.ndarray | None = None  # (2,)
