@@ -17,8 +17,8 @@ import argparse
 import dataclasses
 import sys
 import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, Sequence
 
 from .config import ConfigError, WalkRunConfig, humoto_hrp2, load_config
 

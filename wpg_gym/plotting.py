@@ -8,8 +8,9 @@ canvas, without pyplot: no global figure state, no display needed.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 
