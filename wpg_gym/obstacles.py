@@ -59,8 +59,9 @@ class Shape:
     distance; point: a marker for an obstacle with no extent; position and
     velocity: where it is and how it moves (an arrow, when moving).
     extent: the points a view fitted to the obstacle must hold; None (the
-    default) means every point of body, required, point and position, which
-    suits a bounded obstacle; an unbounded one (a wall) names its own.
+    default) means every point it draws (body, lines, required, point and
+    position), which suits a bounded obstacle; an unbounded one (a wall,
+    drawn as far as ``reach``) names its own.
     """
 
     body: list[np.ndarray] = field(default_factory=list)
@@ -79,7 +80,7 @@ class Shape:
         """The points (k, 2) that a view showing this obstacle must hold (see ``extent``)."""
         if self.extent is not None:
             return np.asarray(self.extent, dtype=float).reshape(-1, 2)
-        parts = [*self.body, *self.required, np.asarray(self.position, dtype=float)]
+        parts = [*self.body, *self.lines, *self.required, np.asarray(self.position, dtype=float)]
         if self.point is not None:
             parts.append(np.asarray(self.point, dtype=float))
         return np.vstack([np.asarray(q, dtype=float).reshape(-1, 2) for q in parts])

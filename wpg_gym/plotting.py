@@ -221,7 +221,7 @@ def plot_walk(
     if any(moving):
         handles.append(Line2D([], [], color=OBSTACLE_COLOUR, linestyle=":", label="obstacle at end"))
     if any(sh.lines for sh in now):
-        handles.append(Line2D([], [], color=OBSTACLE_COLOUR, linewidth=2.0, label="wall (blocked side shaded)"))
+        handles.append(Line2D([], [], color=OBSTACLE_COLOUR, linewidth=2.0, label="obstacle boundary"))
     # below the axes, so that it never hides a foot
     fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
     if title:
