@@ -121,7 +121,7 @@ def _null_space(M, tol=1e-12):
     return Vt[rank:].T
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=15, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(3, 10))
 def test_random_unconstrained_cascade_matches_null_space_solution(be, seed, n):
     rng = np.random.default_rng(seed)

@@ -105,7 +105,7 @@ BACKENDS = ["daqp", "osqp"]
 
 
 # --------------------------------------------------------------------------- agreement + KKT
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(2, 24), m=st.integers(0, 30),
        n_eq=st.integers(0, 3), n_fix=st.integers(0, 3))
 def test_backends_agree_and_satisfy_kkt(daqp_be, osqp_be, seed, n, m, n_eq, n_fix):
