@@ -153,6 +153,8 @@ class Horizon:
     step_prev_owner: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))  # its preceding support
     yaw0: float = 0.0
     owner0: int = 0  # owner of interval 0, relative to the current stance (0, or 1 in a TDS)
+    hull_intervals: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # where is_hull
+    landing: int = -1  # the variable step that lands into a final stance (the filter's), or -1
     key: tuple = ()
     cache: dict = field(default_factory=dict)  # per-horizon memo of derived matrices (MPC-owned)
 
@@ -377,6 +379,8 @@ def _build_preview(stances: list[Stance], index: int, elapsed: int, N: int, robo
         step_prev_owner=np.array(step_prev, dtype=int),
         yaw0=float(yaw[0]),
         owner0=int(owner[0] - index),
+        hull_intervals=np.flatnonzero(is_hull).astype(np.int64),
+        landing=next((j for j in range(M) if is_final[starts[j]]), -1),
     )
 
 

@@ -356,10 +356,7 @@ class FootstepProposal(Task):
 
 def landing_step(h: Horizon) -> int | None:
     """Index of the variable step that lands into a final stance (the proposal's step), or None."""
-    for j in range(h.M):
-        if h.is_final[h.step_start[j]]:
-            return j
-    return None
+    return None if h.landing < 0 else h.landing
 
 
 @register_task

@@ -44,7 +44,6 @@ from ..tasks import (
     Rows,
     TerminalConstraint,
     TerminalCoPCentre,
-    landing_step,
 )
 from . import kernels
 
@@ -140,9 +139,8 @@ class CompiledEngine:
         """The cycle's QPProblem (as the numpy path forms it) and what :meth:`plan` needs."""
         av = self.avoid
         targets = mpc.targets
-        landing = landing_step(h)
-        landing = -1 if landing is None else landing
-        hull_k = np.flatnonzero(h.is_hull) if self.hull is not None else np.zeros(0, dtype=np.int64)
+        landing = h.landing
+        hull_k = h.hull_intervals if self.hull is not None else h.hull_intervals[:0]
         if len(hull_k):
             normals, offs = hull_halfplanes(feet_corners(mpc.feet, self.hull.half))
         else:
@@ -165,16 +163,13 @@ class CompiledEngine:
             float(mpc.time), self.T, kind, center, vel, normal, d, delta,
             av.stop_margin if av else 0.0, bool(av and av.capture_point_row),
             bool(av and av.terminal_normal == "segment" and av.capture_point_row), bool(av and av.path_rows),
-            av.screen_distance if av else 0.0,
+            av.screen_distance if av else 0.0, DAQP_INF,
         )
-        s, S, H, g, lb_x, ub_x, A, lb, ub, OA, olb, near, npath = out
-        A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, finite = kernels.assemble(
-            A, lb, ub, lb_x, ub_x, OA, olb, near, npath, DAQP_INF)
+        s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, clean = out
         lazy = [Rows(lazy_A, lazy_lb, np.full(len(lazy_lb), np.inf), lazy=True, label=CollisionAvoidance.name)
                 ] if len(lazy_lb) else []
-        problem = QPProblem(A, lb, ub, lb_x, ub_x, [], lazy, H, g)
-        self._prepared = (bl, bu, sense, finite and kernels.finite_objective(H, g))
-        return problem, (S, s, p0)
+        self._prepared = (bl, bu, sense, clean)
+        return QPProblem(A, lb, ub, lb_x, ub_x, [], lazy, H, g), (S, s, p0)
 
     def solve(self, problem: QPProblem, backend: Backend) -> QPResult:
         """The thin path: one DAQP call on the kernels' stacked bounds, the lazy rows checked on its answer.

@@ -266,16 +266,17 @@ def form_cycle(
     avoid: bool, plan_com: np.ndarray, has_plan: bool, off: int, time: float, T: float,
     kind: np.ndarray, center: np.ndarray, vel: np.ndarray, wall_normal: np.ndarray, d: np.ndarray,
     delta: np.ndarray, stop_margin: float, cp_row: bool, segment: bool, path_rows: bool, screen: float,
+    inf: float,
 ) -> tuple:
     """One cycle's QP, in the reference path's row order.
 
-    Returns (s, S, H, g, lb_x, ub_x, A, lb, ub, OA, olb, near, n_path): the
-    offsets (4 × 2N), the condensed S (4·2N × n), the objective, the merged
-    bounds, the fixed hard rows (the hull of both feet, the terminal
-    constraint, rest) and the obstacle rows OA / olb (K·R of them, grouped
-    per obstacle, R = N or N + 1 with the capture-point row, then n_path
-    path rows; lower bounds only), with near[i]: obstacle i within the
-    screening distance (its rows are not lazy).
+    Returns (s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu,
+    sense, finite): the offsets (4 × 2N), the condensed S (4·2N × n), the
+    objective, the merged bounds, the hard rows a first solve sees (the hull
+    of both feet, the terminal constraint, rest, the near obstacles' rows,
+    the path rows), the far obstacles' rows (lazy; lower bounds only), the
+    solver's stacked view of the bounds (see :func:`assemble`; inf is the
+    solver's infinity) and whether every input is finite.
     """
     N = yaw.shape[0]
     M = step_start.shape[0]
@@ -355,7 +356,10 @@ def form_cycle(
         _reference(plan_com, has_plan, off, c0, N, w, ref, xi)
         npath = _obstacle_rows(S, s, w, time, T, ref, xi, kind, center, vel, wall_normal, d, delta,
                                stop_margin, cp_row, segment, path_rows, screen, OA, olb, near)
-    return s, S, H, g, lb_x, ub_x, A, lb, ub, OA[: K * R + npath], olb[: K * R + npath], near, npath
+    A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, finite = assemble(
+        A, lb, ub, lb_x, ub_x, OA[: K * R + npath], olb[: K * R + npath], near, npath, inf)
+    finite = finite and finite_objective(H, g)
+    return s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, finite
 
 
 @njit(cache=_CACHE)
