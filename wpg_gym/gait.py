@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from collections.abc import Sequence
 from enum import Enum
 
 import numpy as np
@@ -35,7 +36,7 @@ import numpy as np
 from .caching import memo
 from .config import RobotConfig, WalkConfig
 
-__all__ = ["StanceType", "Stance", "walk_stances", "Horizon", "preview", "structure_key", "Feet"]
+__all__ = ["StanceType", "Stance", "Schedule", "walk_stances", "Horizon", "preview", "structure_key", "Feet"]
 
 
 class StanceType(str, Enum):
@@ -233,7 +234,38 @@ _SKELETONS = memo("gait.skeletons", 4096)
 _SERIAL = [0]  # a unique number per skeleton built, part of the horizons' signatures
 
 
-def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: RobotConfig) -> Horizon | None:
+class Schedule:
+    """A stance sequence with what every preview of it reads, gathered once.
+
+    stances; patterns: per stance (type, duration, fixed?, final, hull), what
+    the structure depends on; yaws (list) and velocities (array): what its
+    values depend on.
+    """
+
+    __slots__ = ("stances", "durations", "patterns", "yaws", "velocities")
+
+    def __init__(self, stances: Sequence[Stance]) -> None:
+        self.stances = list(stances)
+        self.durations = [st.duration for st in self.stances]
+        self.patterns = tuple((st.type, st.duration, st.fixed is not None, st.final, st.hull) for st in self.stances)
+        self.yaws = [float(st.yaw) for st in self.stances]
+        self.velocities = np.array([st.velocity for st in self.stances], dtype=float).reshape(-1, 2)
+
+    def covered(self, index: int, elapsed: int, N: int) -> int | None:
+        """The end (exclusive) of the stances a preview from (index, elapsed) reads (plus the one after,
+        for a TDS owner); None when they cannot fill N intervals (the walk is over)."""
+        need = N + elapsed
+        j, total, n = index, 0, len(self.durations)
+        while total < need:
+            if j >= n:
+                return None
+            total += self.durations[j]
+            j += 1
+        return min(j + 1, n)
+
+
+def preview(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int,
+            robot: RobotConfig) -> Horizon | None:
     """The preview horizon from stance ``index``, ``elapsed`` samples into it.
 
     Returns None when the stance sequence can no longer fill N intervals
@@ -242,22 +274,17 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
     types and durations and cached; yaws, velocities and fixed offsets are
     filled in per call.
     """
-    need = N + elapsed
-    j, total = index, 0
-    while total < need:
-        if j >= len(stances):
-            return None
-        total += stances[j].duration
-        j += 1
-    covered = stances[index : min(j + 1, len(stances))]
-    key = (N, elapsed, robot, tuple((st.type, st.duration, st.fixed is not None, st.final, st.hull) for st in covered))
-    sk = _SKELETONS.get(key, lambda: _skeleton(covered, elapsed, N, robot))
-    yaw_t = tuple(st.yaw for st in covered)
+    sched = stances if isinstance(stances, Schedule) else Schedule(stances)
+    end = sched.covered(index, elapsed, N)
+    if end is None:
+        return None
+    key = (N, elapsed, robot, sched.patterns[index:end])
+    sk = _SKELETONS.get(key, lambda: _skeleton(sched.stances[index:end], elapsed, N, robot))
+    yaw_t = tuple(sched.yaws[index:end])
     yaws = np.array(yaw_t)
-    vels = np.array([st.velocity for st in covered], dtype=float)
     owner = sk.owner
     yaw = yaws[owner]
-    vref_local = vels[owner]
+    vref_local = sched.velocities[index:end][owner]
     c, s = np.cos(yaw), np.sin(yaw)
     vref = np.empty((N, 2))
     vref[:, 0] = c * vref_local[:, 0] - s * vref_local[:, 1]
@@ -267,7 +294,7 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
     if fixed:
         step_lb, step_ub = step_lb.copy(), step_ub.copy()
         for jj in fixed:
-            step_lb[jj] = step_ub[jj] = covered[sk.step_owner[jj]].fixed
+            step_lb[jj] = step_ub[jj] = sched.stances[index + sk.step_owner[jj]].fixed
     h = object.__new__(Horizon)  # a shallow copy: it shares the skeleton's structural arrays
     h.__dict__.update(sk.__dict__)
     h.yaw, h.vref_local, h.vref = yaw, vref_local, vref
@@ -384,19 +411,15 @@ def _build_preview(stances: list[Stance], index: int, elapsed: int, N: int, robo
     )
 
 
-def structure_key(stances: list[Stance], index: int, elapsed: int, N: int) -> tuple | None:
-    """A key equal for every position whose preview has the same structure.
+def structure_key(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int) -> tuple | None:
+    """A key equal for every position whose preview has the same structure and values.
 
     The preview depends on the stances it covers (plus the one after, for
     a TDS owner) and the time elapsed in the first; in steady walking the
     key repeats once per step, so horizons and their matrices are reused.
     """
-    need = N + elapsed
-    j = index
-    total = 0
-    while total < need:
-        if j >= len(stances):
-            return None
-        total += stances[j].duration
-        j += 1
-    return (elapsed, tuple(stances[index : min(j + 1, len(stances))]))
+    sched = stances if isinstance(stances, Schedule) else Schedule(stances)
+    end = sched.covered(index, elapsed, N)
+    if end is None:
+        return None
+    return (elapsed, tuple(sched.stances[index:end]))

@@ -34,7 +34,7 @@ from .caching import Memo, memo
 from .condensing import Condensed, condense_structure, offsets, prediction_matrices
 from .config import WalkRunConfig
 from .forming import Former, QPProblem
-from .gait import Feet, Horizon, Stance, StanceType, preview, structure_key, walk_stances
+from .gait import Feet, Horizon, Schedule, Stance, StanceType, preview, structure_key, walk_stances
 from .geometry import convex_hull, feet_corners, project_to_polygon, rot
 from .model import omega
 from .obstacles import Obstacle, from_spec
@@ -91,7 +91,7 @@ class WalkingMPC:
         self.omega = omega(r.g, r.com_height)
         self.T, self.N = m.T, m.N
         self.pred = prediction_matrices(self.T, self.omega, self.N)
-        self.stances = list(stances) if stances is not None else walk_stances(config.walk, r, self.T)
+        self.schedule = Schedule(stances if stances is not None else walk_stances(config.walk, r, self.T))
         if levels is None:
             levels = [[build_task(t, config) for t in level] for level in config.hierarchy]
         self.former = Former(levels, self.T, self.omega)
@@ -162,9 +162,14 @@ class WalkingMPC:
 
     def set_schedule(self, stances: Sequence[Stance], index: int = 0, elapsed: int = 0) -> None:
         """Follow another stance sequence from here on (the feet, CoM and plan are kept)."""
-        self.stances = list(stances)
+        self.schedule = Schedule(stances)
         self.index, self.elapsed = index, elapsed
         self._positions.clear()
+
+    @property
+    def stances(self) -> list[Stance]:
+        """The stance sequence being followed (set it with :meth:`set_schedule`)."""
+        return self.schedule.stances
 
     @property
     def stance(self) -> Stance:
@@ -175,11 +180,11 @@ class WalkingMPC:
         return self._positions.get((self.index, self.elapsed), self._horizon_here)
 
     def _horizon_here(self) -> Horizon | None:
-        key = structure_key(self.stances, self.index, self.elapsed, self.N)
+        key = structure_key(self.schedule, self.index, self.elapsed, self.N)
         if key is None:
             return None
         return self._horizons.get(
-            key, lambda: preview(self.stances, self.index, self.elapsed, self.N, self.config.robot))
+            key, lambda: preview(self.schedule, self.index, self.elapsed, self.N, self.config.robot))
 
     def support_position(self, owner: int | None = None) -> np.ndarray:
         """p0: SS → the support foot; DS → the feet midpoint; TDS → its owner's support."""
