@@ -3,6 +3,8 @@
     python benchmarks/bench.py mpc        # default walk: time per MPC cycle, form and solve, per backend
     python benchmarks/bench.py obstacles  # time per cycle with 0, 5, 10, 20 obstacles, per backend
     python benchmarks/bench.py env        # env steps per second per id and filter, QP share, rates
+    python benchmarks/bench.py startup    # import, first step cold / cached, a subprocess env
+    python benchmarks/bench.py engines --episodes 200   # compiled vs numpy: success, collision, fallback rates
     python benchmarks/bench.py soak --steps 100000   # resident memory over one long episode and many short ones
     python benchmarks/bench.py all        # mpc, obstacles, env (not soak: it runs for minutes)
 
@@ -51,15 +53,32 @@ def _walk_times(mpc: WalkingMPC, reps: int, max_cycles: int | None = None):
     return cycle, form, solve, statuses
 
 
+ENGINES = ("compiled", "numpy")
+
+
+def _with(cfg, **mpc):
+    return dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, **mpc))
+
+
 def bench_mpc(reps: int) -> None:
+    from wpg_gym import caching
+
     print(f"== default walk (HuMoTo wpg04 v0, 74 cycles) x {reps}, time per MPC cycle (us)")
     for solver in ("daqp", "osqp"):
-        cfg = humoto_hrp2()
-        cfg = dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, solver=solver))
-        mpc = WalkingMPC(cfg)
-        mpc.run()  # warm the caches (and OSQP's problem objects)
-        cycle, form, solve, st = _walk_times(mpc, reps)
-        print(f"{solver:5s} cycle {_stats(cycle)} | form {_stats(form)} | solve {_stats(solve)} | {dict(st)}")
+        for engine in ENGINES:
+            mpc = WalkingMPC(_with(humoto_hrp2(), solver=solver, engine=engine))
+            mpc.run()  # warm the caches (and OSQP's problem objects)
+            cycle, form, solve, st = _walk_times(mpc, reps)
+            print(f"{solver:5s} {engine:8s} warm  cycle {_stats(cycle)} | form {_stats(form)} | "
+                  f"solve {_stats(solve)} | {dict(st)}")
+    print("== the same walk on a cold cache (every memo emptied before each walk: never seen before)")
+    for engine in ENGINES:
+        cycles = []
+        for _ in range(max(3, reps // 10)):
+            caching.clear_all()
+            mpc = WalkingMPC(_with(humoto_hrp2(), engine=engine))
+            cycles += _walk_times(mpc, 1)[0]
+        print(f"daqp  {engine:8s} cold  cycle {_stats(cycles)}")
 
 
 def _obstacle_config(n: int, solver: str):
@@ -84,22 +103,23 @@ def bench_obstacles(reps: int) -> None:
     root = Path(__file__).resolve().parents[1]
     print("== HuMoTo's obstacle test (configs/obstacles_humoto.yaml, 2 circles, 498 cycles)")
     for solver in ("daqp", "osqp"):
-        cfg = load_config(root / "configs" / "obstacles_humoto.yaml")
-        cfg = dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, solver=solver))
-        mpc = WalkingMPC(cfg)
-        # OSQP needs thousands of iterations per cycle here (seconds while the robot waits): its first 150 cycles
-        n, cap = (reps, None) if solver == "daqp" else (1, 150)
-        cycle, form, solve, st = _walk_times(mpc, n, cap)
-        label = f"{solver} x{n}" + ("" if cap is None else f", first {cap} cycles")
-        print(f"{label:24s} cycle {_stats(cycle)} | form {_stats(form)} | solve {_stats(solve)} | {dict(st)}")
+        for engine in ENGINES:
+            cfg = _with(load_config(root / "configs" / "obstacles_humoto.yaml"), solver=solver, engine=engine)
+            mpc = WalkingMPC(cfg)
+            # OSQP needs thousands of iterations per cycle here (seconds while the robot waits): its first 150
+            n, cap = (reps, None) if solver == "daqp" else (1, 150)
+            cycle, form, solve, st = _walk_times(mpc, n, cap)
+            label = f"{solver} {engine} x{n}" + ("" if cap is None else f", first {cap}")
+            print(f"{label:26s} cycle {_stats(cycle)} | form {_stats(form)} | solve {_stats(solve)} | {dict(st)}")
     print(f"== 20-step walk with obstacles x {reps}, time per MPC cycle (us)")
     for solver in ("daqp", "osqp"):
-        for n in (0, 5, 10, 20):
-            mpc = WalkingMPC(_obstacle_config(n, solver))
-            mpc.run()
-            cycle, form, solve, st = _walk_times(mpc, reps)
-            print(f"{solver:5s} {n:2d} obstacles  cycle {_stats(cycle)} | form {_stats(form)} | "
-                  f"solve {_stats(solve)} | {dict(st)}")
+        for engine in ENGINES:
+            for n in (0, 5, 10, 20):
+                mpc = WalkingMPC(_with(_obstacle_config(n, solver), engine=engine))
+                mpc.run()
+                cycle, form, solve, st = _walk_times(mpc, reps)
+                print(f"{solver:5s} {engine:8s} {n:2d} obstacles  cycle {_stats(cycle)} | form {_stats(form)} | "
+                      f"solve {_stats(solve)} | {dict(st)}")
 
 
 def bench_env(steps: int) -> None:
@@ -110,28 +130,103 @@ def bench_env(steps: int) -> None:
     print(f"== env steps per second (one env, random actions, no learning), {steps} steps each")
     for env_id in wpg_gym.ENV_IDS:
         for filt in ("mpc", "none"):
-            env = gym.make(env_id, safety_filter=filt)
-            rng = np.random.default_rng(0)
-            env.reset(seed=0)
-            n = interventions = fallbacks = standing = collisions = 0
-            qp = 0.0
+            for engine in ENGINES:
+                env = gym.make(env_id, safety_filter=filt, mpc={"engine": engine})
+                rng = np.random.default_rng(0)
+                env.reset(seed=0)
+                env.step(rng.uniform(-1, 1, 3).astype(np.float32))  # compiled kernels loaded
+                n = interventions = fallbacks = standing = collisions = 0
+                qp = 0.0
+                t0 = time.perf_counter()
+                while n < steps:
+                    _, _, term, trunc, info = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
+                    n += 1
+                    f = info["filter"]
+                    qp += env.unwrapped.last_report.step_solve_time
+                    interventions += f["intervened"]
+                    fallbacks += f["fallback"]
+                    standing += f["standing"]
+                    collisions += info["cost"] > 0
+                    if term or trunc:
+                        env.reset()
+                el = time.perf_counter() - t0
+                print(f"{env_id:22s} {filt:4s} {engine:8s} {n / el:6.0f} steps/s  QP share {qp / el:5.1%}  "
+                      f"interventions {interventions / n:5.1%}  fallbacks {fallbacks / n:5.1%}  "
+                      f"standing {standing / n:5.1%}  collisions {collisions / n:5.1%}")
+                env.close()
+
+
+_STARTUP = """
+import time
+t0 = time.perf_counter()
+import gymnasium as gym, wpg_gym
+t1 = time.perf_counter()
+env = gym.make("wpg_gym/SafeWalk1-v0")
+env.reset(seed=0)
+env.step(env.action_space.sample())
+t2 = time.perf_counter()
+print(t1 - t0, t2 - t1)
+"""
+
+
+def bench_startup() -> None:
+    """Import time, the first env step of a fresh process (cold: an empty numba cache; warm: cached), and
+    the cost of one more subprocess env."""
+    import os
+    import subprocess
+    import tempfile
+
+    print("== start-up: a fresh process imports wpg_gym, makes SafeWalk1, resets and steps once (s)")
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        for label in ("cold (empty numba cache)", "warm (on-disk cache)", "warm again"):
             t0 = time.perf_counter()
-            while n < steps:
-                _, _, term, trunc, info = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
-                n += 1
-                f = info["filter"]
-                qp += env.unwrapped.last_report.step_solve_time
-                interventions += f["intervened"]
-                fallbacks += f["fallback"]
-                standing += f["standing"]
-                collisions += info["cost"] > 0
-                if term or trunc:
-                    env.reset()
-            el = time.perf_counter() - t0
-            print(f"{env_id:22s} {filt:4s} {n / el:6.0f} steps/s  QP share {qp / el:5.1%}  "
-                  f"interventions {interventions / n:5.1%}  fallbacks {fallbacks / n:5.1%}  "
-                  f"standing {standing / n:5.1%}  collisions {collisions / n:5.1%}")
-            env.close()
+            out = subprocess.run([sys.executable, "-c", _STARTUP], env=env, capture_output=True, text=True, check=True)
+            wall = time.perf_counter() - t0
+            imp, first = (float(v) for v in out.stdout.split())
+            print(f"{label:26s} import {imp:5.2f}  make+reset+first step {first:6.2f}  whole process {wall:6.2f}")
+    from stable_baselines3.common.env_util import make_vec_env
+
+    import wpg_gym  # noqa: F401
+
+    for n in (1, 2):
+        t0 = time.perf_counter()
+        venv = make_vec_env("wpg_gym/SafeWalk1-v0", n_envs=n, vec_env_cls=__import__(
+            "stable_baselines3.common.vec_env", fromlist=["SubprocVecEnv"]).SubprocVecEnv)
+        venv.reset()
+        venv.step(np.zeros((n, 3), dtype=np.float32))
+        print(f"SubprocVecEnv with {n} env(s): started, reset and stepped in {time.perf_counter() - t0:5.2f} s")
+        venv.close()
+
+
+def bench_engines(episodes: int) -> None:
+    """The compiled and numpy engines over the same seeded episodes: their rates (not bit for bit)."""
+    import gymnasium as gym
+
+    import wpg_gym
+
+    print(f"== compiled vs numpy engine, {episodes} seeded episodes per env, random proposals")
+    for env_id in wpg_gym.ENV_IDS:
+        row = {}
+        for engine in ENGINES:
+            env = gym.make(env_id, mpc={"engine": engine})
+            tot = collections.Counter()
+            for seed in range(episodes):
+                env.reset(seed=seed)
+                env.action_space.seed(seed)
+                while True:
+                    _, _, term, trunc, info = env.step(env.action_space.sample())
+                    tot["steps"] += 1
+                    tot["fallbacks"] += info["filter"]["fallback"]
+                    tot["collisions"] += info["collision"]
+                    if term or trunc:
+                        tot["success"] += info["is_success"]
+                        break
+            row[engine] = tot
+        for engine, tot in row.items():
+            print(f"{env_id:22s} {engine:8s} success {tot['success']:4d}/{episodes}  "
+                  f"collisions {tot['collisions']:3d}  fallbacks/step {tot['fallbacks'] / tot['steps']:.4f}  "
+                  f"steps {tot['steps']}")
 
 
 def _rss_mb() -> float:
@@ -193,10 +288,11 @@ def bench_soak(env_id: str, steps: int, every: int) -> None:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("what", choices=["mpc", "obstacles", "env", "soak", "all"])
+    ap.add_argument("what", choices=["mpc", "obstacles", "env", "startup", "engines", "soak", "all"])
     ap.add_argument("--reps", type=int, default=100, help="walk repetitions (mpc, obstacles)")
     ap.add_argument("--steps", type=int, default=None,
                     help="env steps per id and filter (env, default 1000); steps per soak run (soak, default 100000)")
+    ap.add_argument("--episodes", type=int, default=200, help="engines: seeded episodes per env")
     ap.add_argument("--every", type=int, default=5000, help="soak: print the RSS every this many steps")
     ap.add_argument("--env", default="wpg_gym/SafeWalk2-v0", help="soak: the env id")
     a = ap.parse_args()
@@ -206,6 +302,10 @@ def main() -> int:
         bench_obstacles(max(1, a.reps // 10))
     if a.what in ("env", "all"):
         bench_env(a.steps or 1000)
+    if a.what in ("startup", "all"):
+        bench_startup()
+    if a.what == "engines":
+        bench_engines(a.episodes)
     if a.what == "soak":
         bench_soak(a.env, a.steps or 100_000, a.every)
     return 0
