@@ -43,7 +43,9 @@ def condense(U: np.ndarray, CU: np.ndarray, yaw: np.ndarray, step_start: np.ndar
     """S (4·2N × n) = kron(U, I2)·Mz, block by block (U (4, N, N) per axis: p, v, a, ż; CU reverse cumsums).
 
     A Z_k column pair of row block i is U[i, k]·R(θ_k); a P_j pair is
-    CU[i, s_j]·R(φ_j) (the response to a step from s_j on).
+    CU[i, s_j]·R(φ_j) (the response to a step from s_j on). U is lower
+    triangular (a CoP acts on later samples only): S must come zeroed, and
+    only its lower part is written.
     """
     N = yaw.shape[0]
     M = step_start.shape[0]
@@ -54,13 +56,15 @@ def condense(U: np.ndarray, CU: np.ndarray, yaw: np.ndarray, step_start: np.ndar
     for b in range(4):
         for i in range(N):
             rx = b * 2 * N + 2 * i
-            for k in range(N):
+            for k in range(i + 1):
                 u = U[b, i, k]
                 S[rx, 2 * k] = u * c[k]
                 S[rx, 2 * k + 1] = -u * s[k]
                 S[rx + 1, 2 * k] = u * s[k]
                 S[rx + 1, 2 * k + 1] = u * c[k]
             for j in range(M):
+                if step_start[j] > i:
+                    break
                 u = CU[b, i, step_start[j]]
                 col = 2 * N + 2 * j
                 S[rx, col] = u * cf[j]
@@ -70,13 +74,16 @@ def condense(U: np.ndarray, CU: np.ndarray, yaw: np.ndarray, step_start: np.ndar
 
 
 @njit(cache=_CACHE)
-def _rot_block(H: np.ndarray, r: int, c: int, g: float, a: float) -> None:
-    """H[r:r+2, c:c+2] = g·R(a)."""
-    ca, sa = math.cos(a), math.sin(a)
+def _rot_blocks(H: np.ndarray, r: int, c: int, g: float, ca: float, sa: float) -> None:
+    """H[r:r+2, c:c+2] = g·R(a) and its transpose at H[c:c+2, r:r+2], with (ca, sa) = (cos a, sin a)."""
     H[r, c] = g * ca
     H[r, c + 1] = -g * sa
     H[r + 1, c] = g * sa
     H[r + 1, c + 1] = g * ca
+    H[c, r] = g * ca
+    H[c + 1, r] = -g * sa
+    H[c, r + 1] = g * sa
+    H[c + 1, r + 1] = g * ca
 
 
 @njit(cache=_CACHE)
@@ -87,20 +94,25 @@ def hessian(G: np.ndarray, C: np.ndarray, D: np.ndarray, yaw: np.ndarray, step_s
     G (N × N) is the per-axis Hessian of the objectives on the CoPs (Σ w·UᵀU),
     C its reverse cumulative sums over columns, D over rows of C: the Z-Z block
     (k, l) is G[k, l]·R(θ_l − θ_k), the Z-P block (k, j) C[k, s_j]·R(φ_j − θ_k),
-    the P-P block (i, j) D[s_i, s_j]·R(φ_j − φ_i).
+    the P-P block (i, j) D[s_i, s_j]·R(φ_j − φ_i). H is symmetric: each block
+    is written with its transpose.
     """
     N = yaw.shape[0]
     M = step_start.shape[0]
+    c = np.cos(yaw)
+    s = np.sin(yaw)
+    cf = np.cos(frame_yaw)
+    sf = np.sin(frame_yaw)
     for k in range(N):
-        for l in range(N):
-            _rot_block(H, 2 * k, 2 * l, G[k, l], yaw[l] - yaw[k])
-        for j in range(M):
-            col = 2 * N + 2 * j
-            _rot_block(H, 2 * k, col, C[k, step_start[j]], frame_yaw[j] - yaw[k])
-            _rot_block(H, col, 2 * k, C[k, step_start[j]], yaw[k] - frame_yaw[j])
+        for l in range(k, N):  # R(θ_l − θ_k)
+            _rot_blocks(H, 2 * k, 2 * l, G[k, l], c[l] * c[k] + s[l] * s[k], s[l] * c[k] - c[l] * s[k])
+        for j in range(M):  # R(φ_j − θ_k)
+            _rot_blocks(H, 2 * k, 2 * N + 2 * j, C[k, step_start[j]], cf[j] * c[k] + sf[j] * s[k],
+                        sf[j] * c[k] - cf[j] * s[k])
     for i in range(M):
-        for j in range(M):
-            _rot_block(H, 2 * N + 2 * i, 2 * N + 2 * j, D[step_start[i], step_start[j]], frame_yaw[j] - frame_yaw[i])
+        for j in range(i, M):  # R(φ_j − φ_i)
+            _rot_blocks(H, 2 * N + 2 * i, 2 * N + 2 * j, D[step_start[i], step_start[j]],
+                        cf[j] * cf[i] + sf[j] * sf[i], sf[j] * cf[i] - cf[j] * sf[i])
     for k in range(2 * N):
         H[k, k] += w_z
     if landing >= 0:
@@ -109,22 +121,39 @@ def hessian(G: np.ndarray, C: np.ndarray, D: np.ndarray, yaw: np.ndarray, step_s
 
 
 @njit(cache=_CACHE)
-def _gradient(S: np.ndarray, s: np.ndarray, vref: np.ndarray, w_v: float, w_zd: float, landing: int,
-              proposal: np.ndarray, has_proposal: bool, w_p: float, g: np.ndarray) -> None:
-    """g = −w_v S_vᵀ(v_ref − s_v) + w_ż S_żᵀ s_ż − w_p·(proposal on the landing step)."""
-    n = g.shape[0]
-    N2 = s.shape[1]
-    for c in range(n):
-        g[c] = 0.0
-    for r in range(N2):
-        bv = w_v * (vref[r] - s[1, r])
-        bz = w_zd * s[3, r]
-        for c in range(n):
-            g[c] += -bv * S[N2 + r, c] + bz * S[3 * N2 + r, c]
+def _gradient(U: np.ndarray, CU: np.ndarray, yaw: np.ndarray, step_start: np.ndarray, frame_yaw: np.ndarray,
+              s: np.ndarray, vref: np.ndarray, w_v: float, w_zd: float, landing: int, proposal: np.ndarray,
+              has_proposal: bool, w_p: float, g: np.ndarray) -> None:
+    """g = −w_v S_vᵀ(v_ref − s_v) + w_ż S_żᵀ s_ż − w_p·(proposal on the landing step), through the CoPs.
+
+    With S = kron(U, I2)·Mz: q = −w_v U_vᵀ(v_ref − s_v) + w_ż O_uᵀ s_ż per axis
+    (one entry per interval), then g_Z,k = R(θ_k)ᵀ q_k and g_P,j = R(φ_j)ᵀ Σ_{k ≥ s_j} q_k.
+    """
+    N = yaw.shape[0]
+    M = step_start.shape[0]
+    N2 = 2 * N
+    q = np.zeros((N, 2))
+    for i in range(N):  # U is lower triangular: sample i responds to intervals k ≤ i
+        for a in range(2):
+            bv = w_v * (vref[2 * i + a] - s[1, 2 * i + a])
+            bz = w_zd * s[3, 2 * i + a]
+            for k in range(i + 1):
+                q[k, a] += -bv * U[1, i, k] + bz * U[3, i, k]
+    for k in range(N):
+        ck, sk = math.cos(yaw[k]), math.sin(yaw[k])
+        g[2 * k] = ck * q[k, 0] + sk * q[k, 1]
+        g[2 * k + 1] = -sk * q[k, 0] + ck * q[k, 1]
+    for j in range(M):
+        qx, qy = 0.0, 0.0
+        for k in range(step_start[j], N):
+            qx += q[k, 0]
+            qy += q[k, 1]
+        cj, sj = math.cos(frame_yaw[j]), math.sin(frame_yaw[j])
+        g[N2 + 2 * j] = cj * qx + sj * qy
+        g[N2 + 2 * j + 1] = -sj * qx + cj * qy
     if landing >= 0 and has_proposal:
-        N = N2 // 2
-        g[2 * N + 2 * landing] -= w_p * proposal[0]
-        g[2 * N + 2 * landing + 1] -= w_p * proposal[1]
+        g[N2 + 2 * landing] -= w_p * proposal[0]
+        g[N2 + 2 * landing + 1] -= w_p * proposal[1]
 
 
 @njit(cache=_CACHE)
@@ -283,7 +312,7 @@ def form_cycle(
     n = 2 * N + 2 * M
     K = kind.shape[0] if avoid else 0
     R = N + 1 if cp_row else N
-    S = np.empty((8 * N, n))
+    S = np.zeros((8 * N, n))
     H = np.empty((n, n))
     g = np.empty(n)
     lb_x = np.empty(n)
@@ -298,7 +327,7 @@ def form_cycle(
     s = offsets(Kmat, c0, p0, N)
     condense(U, CU, yaw, step_start, frame_yaw, S)
     hessian(G, C, D, yaw, step_start, frame_yaw, w_z, landing, w_p, H)
-    _gradient(S, s, vref, w_v, w_zd, landing, proposal, has_proposal, w_p, g)
+    _gradient(U, CU, yaw, step_start, frame_yaw, s, vref, w_v, w_zd, landing, proposal, has_proposal, w_p, g)
     # simple bounds: CoP boxes, step boxes, the centred last CoP, the pinned landing
     for k in range(N):
         lb_x[2 * k] = -cop_half[k, 0]
@@ -358,7 +387,7 @@ def form_cycle(
                                stop_margin, cp_row, segment, path_rows, screen, OA, olb, near)
     A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, finite = assemble(
         A, lb, ub, lb_x, ub_x, OA[: K * R + npath], olb[: K * R + npath], near, npath, inf)
-    finite = finite and finite_objective(H, g)
+    finite = finite and finite_objective(yaw, frame_yaw, g)
     return s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, finite
 
 
@@ -482,12 +511,11 @@ def assemble(A: np.ndarray, lb: np.ndarray, ub: np.ndarray, lb_x: np.ndarray, ub
 
 
 @njit(cache=_CACHE)
-def finite_objective(H: np.ndarray, g: np.ndarray) -> bool:
-    for i in range(g.shape[0]):
-        if not math.isfinite(g[i]):
-            return False
-        for j in range(g.shape[0]):
-            if not math.isfinite(H[i, j]):
+def finite_objective(yaw: np.ndarray, frame_yaw: np.ndarray, g: np.ndarray) -> bool:
+    """H and g finite: H is made of constants and rotations of the yaws, so finite yaws and g suffice."""
+    for v in (yaw, frame_yaw, g):
+        for i in range(v.shape[0]):
+            if not math.isfinite(v[i]):
                 return False
     return True
 
