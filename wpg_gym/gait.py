@@ -26,6 +26,8 @@ support position) when it forms the QP.
 
 from __future__ import annotations
 
+import bisect
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -140,7 +142,6 @@ class Horizon:
     yaw: np.ndarray  # (N,) yaw of each interval's support
     cop_half: np.ndarray  # (N, 2) half-sizes of the CoP rectangle in the support frame
     vref_local: np.ndarray  # (N, 2) reference CoM velocity in the support frame
-    vref: np.ndarray  # (N, 2) the same in the world frame
     is_ds: np.ndarray  # (N,) bool, support is a double support
     is_final: np.ndarray  # (N,) bool, interval belongs to a final stance
     is_hull: np.ndarray  # (N,) bool, interval's CoP region is the hull of both feet
@@ -201,6 +202,18 @@ class Horizon:
         return v
 
     @property
+    def vref(self) -> np.ndarray:
+        """(N, 2) the reference CoM velocity in the world frame: R(θ_k)·vref_local[k]."""
+        def build() -> np.ndarray:
+            c, s, v = self.cos_yaw, self.sin_yaw, self.vref_local
+            out = np.empty((self.N, 2))
+            out[:, 0] = c * v[:, 0] - s * v[:, 1]
+            out[:, 1] = s * v[:, 0] + c * v[:, 1]
+            return out
+
+        return self._memo("vref", build)
+
+    @property
     def step_start_list(self) -> list[int]:
         return self._memo("starts", self.step_start.tolist)
 
@@ -242,11 +255,12 @@ class Schedule:
     values depend on.
     """
 
-    __slots__ = ("stances", "durations", "patterns", "yaws", "velocities")
+    __slots__ = ("stances", "durations", "ends", "patterns", "yaws", "velocities")
 
     def __init__(self, stances: Sequence[Stance]) -> None:
         self.stances = list(stances)
         self.durations = [st.duration for st in self.stances]
+        self.ends = list(itertools.accumulate(self.durations))  # ends[j]: samples up to the end of stance j
         self.patterns = tuple((st.type, st.duration, st.fixed is not None, st.final, st.hull) for st in self.stances)
         self.yaws = [float(st.yaw) for st in self.stances]
         self.velocities = np.array([st.velocity for st in self.stances], dtype=float).reshape(-1, 2)
@@ -254,14 +268,12 @@ class Schedule:
     def covered(self, index: int, elapsed: int, N: int) -> int | None:
         """The end (exclusive) of the stances a preview from (index, elapsed) reads (plus the one after,
         for a TDS owner); None when they cannot fill N intervals (the walk is over)."""
-        need = N + elapsed
-        j, total, n = index, 0, len(self.durations)
-        while total < need:
-            if j >= n:
-                return None
-            total += self.durations[j]
-            j += 1
-        return min(j + 1, n)
+        start = self.ends[index - 1] if index else 0
+        j = bisect.bisect_left(self.ends, start + N + elapsed, lo=index)  # the stance that fills the horizon
+        n = len(self.ends)
+        if j >= n:
+            return None
+        return min(j + 2, n)
 
 
 def preview(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int,
@@ -284,11 +296,7 @@ def preview(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int,
     yaws = np.array(yaw_t)
     owner = sk.owner
     yaw = yaws[owner]
-    vref_local = sched.velocities[index:end][owner]
-    c, s = np.cos(yaw), np.sin(yaw)
-    vref = np.empty((N, 2))
-    vref[:, 0] = c * vref_local[:, 0] - s * vref_local[:, 1]
-    vref[:, 1] = s * vref_local[:, 0] + c * vref_local[:, 1]
+    vref_local = sched.velocities.take(owner + index, axis=0)
     step_lb, step_ub = sk.step_lb, sk.step_ub
     fixed = sk.cache["fixed"]
     if fixed:
@@ -297,12 +305,12 @@ def preview(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int,
             step_lb[jj] = step_ub[jj] = sched.stances[index + sk.step_owner[jj]].fixed
     h = object.__new__(Horizon)  # a shallow copy: it shares the skeleton's structural arrays
     h.__dict__.update(sk.__dict__)
-    h.yaw, h.vref_local, h.vref = yaw, vref_local, vref
+    h.yaw, h.vref_local = yaw, vref_local
     h.step_frame_yaw = yaws[sk.step_prev_owner]
     h.step_lb, h.step_ub = step_lb, step_ub
     h.yaw0 = float(yaw[0])
     h.key = (sk.cache["serial"], yaw_t)
-    h.cache = {"cos": c, "sin": s}
+    h.cache = {}
     return h
 
 
@@ -381,8 +389,6 @@ def _build_preview(stances: list[Stance], index: int, elapsed: int, N: int, robo
     hull_half = [reach + l2 + w2, reach + l2 + w2]
     cop_half = np.where(is_hull[:, None], [hull_half], cop_half)
     vref_local = np.array([stances[o].velocity for o in owner], dtype=float)
-    c, s = np.cos(yaw), np.sin(yaw)
-    vref = np.stack([c * vref_local[:, 0] - s * vref_local[:, 1], s * vref_local[:, 0] + c * vref_local[:, 1]], 1)
     M = len(starts)
     return Horizon(
         N=N,
@@ -392,7 +398,6 @@ def _build_preview(stances: list[Stance], index: int, elapsed: int, N: int, robo
         yaw=yaw,
         cop_half=cop_half,
         vref_local=vref_local,
-        vref=vref,
         is_ds=is_ds,
         is_final=is_final,
         is_hull=is_hull,
