@@ -155,7 +155,7 @@ class CompiledEngine:
         fix = targets.fixed_landing if self.fix else None
         out = kernels.form_cycle(
             self.K, self.U, self.CU, self.G, self.C, self.D, self.omega, mpc.com, p0, h.yaw,
-            h.step_start, h.step_frame_yaw, h.cop_half, h.step_lb, h.step_ub, h.vref.ravel(),
+            h.step_start, h.step_frame_yaw, h.cop_half, h.step_lb, h.step_ub, h.vref_local,
             bool(h.is_final[-1]), hull_k, normals, offs,
             self.w_v, self.w_zd, self.w_z, self.w_p, landing, _ZERO2 if prop is None else prop, prop is not None,
             self.terminal, self.rest, self.centre, _ZERO2 if fix is None else fix, fix is not None,
@@ -189,7 +189,7 @@ class CompiledEngine:
         if not res.ok:
             return solve_problem(problem, backend)
         for r in problem.lazy:
-            if kernels.lazy_violations(r.A, r.lb, res.x, LAZY_TOL).any():
+            if not kernels.lazy_ok(r.A, r.lb, res.x, LAZY_TOL):
                 return solve_problem(problem, backend)
         return res
 

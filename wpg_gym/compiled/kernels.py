@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["condense", "offsets", "hessian", "form_cycle", "plan_of", "lazy_violations"]
+__all__ = ["condense", "offsets", "hessian", "form_cycle", "plan_of", "lazy_ok", "violation"]
 
 _CACHE = True  # numba's on-disk cache (see wpg_gym.compiled for where it lives)
 
@@ -126,6 +126,8 @@ def _gradient(U: np.ndarray, CU: np.ndarray, yaw: np.ndarray, step_start: np.nda
               has_proposal: bool, w_p: float, g: np.ndarray) -> None:
     """g = −w_v S_vᵀ(v_ref − s_v) + w_ż S_żᵀ s_ż − w_p·(proposal on the landing step), through the CoPs.
 
+    vref (N, 2): the reference CoM velocity of each interval in its support's frame.
+
     With S = kron(U, I2)·Mz: q = −w_v U_vᵀ(v_ref − s_v) + w_ż O_uᵀ s_ż per axis
     (one entry per interval), then g_Z,k = R(θ_k)ᵀ q_k and g_P,j = R(φ_j)ᵀ Σ_{k ≥ s_j} q_k.
     """
@@ -133,9 +135,14 @@ def _gradient(U: np.ndarray, CU: np.ndarray, yaw: np.ndarray, step_start: np.nda
     M = step_start.shape[0]
     N2 = 2 * N
     q = np.zeros((N, 2))
+    vw = np.empty(N2)  # v_ref in the world frame: R(θ_i)·v_ref,local
+    for i in range(N):
+        ci, si = math.cos(yaw[i]), math.sin(yaw[i])
+        vw[2 * i] = ci * vref[i, 0] - si * vref[i, 1]
+        vw[2 * i + 1] = si * vref[i, 0] + ci * vref[i, 1]
     for i in range(N):  # U is lower triangular: sample i responds to intervals k ≤ i
         for a in range(2):
-            bv = w_v * (vref[2 * i + a] - s[1, 2 * i + a])
+            bv = w_v * (vw[2 * i + a] - s[1, 2 * i + a])
             bz = w_zd * s[3, 2 * i + a]
             for k in range(i + 1):
                 q[k, a] += -bv * U[1, i, k] + bz * U[3, i, k]
@@ -428,19 +435,6 @@ def plan_of(S: np.ndarray, s: np.ndarray, x: np.ndarray, p0: np.ndarray, step_of
 
 
 @njit(cache=_CACHE)
-def lazy_violations(A: np.ndarray, lb: np.ndarray, x: np.ndarray, tol: float) -> np.ndarray:
-    """Which rows lb ≤ A x (upper sides infinite) x violates by more than tol."""
-    m, n = A.shape
-    bad = np.zeros(m, dtype=np.bool_)
-    for r in range(m):
-        v = 0.0
-        for c in range(n):
-            v += A[r, c] * x[c]
-        bad[r] = v < lb[r] - tol
-    return bad
-
-
-@njit(cache=_CACHE)
 def assemble(A: np.ndarray, lb: np.ndarray, ub: np.ndarray, lb_x: np.ndarray, ub_x: np.ndarray,
              OA: np.ndarray, olb: np.ndarray, near: np.ndarray, npath: int, inf: float) -> tuple:
     """The rows a first solve sees, stacked, and the solver's view of the bounds.
@@ -535,3 +529,15 @@ def violation(x: np.ndarray, A: np.ndarray, bl: np.ndarray, bu: np.ndarray) -> f
             z += A[r, c] * x[c]
         v = max(v, bl[n + r] - z, z - bu[n + r])
     return v
+
+
+@njit(cache=_CACHE)
+def lazy_ok(lazy_A: np.ndarray, lazy_lb: np.ndarray, x: np.ndarray, tol: float) -> bool:
+    """Every lazy row lb ≤ A x holds (to tol) at x."""
+    for r in range(lazy_A.shape[0]):
+        v = 0.0
+        for c in range(x.shape[0]):
+            v += lazy_A[r, c] * x[c]
+        if v < lazy_lb[r] - tol:
+            return False
+    return True
