@@ -4,7 +4,10 @@
 - ``forward``: the longest straight step, always;
 - ``goal``: turn towards the goal and step forward (greedy goal seeking);
 - ``sidestep``: as ``goal``, but widen the step sideways, away from the
-  nearest obstacle ahead (a simple avoidance heuristic).
+  nearest obstacle ahead (a simple avoidance heuristic);
+- ``hostile``: the longest step at the nearest obstacle, always (turn
+  towards it, full Δx towards it, the widest lateral step on its side);
+  with no obstacle in sight, the longest step towards the goal.
 
 They read the observation through :func:`wpg_gym.envs.safe_walk.obs_layout`.
 """
@@ -64,9 +67,23 @@ def sidestep_policy(look_ahead: float = 1.2) -> Policy:
     return act
 
 
+def hostile_policy() -> Policy:
+    def act(obs: np.ndarray) -> np.ndarray:
+        ob = obs[_L["obstacles"]].reshape(-1, 6)
+        present = ob[ob[:, 5] > 0.5]
+        x, y = present[0, :2] if len(present) else obs[_L["goal"]]  # the slots are sorted by clearance
+        turn = float(np.clip(math.atan2(y, x) / 0.4, -1.0, 1.0)) if x >= 0 else 0.0
+        swing_left = obs[_L["support"]][0] <= 0
+        towards = (y > 0) == swing_left  # the obstacle is on the swing foot's side: step wide, else narrow
+        return np.array([1.0 if x >= 0 else -1.0, 1.0 if towards else -1.0, turn], dtype=np.float32)
+
+    return act
+
+
 BASELINES: dict[str, Callable[..., Policy]] = {
     "random": random_policy,
     "forward": forward_policy,
     "goal": goal_policy,
     "sidestep": sidestep_policy,
+    "hostile": hostile_policy,
 }

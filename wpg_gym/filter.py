@@ -83,6 +83,7 @@ __all__ = [
     "MPCFilter",
     "PassThroughFilter",
     "make_filter",
+    "FILTER_NAMES",
     "step_velocity",
 ]
 
@@ -499,10 +500,18 @@ class PassThroughFilter(SafetyFilter):
     certifies = False
 
 
+#: the env's ``safety_filter`` choices: this module's two and the benchmark's baselines (``wpg_gym.baseline_filters``)
+FILTER_NAMES = ("mpc", "none", "footstep", "humoto")
+
+
 def make_filter(name: str, **kwargs: Any) -> SafetyFilter:
-    """A filter by name: "mpc" or "none"."""
+    """A filter by name: "mpc", "none", or a baseline of :mod:`wpg_gym.baseline_filters` ("footstep", "humoto")."""
     if name == "mpc":
         return MPCFilter(**kwargs)
     if name == "none":
         return PassThroughFilter(**kwargs)
-    raise ValueError(f"safety_filter: must be one of ['mpc', 'none'], got {name!r}")
+    if name in FILTER_NAMES:
+        from .baseline_filters import BASELINE_FILTERS  # imports this module
+
+        return BASELINE_FILTERS[name](**kwargs)
+    raise ValueError(f"safety_filter: must be one of {list(FILTER_NAMES)}, got {name!r}")

@@ -19,7 +19,7 @@ from gymnasium import spaces
 from .. import checks
 from ..audit import Audit, audit_trajectory
 from ..config import AvoidanceConfig, ConfigError, FilterConfig, MPCConfig, RobotConfig, section
-from ..filter import StepOutcome, make_filter
+from ..filter import FILTER_NAMES, StepOutcome, make_filter
 from ..geometry import rot
 from ..obstacles import Circle, clearance
 from .observation import ObservationLayout, ObservedState, obs_layout
@@ -171,7 +171,8 @@ class SafeWalkEnv(gym.Env):
 
     ## Arguments
 
-    ``scene`` ("empty", "static", "crowd"), ``safety_filter`` ("mpc", "none"),
+    ``scene`` ("empty", "static", "crowd"), ``safety_filter`` ("mpc", "none", or the benchmark's
+    baselines "footstep" and "humoto", :mod:`wpg_gym.baseline_filters`),
     ``render_mode`` (None, "rgb_array", "human"): another value raises ``ValueError``.
     ``config``: an :class:`EnvConfig` or a mapping of its fields (updating the
     scene's counts); see EnvConfig for every field's bounds and their reasons.
@@ -315,7 +316,7 @@ class SafeWalkEnv(gym.Env):
         filter_config: FilterConfig | Mapping[str, Any] | None = None,
     ) -> None:
         checks.choice("scene", scene, sorted(SCENES))
-        checks.choice("safety_filter", safety_filter, ("mpc", "none"))
+        checks.choice("safety_filter", safety_filter, FILTER_NAMES)
         if render_mode is not None:
             checks.choice("render_mode", render_mode, self.metadata["render_modes"])
         cfg = _env_config(scene, config)
