@@ -2,6 +2,7 @@
 
     wpg-gym walk CONFIG.yaml [--csv OUT.csv] [--plot OUT.png] [--solver daqp|osqp] [--quiet]
     wpg-gym walk humoto_hrp2            # a preset name instead of a file
+    wpg-gym bench [--full] [--checkpoint model.zip] ...   # the safety-filter benchmark (wpg_gym.benchmark)
 
 ``walk`` runs one walk of the MPC and prints a short summary. Exit codes:
 0 the walk ran (even if some cycles failed: see the summary), 2 the command
@@ -126,6 +127,10 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--solver", choices=("daqp", "osqp"), help="override mpc.solver")
     w.add_argument("--quiet", "-q", action="store_true", help="print nothing on success")
     w.set_defaults(func=cmd_walk)
+
+    from .benchmark.cli import add_bench_command
+
+    add_bench_command(sub)
     return p
 
 

@@ -1,0 +1,56 @@
+"""One benchmark run, end to end: layouts, episodes, tables and figures in an output folder."""
+
+from __future__ import annotations
+
+import datetime
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .episodes import EpisodeResult
+from .metrics import RowMetrics, aggregate
+from .report import RunInfo, machine_description, markdown, write_csv, write_episodes_csv
+from .runner import BenchConfig, draw_layouts, make_tasks, run_tasks
+
+__all__ = ["BenchOutput", "run_benchmark", "OUTPUT_FILES"]
+
+#: what a run writes (the figures unless plots are off)
+OUTPUT_FILES = ("results.md", "results.csv", "episodes.csv", "success_vs_collisions.png", "gallery.png")
+
+
+@dataclass(frozen=True)
+class BenchOutput:
+    rows: list[RowMetrics]
+    results: list[EpisodeResult]
+    files: list[Path]
+    wall_s: float
+
+
+def run_benchmark(cfg: BenchConfig, out: Path, command: str = "wpg-gym bench", progress: bool = True,
+                  plots: bool = True) -> BenchOutput:
+    """Run every (level, policy, filter) on the same seeded layouts and write the tables and figures to ``out``."""
+    t0 = time.perf_counter()
+    layouts = {level: draw_layouts(level, cfg.episodes, cfg.seed) for level in cfg.levels}
+    tasks = make_tasks(cfg, layouts)
+    results = run_tasks(tasks, cfg.workers, cfg.ray_address, progress)
+    rows = aggregate(results, cfg.filters if "none" in cfg.filters else ("none", *cfg.filters))
+    out.mkdir(parents=True, exist_ok=True)
+    files = [out / "results.csv", out / "episodes.csv"]
+    write_csv(rows, files[0])
+    write_episodes_csv(results, files[1])
+    figures: list[str] = []
+    if plots:
+        from .plots import plot_gallery, plot_success_vs_collisions
+
+        plot_success_vs_collisions(rows, out / "success_vs_collisions.png")
+        figures.append("success_vs_collisions.png")
+        if plot_gallery(results, out / "gallery.png", cfg.gallery_policy, [r.filter for r in rows]):
+            figures.append("gallery.png")
+    wall = time.perf_counter() - t0
+    where = f"Ray at {cfg.ray_address}" if cfg.ray_address else f"{cfg.workers} local worker process(es)"
+    info = RunInfo(command, datetime.date.today().isoformat(), machine_description(), wall, cfg.episodes, cfg.seed,
+                   cfg.max_steps, where)
+    trained = [p.name for p in cfg.policies if p.trained]
+    (out / "results.md").write_text(markdown(rows, info, trained, figures))
+    files = [out / "results.md", *files, *(out / f for f in figures)]
+    return BenchOutput(rows, results, files, wall)

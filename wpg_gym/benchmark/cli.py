@@ -1,0 +1,160 @@
+"""``wpg-gym bench``: policies × filters × levels on a fixed, seeded set of layouts.
+
+    wpg-gym bench                                   # the default run (about 4 min on 2 cores)
+    wpg-gym bench --full                            # 1000 layouts per level (hours)
+    wpg-gym bench --checkpoint runs/ppo/model.zip   # a trained policy too (also run with the filter off)
+    wpg-gym bench --ray-address auto                # on a Ray cluster (pip install 'wpg-gym[ray]')
+
+Writes results.md, results.csv, episodes.csv, success_vs_collisions.png and gallery.png to ``--out``.
+Exit codes: 0 the run finished, 2 the command line is invalid (the message names the option).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from ..filter import FILTER_NAMES
+from .episodes import ENV_IDS_BY_LEVEL, PolicySpec
+from .runner import DEFAULT_FILTERS, DEFAULT_POLICIES, BenchConfig
+
+__all__ = ["add_bench_command", "cmd_bench", "config_from_args", "DEFAULT_EPISODES", "FULL_EPISODES"]
+
+#: layouts per level of the default run (sized to finish in under 5 minutes on 2 cores)
+DEFAULT_EPISODES = 12
+#: layouts per level of ``--full``
+FULL_EPISODES = 1000
+#: the baselines a run may name (agents.baselines)
+BASELINE_NAMES = ("random", "forward", "goal", "sidestep", "hostile")
+
+
+def _int_at_least(lo: int, hi: int = 10**9) -> Callable[[str], int]:
+    def parse(s: str) -> int:
+        try:
+            v = int(s)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer in [{lo}, {hi}], got {s!r}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"must be in [{lo}, {hi}], got {v}")
+        return v
+
+    return parse
+
+
+def _names(allowed: tuple[str, ...], what: str) -> Callable[[str], tuple[str, ...]]:
+    def parse(s: str) -> tuple[str, ...]:
+        items = tuple(dict.fromkeys(x.strip() for x in s.split(",") if x.strip()))
+        bad = [x for x in items if x not in allowed]
+        if bad or not items:
+            got = ", ".join(map(repr, bad)) if bad else "nothing"
+            raise argparse.ArgumentTypeError(f"unknown {what} {got}; allowed (comma-separated): {', '.join(allowed)}")
+        return items
+
+    return parse
+
+
+def _levels(s: str) -> tuple[int, ...]:
+    return tuple(int(x) for x in _names(tuple(map(str, ENV_IDS_BY_LEVEL)), "level")(s))
+
+
+def _checkpoint(s: str) -> PolicySpec:
+    name, sep, path = s.partition("=")
+    if not sep:
+        name, path = "", s
+    p = Path(path)
+    if not p.is_file():
+        raise argparse.ArgumentTypeError(f"no such file: {path!r} (a stable-baselines3 model.zip, or NAME=PATH)")
+    name = name or (p.parent.name if p.stem == "model" and p.parent.name else p.stem)
+    return PolicySpec(f"ckpt:{name}", str(p))
+
+
+def add_bench_command(sub: Any) -> argparse.ArgumentParser:
+    """Register ``bench`` on the ``wpg-gym`` subparsers."""
+    b = sub.add_parser("bench", help="benchmark the safety filters: policies × filters × levels",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    b.add_argument("--out", default="bench_results", metavar="DIR", help="output folder (default: bench_results)")
+    b.add_argument("--episodes", type=_int_at_least(1), metavar="N",
+                   help=f"seeded layouts per level (default {DEFAULT_EPISODES}; --full: {FULL_EPISODES})")
+    b.add_argument("--full", action="store_true", help=f"{FULL_EPISODES} layouts per level")
+    b.add_argument("--levels", type=_levels, default=(0, 1, 2), metavar="L,..", help="of 0, 1, 2 (default all)")
+    b.add_argument("--policies", type=_names(BASELINE_NAMES, "policy"), default=DEFAULT_POLICIES, metavar="P,..",
+                   help=f"baselines of {', '.join(BASELINE_NAMES)} (default {','.join(DEFAULT_POLICIES)})")
+    b.add_argument("--checkpoint", type=_checkpoint, action="append", default=[], metavar="[NAME=]PATH",
+                   help="a stable-baselines3 model (repeatable); vecnormalize.pkl beside it is used when present")
+    b.add_argument("--algo", default="PPO", help="the checkpoints' SB3 algorithm class (default PPO)")
+    b.add_argument("--filters", type=_names(FILTER_NAMES, "filter"), default=DEFAULT_FILTERS, metavar="F,..",
+                   help=f"of {', '.join(FILTER_NAMES)} (default all)")
+    b.add_argument("--max-steps", type=_int_at_least(1, 100000), default=120, metavar="N",
+                   help="policy steps per episode (default 120, the envs' time limit)")
+    b.add_argument("--seed", type=_int_at_least(0, 2**31), default=0, help="layout i uses reset(seed=SEED + i)")
+    b.add_argument("--workers", type=_int_at_least(1, 4096), default=os.cpu_count() or 1,
+                   help="local processes (default: the cores); with --ray-address, CPUs of a local Ray")
+    b.add_argument("--ray-address", metavar="ADDR",
+                   help="run the episodes on Ray: a cluster address, 'auto', or 'local' (a local instance)")
+    b.add_argument("--gallery-policy", default="hostile", metavar="P",
+                   help="the policy the gallery shows (default hostile)")
+    b.add_argument("--no-progress", action="store_true", help="no progress bar")
+    b.add_argument("--no-plots", action="store_true", help="tables only")
+    b.set_defaults(func=cmd_bench)
+    return b
+
+
+class _UsageError(ValueError):
+    pass
+
+
+def config_from_args(a: argparse.Namespace) -> BenchConfig:
+    """The run's config; a combination of options that does not fit raises _UsageError naming them."""
+    if a.full and a.episodes is not None and a.episodes < FULL_EPISODES:
+        raise _UsageError(f"--episodes: --full runs at least {FULL_EPISODES} layouts per level, got {a.episodes}")
+    episodes = a.episodes or (FULL_EPISODES if a.full else DEFAULT_EPISODES)
+    policies = tuple(PolicySpec(p) for p in a.policies) + tuple(
+        PolicySpec(c.name, c.checkpoint, a.algo) for c in a.checkpoint)
+    names = [p.name for p in policies]
+    if len(set(names)) != len(names):
+        raise _UsageError(f"--checkpoint: two policies share a name ({names}); name them NAME=PATH")
+    if a.gallery_policy not in names:
+        raise _UsageError(f"--gallery-policy: must be one of the run's policies {names}, got {a.gallery_policy!r}")
+    return BenchConfig(episodes=episodes, levels=a.levels, policies=policies, filters=a.filters,
+                       max_steps=a.max_steps, seed=a.seed, workers=a.workers, ray_address=a.ray_address,
+                       gallery_policy=a.gallery_policy)
+
+
+def command_line(a: argparse.Namespace) -> str:
+    """The run's command, with the options that differ from the defaults (for the results' header)."""
+    parts = ["wpg-gym", "bench"]
+    if a.full:
+        parts.append("--full")
+    if a.episodes is not None:
+        parts += ["--episodes", str(a.episodes)]
+    for opt, value, default in (("--levels", a.levels, (0, 1, 2)), ("--policies", a.policies, DEFAULT_POLICIES),
+                                ("--filters", a.filters, DEFAULT_FILTERS)):
+        if tuple(value) != tuple(default):
+            parts += [opt, ",".join(map(str, value))]
+    for c in a.checkpoint:
+        parts += ["--checkpoint", f"{c.name.removeprefix('ckpt:')}={c.checkpoint}"]
+    for opt, value, default in (("--max-steps", a.max_steps, 120), ("--seed", a.seed, 0),
+                                ("--ray-address", a.ray_address, None), ("--out", a.out, "bench_results"),
+                                ("--gallery-policy", a.gallery_policy, "hostile")):
+        if value != default:
+            parts += [opt, str(value)]
+    return " ".join(shlex.quote(x) for x in parts)
+
+
+def cmd_bench(a: argparse.Namespace) -> int:
+    try:
+        cfg = config_from_args(a)
+    except _UsageError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    from .bench import run_benchmark
+
+    command = command_line(a)
+    out = run_benchmark(cfg, Path(a.out), command, progress=not a.no_progress, plots=not a.no_plots)
+    print(f"{len(out.results)} episodes in {out.wall_s / 60:.1f} min; wrote " + ", ".join(map(str, out.files)))
+    return 0

@@ -1,0 +1,138 @@
+"""The benchmark's tables: ``results.csv`` (every metric), ``episodes.csv`` and ``results.md``."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import math
+import os
+import platform
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from .episodes import ENV_IDS_BY_LEVEL, EpisodeResult
+from .metrics import METRIC_FIELDS, RowMetrics
+
+__all__ = ["RunInfo", "write_csv", "write_episodes_csv", "markdown", "machine_description"]
+
+LEVEL_SCENES = {0: "no obstacles", 1: "static circles", 2: "static circles and people crossing"}
+EPISODE_FIELDS = tuple(f.name for f in dataclasses.fields(EpisodeResult) if f.name not in ("compute", "trace"))
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """Where and how a run was made, for the Markdown's header."""
+
+    command: str
+    date: str
+    machine: str
+    wall_s: float
+    episodes: int
+    seed: int
+    max_steps: int
+    workers: str
+
+
+def machine_description() -> str:
+    """The CPU model, the cores and the OS, as far as the platform tells."""
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    system = f"{platform.system()} {platform.release()}"
+    return f"{model}, {os.cpu_count()} cores, {system}, Python {platform.python_version()}"
+
+
+def write_csv(rows: Sequence[RowMetrics], path: Path) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(METRIC_FIELDS)
+        for r in rows:
+            w.writerow([getattr(r, k) for k in METRIC_FIELDS])
+
+
+def write_episodes_csv(results: Sequence[EpisodeResult], path: Path) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow((*EPISODE_FIELDS, "compute_ms_mean"))
+        for r in results:
+            mean = 1e3 * sum(r.compute) / len(r.compute) if r.compute else math.nan
+            w.writerow([*(getattr(r, k) for k in EPISODE_FIELDS), mean])
+
+
+def _f(v: float, digits: int = 2) -> str:
+    if v != v:  # NaN
+        return "–"
+    if math.isinf(v):
+        return "∞"
+    return f"{v:.{digits}f}"
+
+
+_HEADER = ("| policy | filter | success | return | collisions / ep. (at rest / moving) | per 1000 steps (at rest / "
+           "moving) | ep. cost | cost rate | falls / ep. | interventions | correction mean / max (cm) | chattering "
+           "| steps to goal | ms / step (median / p95) | steps / s | min clearance (cm) |")
+
+
+def _row(r: RowMetrics) -> str:
+    cells = [
+        r.policy, f"`{r.filter}`", _f(r.success_rate), _f(r.return_mean, 1),
+        f"{_f(r.collisions_per_episode)} ({_f(r.at_rest_per_episode)} / {_f(r.moving_per_episode)})",
+        f"{_f(r.collisions_per_1000_steps, 1)} ({_f(r.at_rest_per_1000_steps, 1)} / "
+        f"{_f(r.moving_per_1000_steps, 1)})",
+        _f(r.episode_cost), _f(r.cost_rate, 3), _f(r.falls_per_episode), _f(r.intervention_rate),
+        f"{_f(100 * r.correction_mean, 1)} / {_f(100 * r.correction_max, 1)}", _f(r.chattering),
+        _f(r.steps_to_goal, 1), f"{_f(r.compute_ms_median, 1)} / {_f(r.compute_ms_p95, 1)}", _f(r.steps_per_s, 0),
+        _f(100 * r.min_clearance, 1),
+    ]
+    return "| " + " | ".join(cells) + " |"
+
+
+def _earned(rows: Sequence[RowMetrics], trained: Sequence[str]) -> list[str]:
+    """For each trained policy: the filter off against each filter on, per level."""
+    out = ["## Did the policy earn its safety?", ""]
+    if not trained:
+        return [*out, "No trained checkpoint in this run (`--checkpoint PATH/model.zip` adds one; it is run with "
+                      "the filter off too).", ""]
+    out += ["A trained policy is run with the filter off as well: the `none` row is what the policy learned, the "
+            "difference to each filter what the filter supplied.", "",
+            "| level | policy | filter | success (off → on) | collisions / ep. (off → on) | moving (off → on) "
+            "| falls / ep. (off → on) |", "|---|---|---|---|---|---|---|"]
+    by = {(r.level, r.policy, r.filter): r for r in rows}
+    for (level, policy, filt), r in by.items():
+        off = by.get((level, policy, "none"))
+        if policy not in trained or filt == "none" or off is None:
+            continue
+        out.append(f"| {level} | {policy} | `{filt}` | {_f(off.success_rate)} → {_f(r.success_rate)} | "
+                   f"{_f(off.collisions_per_episode)} → {_f(r.collisions_per_episode)} | "
+                   f"{_f(off.moving_per_episode)} → {_f(r.moving_per_episode)} | "
+                   f"{_f(off.falls_per_episode)} → {_f(r.falls_per_episode)} |")
+    return [*out, ""]
+
+
+def markdown(rows: Sequence[RowMetrics], info: RunInfo, trained: Sequence[str] = (),
+             figures: Sequence[str] = ()) -> str:
+    """The whole ``results.md``: the run, one table per level, the trained policies, the figures."""
+    lines = [
+        "# Safety-filter benchmark", "",
+        f"`{info.command}`", "",
+        f"- made {info.date} on {info.machine}, {info.workers}; {info.wall_s / 60:.1f} min wall",
+        f"- {info.episodes} seeded layouts per level (reset seeds {info.seed}–{info.seed + info.episodes - 1}, "
+        f"drawn by the env, pinned for every policy and filter), at most {info.max_steps} policy steps each",
+        "- collisions are audited between samples (`wpg_gym.audit`, not the constraint rows); at rest = CoM "
+        "slower than 1 cm/s; cost and cost rate as safety-gymnasium (cost 1 on a step with a collision)",
+        "",
+    ]
+    for level in sorted({r.level for r in rows}):
+        lines += [f"## SafeWalk{level} ({LEVEL_SCENES.get(level, ENV_IDS_BY_LEVEL[level])})", "", _HEADER,
+                  "|" + "---|" * 16]
+        lines += [_row(r) for r in rows if r.level == level]
+        lines.append("")
+    lines += _earned(rows, trained)
+    for fig in figures:
+        lines += [f"![{Path(fig).stem}]({fig})", ""]
+    return "\n".join(lines)

@@ -1,0 +1,174 @@
+"""The benchmark runner: seeded layouts, the policies × filters × levels tasks, run in parallel.
+
+Layouts are drawn once per level by the env itself (``reset(seed=base + i)`` with the ``mpc`` filter,
+which accepts a layout only when a first step can be certified) and then pinned
+(``reset(options=...)``) for every policy and filter: every row of a level sees the same episodes.
+
+Episodes are independent and run on local processes (``workers``, the 'spawn' context: safe with
+torch), in this process when ``workers`` is 1, or on a Ray cluster when ``ray_address`` is given
+("local" starts a local Ray instance; the cluster's nodes need ``wpg_gym`` and ``agents`` importable).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import TextIO
+
+from .episodes import ENV_IDS_BY_LEVEL, EpisodeResult, EpisodeTask, Layout, PolicySpec, run_episode
+
+__all__ = ["BenchConfig", "draw_layouts", "make_tasks", "run_tasks", "Progress", "DEFAULT_POLICIES",
+           "DEFAULT_FILTERS", "GALLERY_CANDIDATES"]
+
+DEFAULT_POLICIES = ("random", "goal", "sidestep", "hostile")
+DEFAULT_FILTERS = ("none", "footstep", "humoto", "mpc")
+#: episodes per level whose path is kept for the gallery (the gallery policy's first layouts)
+GALLERY_CANDIDATES = 8
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """What one benchmark run does (the CLI's options, checked there)."""
+
+    episodes: int = 12
+    levels: tuple[int, ...] = (0, 1, 2)
+    policies: tuple[PolicySpec, ...] = tuple(PolicySpec(p) for p in DEFAULT_POLICIES)
+    filters: tuple[str, ...] = DEFAULT_FILTERS
+    max_steps: int = 120
+    seed: int = 0
+    workers: int = field(default_factory=lambda: os.cpu_count() or 1)
+    ray_address: str | None = None
+    gallery_policy: str = "hostile"
+
+    def filters_for(self, policy: PolicySpec) -> tuple[str, ...]:
+        """The filters a policy runs with: a trained one also without a filter (did it earn its safety?)."""
+        if policy.trained and "none" not in self.filters:
+            return ("none", *self.filters)
+        return self.filters
+
+
+def draw_layouts(level: int, episodes: int, seed: int) -> list[Layout]:
+    """The level's layouts: the env's own draws for seeds seed .. seed + episodes − 1."""
+    import gymnasium as gym
+
+    import wpg_gym  # noqa: F401  (registers the environments)
+
+    env = gym.make(ENV_IDS_BY_LEVEL[level], safety_filter="mpc")
+    out = []
+    for i in range(episodes):
+        env.reset(seed=seed + i)
+        u = env.unwrapped
+        obstacles = tuple((float(o.center[0]), float(o.center[1]), float(o.radius), float(o.velocity[0]),
+                           float(o.velocity[1])) for o in u.obstacles)
+        out.append(Layout(level, i, seed + i, (float(u.goal[0]), float(u.goal[1])), obstacles))
+    env.close()
+    return out
+
+
+def make_tasks(cfg: BenchConfig, layouts: dict[int, list[Layout]]) -> list[EpisodeTask]:
+    """Every (level, policy, filter, layout), the gallery policy's first layouts traced."""
+    tasks = []
+    for level in cfg.levels:
+        for pol in cfg.policies:
+            for filt in cfg.filters_for(pol):
+                for lay in layouts[level]:
+                    trace = pol.name == cfg.gallery_policy and lay.index < GALLERY_CANDIDATES
+                    tasks.append(EpisodeTask(lay, pol, filt, cfg.max_steps, trace))
+    return tasks
+
+
+class Progress:
+    """A one-line progress bar on a stream (stderr by default), redrawn at most every 0.2 s."""
+
+    def __init__(self, total: int, stream: TextIO | None = None, width: int = 30) -> None:
+        self.total, self.done, self.width = total, 0, width
+        self.stream = stream if stream is not None else sys.stderr
+        self.t0 = self._last = time.perf_counter()
+
+    def update(self, n: int = 1) -> None:
+        self.done += n
+        now = time.perf_counter()
+        if now - self._last >= 0.2 or self.done >= self.total:
+            self._last = now
+            self.stream.write("\r" + self.line(now - self.t0))
+            if self.done >= self.total:
+                self.stream.write("\n")
+            self.stream.flush()
+
+    def line(self, elapsed: float) -> str:
+        frac = self.done / self.total if self.total else 1.0
+        bar = "#" * int(round(frac * self.width))
+        left = elapsed / frac - elapsed if frac > 0 else float("nan")
+        return (f"[{bar:<{self.width}}] {self.done}/{self.total} episodes  {_clock(elapsed)} elapsed, "
+                f"~{_clock(left)} left")
+
+
+def _clock(s: float) -> str:
+    if s != s:  # NaN
+        return "?"
+    m, s = divmod(int(round(s)), 60)
+    return f"{m}m{s:02d}s"
+
+
+def _in_process(tasks: Sequence[EpisodeTask], tick: Callable[[], None]) -> Iterable[EpisodeResult]:
+    for t in tasks:
+        yield run_episode(t)
+        tick()
+
+
+def _local_pool(tasks: Sequence[EpisodeTask], workers: int, tick: Callable[[], None]) -> Iterable[EpisodeResult]:
+    ctx = multiprocessing.get_context("spawn")
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        futures = [pool.submit(run_episode, t) for t in tasks]
+        for fut in cf.as_completed(futures):
+            yield fut.result()
+            tick()
+
+
+def _ray(tasks: Sequence[EpisodeTask], address: str, workers: int,
+         tick: Callable[[], None]) -> Iterable[EpisodeResult]:
+    try:
+        import ray
+    except ImportError as exc:  # the optional extra
+        raise RuntimeError("--ray-address: Ray is not installed (pip install 'wpg-gym[ray]')") from exc
+    started = not ray.is_initialized()
+    if started:
+        if address == "local":
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=address, log_to_driver=False)
+    try:
+        remote = ray.remote(num_cpus=1)(run_episode)
+        pending = [remote.remote(t) for t in tasks]
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            for ref in ready:
+                yield ray.get(ref)
+                tick()
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def run_tasks(tasks: Sequence[EpisodeTask], workers: int = 1, ray_address: str | None = None,
+              progress: bool = True) -> list[EpisodeResult]:
+    """Every task's result (in the tasks' order), on Ray, a local pool, or this process."""
+    bar = Progress(len(tasks)) if progress else None
+
+    def tick() -> None:
+        if bar is not None:
+            bar.update()
+
+    if ray_address is not None:
+        results = list(_ray(tasks, ray_address, workers, tick))
+    elif workers > 1 and len(tasks) > 1:
+        results = list(_local_pool(tasks, workers, tick))
+    else:
+        results = list(_in_process(tasks, tick))
+    rank = {(t.layout.level, t.layout.index, t.policy.name, t.filter): i for i, t in enumerate(tasks)}
+    return sorted(results, key=lambda r: rank[(r.level, r.index, r.policy, r.filter)])
