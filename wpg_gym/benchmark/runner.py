@@ -18,6 +18,7 @@ import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TextIO
 
 from .episodes import ENV_IDS_BY_LEVEL, EpisodeResult, EpisodeTask, Layout, PolicySpec, run_episode
@@ -138,8 +139,9 @@ def _ray(tasks: Sequence[EpisodeTask], address: str, workers: int,
         raise RuntimeError("--ray-address: Ray is not installed (pip install 'wpg-gym[ray]')") from exc
     started = not ray.is_initialized()
     if started:
-        if address == "local":
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        if address == "local":  # the workers import wpg_gym and agents from where this process does
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False,
+                     runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join(_import_roots())}})
         else:
             ray.init(address=address, log_to_driver=False)
     try:
@@ -153,6 +155,16 @@ def _ray(tasks: Sequence[EpisodeTask], address: str, workers: int,
     finally:
         if started:
             ray.shutdown()
+
+
+def _import_roots() -> list[str]:
+    """The folders wpg_gym and agents are imported from, then this process's PYTHONPATH."""
+    import agents
+    import wpg_gym
+
+    roots = [str(Path(m.__file__).resolve().parents[1]) for m in (wpg_gym, agents)]
+    roots += [os.path.abspath(p) for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    return list(dict.fromkeys(roots))
 
 
 def run_tasks(tasks: Sequence[EpisodeTask], workers: int = 1, ray_address: str | None = None,
