@@ -22,6 +22,7 @@ import gymnasium as gym
 import numpy as np
 
 import wpg_gym  # noqa: F401  (registers the environments)
+import wpg_gym.filter
 
 from .baselines import BASELINES
 
@@ -79,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--model", help="a stable-baselines3 model (.zip) to evaluate instead of a baseline")
     ap.add_argument("--algo", default="PPO", help="the model's SB3 algorithm class (PPO, SAC, ...)")
     ap.add_argument("--env", default="wpg_gym/SafeWalk1-v0", choices=list(wpg_gym.ENV_IDS))
-    ap.add_argument("--filter", default="mpc", choices=["mpc", "none"])
+    ap.add_argument("--filter", default="mpc", choices=list(wpg_gym.filter.FILTER_NAMES))
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--max-steps", type=int, default=None)
     ap.add_argument("--json", help="write the results here")
