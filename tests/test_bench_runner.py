@@ -41,6 +41,7 @@ def test_the_runner_writes_every_file_and_column(small_run):
     assert "wpg-gym bench (test)" in md and "## SafeWalk1" in md and "## SafeWalk2" in md
     assert all(f"`{f}`" in md for f in FILTERS) and "Did the policy earn its safety?" in md
     assert md.count("| hostile | `mpc` |") == 2
+    assert "## Summary" in md and md.count("| SafeWalk2 | `") == len(FILTERS)  # levels × filters against policies
     with open(out / "episodes.csv") as f:
         assert len(list(csv.DictReader(f))) == len(res.results) == 16
     assert (out / "gallery.png").stat().st_size > 10_000 and (out / "success_vs_collisions.png").stat().st_size > 5_000

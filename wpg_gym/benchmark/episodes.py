@@ -205,8 +205,11 @@ def build_policy(spec: PolicySpec, seed: int) -> Policy:
             return model.predict(o, deterministic=True)[0]
 
         return act
-    from agents.baselines import BASELINES
-
+    try:
+        from agents.baselines import BASELINES
+    except ImportError as exc:
+        raise RuntimeError(f"policy {spec.name!r}: the baselines are in the package 'agents', which is not "
+                           "importable here (install the project: pip install -e .)") from exc
     if spec.name == "random":
         return BASELINES["random"](seed)
     return BASELINES[spec.name]()

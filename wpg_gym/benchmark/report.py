@@ -14,7 +14,7 @@ from pathlib import Path
 from .episodes import ENV_IDS_BY_LEVEL, EpisodeResult
 from .metrics import METRIC_FIELDS, RowMetrics
 
-__all__ = ["RunInfo", "write_csv", "write_episodes_csv", "markdown", "machine_description"]
+__all__ = ["RunInfo", "write_csv", "write_episodes_csv", "markdown", "summary_table", "machine_description"]
 
 LEVEL_SCENES = {0: "no obstacles", 1: "static circles", 2: "static circles and people crossing"}
 EPISODE_FIELDS = tuple(f.name for f in dataclasses.fields(EpisodeResult) if f.name not in ("compute", "trace"))
@@ -92,6 +92,31 @@ def _row(r: RowMetrics) -> str:
     return "| " + " | ".join(cells) + " |"
 
 
+def summary_table(rows: Sequence[RowMetrics]) -> list[str]:
+    """Levels × filters against the policies: success · collisions per episode (of them while moving)."""
+    policies = list(dict.fromkeys(r.policy for r in rows))
+    filters = list(dict.fromkeys(r.filter for r in rows))
+    by = {(r.level, r.policy, r.filter): r for r in rows}
+    out = ["| level | filter | " + " | ".join(policies) + " | ms / step (median) |",
+           "|---|---|" + "---|" * (len(policies) + 1)]
+    for level in sorted({r.level for r in rows}):
+        for filt in filters:
+            mine = [by[(level, p, filt)] for p in policies if (level, p, filt) in by]
+            if not mine:
+                continue
+            cells = []
+            for p in policies:
+                r = by.get((level, p, filt))
+                cell = "" if r is None else (f"{_f(r.success_rate)} · {_f(r.collisions_per_episode)} "
+                                             f"({_f(r.moving_per_episode)})")
+                if r is not None and r.falls_per_episode > 0:
+                    cell += f" · falls {_f(r.falls_per_episode)}"
+                cells.append(cell)
+            compute = sum(r.compute_ms_median * r.steps for r in mine) / max(1, sum(r.steps for r in mine))
+            out.append(f"| SafeWalk{level} | `{filt}` | " + " | ".join(cells) + f" | {_f(compute, 1)} |")
+    return out
+
+
 def _earned(rows: Sequence[RowMetrics], trained: Sequence[str]) -> list[str]:
     """For each trained policy: the filter off against each filter on, per level."""
     out = ["## Did the policy earn its safety?", ""]
@@ -125,6 +150,13 @@ def markdown(rows: Sequence[RowMetrics], info: RunInfo, trained: Sequence[str] =
         f"drawn by the env, pinned for every policy and filter), at most {info.max_steps} policy steps each",
         "- collisions are audited between samples (`wpg_gym.audit`, not the constraint rows); at rest = CoM "
         "slower than 1 cm/s; cost and cost rate as safety-gymnasium (cost 1 on a step with a collision)",
+        "",
+        "## Summary",
+        "",
+        "Each cell: success rate · collisions per episode (of them while moving); ms / step: the median over the "
+        "row's policies, weighted by their steps.",
+        "",
+        *summary_table(rows),
         "",
     ]
     for level in sorted({r.level for r in rows}):
