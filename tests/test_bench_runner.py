@@ -53,9 +53,8 @@ def test_every_filter_and_policy_sees_the_same_layouts(small_run):
     for r in res.results:
         seeds[(r.level, r.index)].add(r.seed)
     assert all(len(s) == 1 for s in seeds.values())
-    # the hostile policy walks into a circle unfiltered; every filter's first steps are the same layout
-    traced = [r for r in res.results if r.trace is not None]
-    assert {r.policy for r in traced} == {"hostile"}
+    traced = [r for r in res.results if r.trace is not None]  # the gallery's: the goal policy's episodes
+    assert {r.policy for r in traced} == {"goal"}
     assert len({r.trace.obstacles for r in traced if r.level == 2}) == 1
 
 
@@ -67,11 +66,11 @@ def test_layouts_are_the_envs_seeded_draws():
 def test_the_local_pool_and_the_cli(tmp_path, capsys):
     out = tmp_path / "cli"
     rc = main(["bench", "--episodes", "2", "--levels", "1", "--policies", "goal", "--filters", "none,mpc",
-               "--max-steps", "3", "--workers", "2", "--gallery-policy", "goal", "--no-progress", "--out", str(out)])
+               "--max-steps", "3", "--workers", "2", "--no-progress", "--out", str(out)])
     assert rc == 0
     md = (out / "results.md").read_text()
     assert ("wpg-gym bench --episodes 2 --levels 1 --policies goal --filters none,mpc --max-steps 3 --out "
-            f"{out} --gallery-policy goal") in md
+            f"{out}") in md
     assert "2 local worker process(es)" in md
     assert "4 episodes" in capsys.readouterr().out
 

@@ -96,8 +96,8 @@ def add_bench_command(sub: Any) -> argparse.ArgumentParser:
                    help="local processes (default: the cores); with --ray-address, CPUs of a local Ray")
     b.add_argument("--ray-address", metavar="ADDR",
                    help="run the episodes on Ray: a cluster address, 'auto', or 'local' (a local instance)")
-    b.add_argument("--gallery-policy", default="hostile", metavar="P",
-                   help="the policy the gallery shows (default hostile)")
+    b.add_argument("--gallery-policy", default="goal", metavar="P",
+                   help="the policy the gallery shows (default goal)")
     b.add_argument("--no-progress", action="store_true", help="no progress bar")
     b.add_argument("--no-plots", action="store_true", help="tables only")
     b.set_defaults(func=cmd_bench)
@@ -140,7 +140,7 @@ def command_line(a: argparse.Namespace) -> str:
         parts += ["--checkpoint", f"{c.name.removeprefix('ckpt:')}={c.checkpoint}"]
     for opt, value, default in (("--max-steps", a.max_steps, 120), ("--seed", a.seed, 0),
                                 ("--ray-address", a.ray_address, None), ("--out", a.out, "bench_results"),
-                                ("--gallery-policy", a.gallery_policy, "hostile")):
+                                ("--gallery-policy", a.gallery_policy, "goal")):
         if value != default:
             parts += [opt, str(value)]
     return " ".join(shlex.quote(x) for x in parts)

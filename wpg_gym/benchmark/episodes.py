@@ -106,7 +106,8 @@ class EpisodeTrace:
     goal: tuple[float, float]
     obstacles: tuple[tuple[float, float, float, float, float], ...]
     required: tuple[float, ...]
-    com: np.ndarray  # (n, 2) every executed cycle
+    com: np.ndarray  # (n, 2) the CoM at the start of every executed cycle, and at the end
+    com_times: np.ndarray  # (n,) their times (s)
     start_feet: np.ndarray  # (2, 3) left, right
     proposed: np.ndarray  # (k, 3) world poses
     certified: np.ndarray  # (k, 3) world poses, NaN where nothing landed
@@ -241,7 +242,7 @@ def run_episode(task: EpisodeTask) -> EpisodeResult:
     u = env.unwrapped
     f = u.filter
     steps: list[StepRecord] = []
-    com = [f.com[[0, 3]].copy()]
+    com, com_times = [f.com[[0, 3]].copy()], [f.time]
     start_feet = np.array([f.feet.left, f.feet.right])
     proposed, certified, hits = [], [], []
     done, info = False, {"is_success": False}
@@ -258,13 +259,15 @@ def run_episode(task: EpisodeTask) -> EpisodeResult:
             proposed.append([*(support[:2] + rot(float(support[2])) @ p[:2]), support[2] + p[2]])
             certified.append(f.feet.of(report.swing_foot).copy() if report.swing_foot else np.full(3, np.nan))
             com.extend(u.last_outcome.com[:, [0, 3]])
+            com_times.extend(u.last_outcome.times)
             com.append(f.com[[0, 3]].copy())
+            com_times.append(f.time)
             if info["collision"]:
                 hits.append((float(f.com[0]), float(f.com[3]), bool(info["collision_moving"])))
     wall = time.perf_counter() - t0
     trace = None
     if task.trace:
         trace = EpisodeTrace(lay.goal, lay.obstacles, tuple(float(d) for d in u.required), np.array(com),
-                             start_feet, np.array(proposed).reshape(-1, 3), np.array(certified).reshape(-1, 3),
-                             tuple(hits), float(f.time), bool(info["is_success"]))
+                             np.array(com_times), start_feet, np.array(proposed).reshape(-1, 3),
+                             np.array(certified).reshape(-1, 3), tuple(hits), float(f.time), bool(info["is_success"]))
     return summarize_episode(task, steps, bool(info["is_success"]), wall, trace)

@@ -68,21 +68,20 @@ def draw_episode(ax, trace: EpisodeTrace, robot: RobotConfig | None = None) -> N
     from matplotlib.patches import Circle as Disc
 
     robot = robot or RobotConfig()
-    t = trace.end_time
     pts = [trace.com, trace.start_feet[:, :2], np.array([trace.goal])]
     for (x, y, r, vx, vy), d in zip(trace.obstacles, trace.required):
-        end = np.array([x + vx * t, y + vy * t])
-        moving = vx != 0.0 or vy != 0.0
+        v = np.array([vx, vy])
+        moving = bool(np.any(v != 0.0))
         color = _PERSON if moving else _STATIC
-        if moving:
-            ax.plot([x, end[0]], [y, end[1]], color=color, lw=1.2, ls=":")
-            ax.add_patch(Disc((x, y), r, color=color, alpha=0.2, lw=0))
-            ax.annotate("", end, (end[0] - 0.3 * vx / np.hypot(vx, vy), end[1] - 0.3 * vy / np.hypot(vx, vy)),
-                        arrowprops={"arrowstyle": "->", "color": color})
-            pts.append(np.array([[x, y]]))
-        ax.add_patch(Disc(end, r, color=color, alpha=0.75, lw=0))
-        ax.add_patch(Disc(end, d, fill=False, ls="--", lw=0.8, color=color))
-        pts.append(np.array([end]))
+        at = np.array([x, y])
+        if moving:  # drawn at its closest approach to the CoM; its whole path dotted, an arrow for the heading
+            centres = at + trace.com_times[:, None] * v
+            at = centres[int(np.argmin(np.hypot(*(trace.com - centres).T)))]
+            ax.plot([x, x + vx * trace.end_time], [y, y + vy * trace.end_time], color=color, lw=1.2, ls=":")
+            ax.annotate("", at + 0.45 * v / np.hypot(*v), at, arrowprops={"arrowstyle": "->", "color": "k"})
+        ax.add_patch(Disc(at, r, color=color, alpha=0.75, lw=0))
+        ax.add_patch(Disc(at, d, fill=False, ls="--", lw=0.8, color=color))
+        pts.append(np.array([at]))
     gx, gy = trace.goal
     ax.add_patch(Disc((gx, gy), 0.3, fill=False, color="goldenrod", lw=1.2))
     ax.plot(gx, gy, marker="*", color="goldenrod", ms=12)
@@ -119,7 +118,7 @@ def _legend_handles(plt) -> list:
 
     return [
         Patch(color=_STATIC, alpha=0.75, label="static obstacle"),
-        Patch(color=_PERSON, alpha=0.75, label="person (at the end; path dotted, start faded)"),
+        Patch(color=_PERSON, alpha=0.75, label="person at its closest approach (path dotted)"),
         plt.Line2D([], [], color="k", ls="--", lw=0.8, label="required distance (CoM)"),
         plt.Line2D([], [], color=_COM, label="CoM path"),
         Patch(fc=_CERT, ec="k", alpha=0.8, label="certified (landed) footstep"),
@@ -131,7 +130,8 @@ def _legend_handles(plt) -> list:
 
 
 def pick_gallery(results: Sequence[EpisodeResult], policy: str) -> dict[int, int]:
-    """Per level, the traced layout to show: the first where ``none`` collided, else the first traced.
+    """Per level, the traced layout to show: where most filters other than ``none`` collided, then where ``none``
+    did, then the first.
 
     Levels without obstacles (SafeWalk0) are left out when another level was traced.
     """
@@ -140,9 +140,12 @@ def pick_gallery(results: Sequence[EpisodeResult], policy: str) -> dict[int, int
         traced = [r for r in traced if r.level > 0]
     out: dict[int, int] = {}
     for level in sorted({r.level for r in traced}):
-        mine = [r for r in traced if r.level == level]
-        hit = [r.index for r in mine if r.filter == "none" and r.collisions]
-        out[level] = min(hit) if hit else min(r.index for r in mine)
+        score: dict[int, tuple[int, int, int]] = {}
+        for r in (r for r in traced if r.level == level):
+            hit = r.collisions > 0 or r.falls > 0
+            others, none, first = score.get(r.index, (0, 0, -r.index))
+            score[r.index] = (others + (hit and r.filter != "none"), none + (hit and r.filter == "none"), first)
+        out[level] = max(score, key=score.__getitem__)
     return out
 
 

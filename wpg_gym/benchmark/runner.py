@@ -44,7 +44,7 @@ class BenchConfig:
     seed: int = 0
     workers: int = field(default_factory=lambda: os.cpu_count() or 1)
     ray_address: str | None = None
-    gallery_policy: str = "hostile"
+    gallery_policy: str = "goal"
 
     def filters_for(self, policy: PolicySpec) -> tuple[str, ...]:
         """The filters a policy runs with: a trained one also without a filter (did it earn its safety?)."""
