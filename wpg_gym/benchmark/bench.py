@@ -38,6 +38,15 @@ def run_benchmark(cfg: BenchConfig, out: Path, command: str = "wpg-gym bench", p
     files = [out / "results.csv", out / "episodes.csv"]
     write_csv(rows, files[0])
     write_episodes_csv(results, files[1])
+    where = f"Ray at {cfg.ray_address}" if cfg.ray_address else f"{cfg.workers} local worker process(es)"
+    trained = [p.name for p in cfg.policies if p.trained]
+
+    def write_markdown(figures: list[str]) -> None:
+        info = RunInfo(command, datetime.date.today().isoformat(), machine_description(), time.perf_counter() - t0,
+                       cfg.episodes, cfg.seed, cfg.max_steps, where)
+        (out / "results.md").write_text(markdown(rows, info, trained, figures))
+
+    write_markdown([])  # the tables are kept even if a figure fails
     figures: list[str] = []
     if plots:
         from .plots import plot_gallery, plot_success_vs_collisions
@@ -46,11 +55,6 @@ def run_benchmark(cfg: BenchConfig, out: Path, command: str = "wpg-gym bench", p
         figures.append("success_vs_collisions.png")
         if plot_gallery(results, out / "gallery.png", cfg.gallery_policy, [r.filter for r in rows]):
             figures.append("gallery.png")
-    wall = time.perf_counter() - t0
-    where = f"Ray at {cfg.ray_address}" if cfg.ray_address else f"{cfg.workers} local worker process(es)"
-    info = RunInfo(command, datetime.date.today().isoformat(), machine_description(), wall, cfg.episodes, cfg.seed,
-                   cfg.max_steps, where)
-    trained = [p.name for p in cfg.policies if p.trained]
-    (out / "results.md").write_text(markdown(rows, info, trained, figures))
+        write_markdown(figures)
     files = [out / "results.md", *files, *(out / f for f in figures)]
-    return BenchOutput(rows, results, files, wall)
+    return BenchOutput(rows, results, files, time.perf_counter() - t0)
