@@ -1,6 +1,6 @@
 """``wpg-gym bench``: policies × filters × levels on a fixed, seeded set of layouts.
 
-    wpg-gym bench                                   # the default run (about 4 min on 2 cores)
+    wpg-gym bench                                   # the default run (3–4 min on 2 cores)
     wpg-gym bench --full                            # 1000 layouts per level (hours)
     wpg-gym bench --checkpoint runs/ppo/model.zip   # a trained policy too (also run with the filter off)
     wpg-gym bench --ray-address auto                # on a Ray cluster (pip install 'wpg-gym[ray]')
@@ -26,7 +26,7 @@ from .runner import DEFAULT_FILTERS, DEFAULT_POLICIES, BenchConfig
 __all__ = ["add_bench_command", "cmd_bench", "config_from_args", "DEFAULT_EPISODES", "FULL_EPISODES"]
 
 #: layouts per level of the default run (sized to finish in under 5 minutes on 2 cores)
-DEFAULT_EPISODES = 12
+DEFAULT_EPISODES = 10
 #: layouts per level of ``--full``
 FULL_EPISODES = 1000
 #: the baselines a run may name (agents.baselines)

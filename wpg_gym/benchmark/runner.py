@@ -36,7 +36,7 @@ GALLERY_CANDIDATES = 8
 class BenchConfig:
     """What one benchmark run does (the CLI's options, checked there)."""
 
-    episodes: int = 12
+    episodes: int = 10
     levels: tuple[int, ...] = (0, 1, 2)
     policies: tuple[PolicySpec, ...] = tuple(PolicySpec(p) for p in DEFAULT_POLICIES)
     filters: tuple[str, ...] = DEFAULT_FILTERS
@@ -125,7 +125,8 @@ def _in_process(tasks: Sequence[EpisodeTask], tick: Callable[[], None]) -> Itera
 def _local_pool(tasks: Sequence[EpisodeTask], workers: int, tick: Callable[[], None]) -> Iterable[EpisodeResult]:
     ctx = multiprocessing.get_context("spawn")
     with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = [pool.submit(run_episode, t) for t in tasks]
+        # the crowd's episodes are the slowest: first, so that the run does not end waiting on a few of them
+        futures = [pool.submit(run_episode, t) for t in sorted(tasks, key=lambda t: -t.layout.level)]
         for fut in cf.as_completed(futures):
             yield fut.result()
             tick()
