@@ -242,7 +242,8 @@ ENV_ARGUMENTS = [
          "filter_config-dict-bad-field"),
     case(lambda: make(scene=["static"]), ValueError,
          r"^scene: must be one of \['crowd', 'empty', 'static'\], got \['static'\]$", "scene-list"),
-    case(lambda: make(safety_filter=True), ValueError, r"^safety_filter: must be one of \['mpc', 'none'\], got True$",
+    case(lambda: make(safety_filter=True), ValueError,
+         r"^safety_filter: must be one of \['mpc', 'none', 'footstep', 'humoto'\], got True$",
          "safety_filter-bool"),
     case(lambda: make(render_mode="png"), ValueError, r"^render_mode: must be one of \['human', 'rgb_array'\]",
          "render_mode-unknown", marks=pytest.mark.filterwarnings("ignore:.*render_mode='png'")),  # Gymnasium's own
