@@ -14,6 +14,7 @@ from typing import Any
 
 import wpg_gym
 from wpg_gym.config import CONFIG_DIR, ConfigError, find_config, shipped_configs
+from wpg_gym.filter import FILTER_NAMES
 
 from . import render as render_mod
 from . import train as train_mod
@@ -23,7 +24,7 @@ from .config import TEST_SEED
 __all__ = ["add_commands"]
 
 _RAW = argparse.RawDescriptionHelpFormatter
-_FILTERS = ("mpc", "none", "both")
+_FILTERS = (*FILTER_NAMES, "both")
 
 
 def _error(msg: str) -> int:
@@ -166,14 +167,15 @@ def add_commands(sub: Any) -> None:
                            "    wpg-gym eval --policy sidestep --env wpg_gym/SafeWalk2-v0 --episodes 100"))
     _policy_arguments(e, episodes=100)
     e.add_argument("--filter", choices=_FILTERS,
-                   help="the safety filter: mpc, none, or both (one evaluation each); default: the training one")
+                   help="the safety filter (footstep and humoto: the benchmark's), or both: mpc and none, one "
+                        "evaluation each; default: the training one")
     e.add_argument("--json", metavar="OUT.json", help="write the results here")
     e.set_defaults(func=cmd_eval)
 
     r = sub.add_parser("render", help="a GIF or MP4 of evaluated episodes, and a PNG strip", formatter_class=_RAW,
                        description=render_mod.__doc__)
     _policy_arguments(r, episodes=1)
-    r.add_argument("--filter", choices=_FILTERS[:2], help="the safety filter (default: the training one)")
+    r.add_argument("--filter", choices=FILTER_NAMES, help="the safety filter (default: the training one)")
     r.add_argument("--out", default="episodes.gif", metavar="OUT.gif|OUT.mp4", help="the video (default episodes.gif)")
     r.add_argument("--fps", type=float, default=4.0, help="frames (policy steps) per second (default 4)")
     r.add_argument("--width", type=int, default=480, help="frame width in pixels (default 480)")

@@ -32,6 +32,7 @@ import yaml
 import wpg_gym
 from wpg_gym import checks
 from wpg_gym.config import ConfigError, find_config
+from wpg_gym.filter import FILTER_NAMES
 
 __all__ = ["ALGOS", "EVAL_SEED", "TEST_SEED", "NormalizeConfig", "TrainConfig", "load_train_config", "load_zoo_entry",
            "model_kwargs", "accepted_hyperparameters"]
@@ -123,7 +124,7 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         checks.choice("train.env_id", self.env_id, wpg_gym.ENV_IDS, err=ConfigError)
-        checks.choice("train.safety_filter", self.safety_filter, ("mpc", "none"), err=ConfigError)
+        checks.choice("train.safety_filter", self.safety_filter, FILTER_NAMES, err=ConfigError)
         checks.choice("train.algo", self.algo, ALGOS, err=ConfigError)
         checks.choice("train.vec_env", self.vec_env, ("dummy", "subproc"), err=ConfigError)
         for name, lo in (("total_timesteps", 1), ("n_envs", 1), ("max_episode_steps", 1), ("eval_freq", 0),

@@ -3,6 +3,7 @@
     wpg-gym walk CONFIG.yaml [--csv OUT.csv] [--plot OUT.png] [--solver daqp|osqp] [--quiet]
     wpg-gym walk humoto_hrp2            # a preset name instead of a file
     wpg-gym walk humoto_default         # a shipped config by name (wpg_gym/configs/)
+    wpg-gym bench [--full] [--checkpoint model.zip] ...   # the safety-filter benchmark (wpg_gym.benchmark)
 
 ``walk`` runs one walk of the MPC and prints a short summary. Exit codes:
 0 the walk ran (even if some cycles failed: see the summary), 2 the command
@@ -18,7 +19,6 @@ import argparse
 import dataclasses
 import sys
 import time
-import types
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -48,15 +48,12 @@ def _error(msg: str) -> int:
     return 2
 
 
-def _plot_obstacles(cfg: WalkRunConfig) -> list[types.SimpleNamespace]:
-    """The config's obstacles, with the required distance of formulation §5 (r + robot_radius + margin)."""
-    out = []
+def _required_distances(cfg: WalkRunConfig) -> list[float]:
+    """The CoM distance to keep from each config obstacle (formulation §5: its radius + robot_radius + margin)."""
+    from .obstacles import from_spec
+
     r = cfg.robot
-    for ob in cfg.obstacles:
-        d = dataclasses.asdict(ob)
-        d["required_distance"] = (ob.radius if ob.kind == "circle" else 0.0) + r.robot_radius + r.safety_margin
-        out.append(types.SimpleNamespace(**d))
-    return out
+    return [from_spec(ob).required(r.robot_radius, r.safety_margin) for ob in cfg.obstacles]
 
 
 def _format_summary(cfg: WalkRunConfig, s: dict, wall_s: float) -> str:
@@ -102,7 +99,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
     if args.plot:
         from .plotting import plot_walk
 
-        plot_walk(result, args.plot, title=cfg.name, obstacles=_plot_obstacles(cfg), robot=cfg.robot)
+        plot_walk(result, args.plot, title=cfg.name, obstacles=cfg.obstacles, robot=cfg.robot,
+                  required=_required_distances(cfg))
     if not args.quiet:
         print(_format_summary(cfg, result.summary(), wall))
         if args.csv:
@@ -130,6 +128,10 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--solver", choices=("daqp", "osqp"), help="override mpc.solver")
     w.add_argument("--quiet", "-q", action="store_true", help="print nothing on success")
     w.set_defaults(func=cmd_walk)
+
+    from .benchmark.cli import add_bench_command
+
+    add_bench_command(sub)
 
     from agents.cli import add_commands  # train, eval, render, configs
 

@@ -26,8 +26,10 @@ support position) when it forms the QP.
 
 from __future__ import annotations
 
-import copy
+import bisect
+import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import Enum
 
@@ -36,7 +38,7 @@ import numpy as np
 from .caching import memo
 from .config import RobotConfig, WalkConfig
 
-__all__ = ["StanceType", "Stance", "walk_stances", "Horizon", "preview", "structure_key", "Feet"]
+__all__ = ["StanceType", "Stance", "Schedule", "walk_stances", "Horizon", "preview", "structure_key", "Feet"]
 
 
 class StanceType(str, Enum):
@@ -140,7 +142,6 @@ class Horizon:
     yaw: np.ndarray  # (N,) yaw of each interval's support
     cop_half: np.ndarray  # (N, 2) half-sizes of the CoP rectangle in the support frame
     vref_local: np.ndarray  # (N, 2) reference CoM velocity in the support frame
-    vref: np.ndarray  # (N, 2) the same in the world frame
     is_ds: np.ndarray  # (N,) bool, support is a double support
     is_final: np.ndarray  # (N,) bool, interval belongs to a final stance
     is_hull: np.ndarray  # (N,) bool, interval's CoP region is the hull of both feet
@@ -154,6 +155,8 @@ class Horizon:
     step_prev_owner: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))  # its preceding support
     yaw0: float = 0.0
     owner0: int = 0  # owner of interval 0, relative to the current stance (0, or 1 in a TDS)
+    hull_intervals: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # where is_hull
+    landing: int = -1  # the variable step that lands into a final stance (the filter's), or -1
     key: tuple = ()
     cache: dict = field(default_factory=dict)  # per-horizon memo of derived matrices (MPC-owned)
 
@@ -199,6 +202,18 @@ class Horizon:
         return v
 
     @property
+    def vref(self) -> np.ndarray:
+        """(N, 2) the reference CoM velocity in the world frame: R(θ_k)·vref_local[k]."""
+        def build() -> np.ndarray:
+            c, s, v = self.cos_yaw, self.sin_yaw, self.vref_local
+            out = np.empty((self.N, 2))
+            out[:, 0] = c * v[:, 0] - s * v[:, 1]
+            out[:, 1] = s * v[:, 0] + c * v[:, 1]
+            return out
+
+        return self._memo("vref", build)
+
+    @property
     def step_start_list(self) -> list[int]:
         return self._memo("starts", self.step_start.tolist)
 
@@ -232,7 +247,37 @@ _SKELETONS = memo("gait.skeletons", 4096)
 _SERIAL = [0]  # a unique number per skeleton built, part of the horizons' signatures
 
 
-def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: RobotConfig) -> Horizon | None:
+class Schedule:
+    """A stance sequence with what every preview of it reads, gathered once.
+
+    stances; patterns: per stance (type, duration, fixed?, final, hull), what
+    the structure depends on; yaws (list) and velocities (array): what its
+    values depend on.
+    """
+
+    __slots__ = ("stances", "durations", "ends", "patterns", "yaws", "velocities")
+
+    def __init__(self, stances: Sequence[Stance]) -> None:
+        self.stances = list(stances)
+        self.durations = [st.duration for st in self.stances]
+        self.ends = list(itertools.accumulate(self.durations))  # ends[j]: samples up to the end of stance j
+        self.patterns = tuple((st.type, st.duration, st.fixed is not None, st.final, st.hull) for st in self.stances)
+        self.yaws = [float(st.yaw) for st in self.stances]
+        self.velocities = np.array([st.velocity for st in self.stances], dtype=float).reshape(-1, 2)
+
+    def covered(self, index: int, elapsed: int, N: int) -> int | None:
+        """The end (exclusive) of the stances a preview from (index, elapsed) reads (plus the one after,
+        for a TDS owner); None when they cannot fill N intervals (the walk is over)."""
+        start = self.ends[index - 1] if index else 0
+        j = bisect.bisect_left(self.ends, start + N + elapsed, lo=index)  # the stance that fills the horizon
+        n = len(self.ends)
+        if j >= n:
+            return None
+        return min(j + 2, n)
+
+
+def preview(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int,
+            robot: RobotConfig) -> Horizon | None:
     """The preview horizon from stance ``index``, ``elapsed`` samples into it.
 
     Returns None when the stance sequence can no longer fill N intervals
@@ -241,30 +286,26 @@ def preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: Robo
     types and durations and cached; yaws, velocities and fixed offsets are
     filled in per call.
     """
-    need = N + elapsed
-    j, total = index, 0
-    while total < need:
-        if j >= len(stances):
-            return None
-        total += stances[j].duration
-        j += 1
-    covered = stances[index : min(j + 1, len(stances))]
-    key = (N, elapsed, robot, tuple((st.type, st.duration, st.fixed is not None, st.final, st.hull) for st in covered))
-    sk = _SKELETONS.get(key, lambda: _skeleton(covered, elapsed, N, robot))
-    yaw_t = tuple(st.yaw for st in covered)
+    sched = stances if isinstance(stances, Schedule) else Schedule(stances)
+    end = sched.covered(index, elapsed, N)
+    if end is None:
+        return None
+    key = (N, elapsed, robot, sched.patterns[index:end])
+    sk = _SKELETONS.get(key, lambda: _skeleton(sched.stances[index:end], elapsed, N, robot))
+    yaw_t = tuple(sched.yaws[index:end])
     yaws = np.array(yaw_t)
-    vels = np.array([st.velocity for st in covered], dtype=float)
-    yaw = yaws[sk.owner]
-    vref_local = vels[sk.owner]
-    c, s = np.cos(yaw), np.sin(yaw)
-    vref = np.stack([c * vref_local[:, 0] - s * vref_local[:, 1], s * vref_local[:, 0] + c * vref_local[:, 1]], 1)
+    owner = sk.owner
+    yaw = yaws[owner]
+    vref_local = sched.velocities.take(owner + index, axis=0)
     step_lb, step_ub = sk.step_lb, sk.step_ub
-    if sk.step_fixed.any():
+    fixed = sk.cache["fixed"]
+    if fixed:
         step_lb, step_ub = step_lb.copy(), step_ub.copy()
-        for jj in np.flatnonzero(sk.step_fixed):
-            step_lb[jj] = step_ub[jj] = covered[sk.step_owner[jj]].fixed
-    h = copy.copy(sk)  # a shallow copy shares the skeleton's structural arrays
-    h.yaw, h.vref_local, h.vref = yaw, vref_local, vref
+        for jj in fixed:
+            step_lb[jj] = step_ub[jj] = sched.stances[index + sk.step_owner[jj]].fixed
+    h = object.__new__(Horizon)  # a shallow copy: it shares the skeleton's structural arrays
+    h.__dict__.update(sk.__dict__)
+    h.yaw, h.vref_local = yaw, vref_local
     h.step_frame_yaw = yaws[sk.step_prev_owner]
     h.step_lb, h.step_ub = step_lb, step_ub
     h.yaw0 = float(yaw[0])
@@ -280,6 +321,7 @@ def _skeleton(covered: list[Stance], elapsed: int, N: int, robot: RobotConfig) -
     sk = _build_preview(blank, 0, elapsed, N, robot)
     _SERIAL[0] += 1
     sk.cache["serial"] = _SERIAL[0]
+    sk.cache["fixed"] = np.flatnonzero(sk.step_fixed).tolist()
     return sk
 
 
@@ -347,8 +389,6 @@ def _build_preview(stances: list[Stance], index: int, elapsed: int, N: int, robo
     hull_half = [reach + l2 + w2, reach + l2 + w2]
     cop_half = np.where(is_hull[:, None], [hull_half], cop_half)
     vref_local = np.array([stances[o].velocity for o in owner], dtype=float)
-    c, s = np.cos(yaw), np.sin(yaw)
-    vref = np.stack([c * vref_local[:, 0] - s * vref_local[:, 1], s * vref_local[:, 0] + c * vref_local[:, 1]], 1)
     M = len(starts)
     return Horizon(
         N=N,
@@ -358,7 +398,6 @@ def _build_preview(stances: list[Stance], index: int, elapsed: int, N: int, robo
         yaw=yaw,
         cop_half=cop_half,
         vref_local=vref_local,
-        vref=vref,
         is_ds=is_ds,
         is_final=is_final,
         is_hull=is_hull,
@@ -372,22 +411,20 @@ def _build_preview(stances: list[Stance], index: int, elapsed: int, N: int, robo
         step_prev_owner=np.array(step_prev, dtype=int),
         yaw0=float(yaw[0]),
         owner0=int(owner[0] - index),
+        hull_intervals=np.flatnonzero(is_hull).astype(np.int64),
+        landing=next((j for j in range(M) if is_final[starts[j]]), -1),
     )
 
 
-def structure_key(stances: list[Stance], index: int, elapsed: int, N: int) -> tuple | None:
-    """A key equal for every position whose preview has the same structure.
+def structure_key(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int) -> tuple | None:
+    """A key equal for every position whose preview has the same structure and values.
 
     The preview depends on the stances it covers (plus the one after, for
     a TDS owner) and the time elapsed in the first; in steady walking the
     key repeats once per step, so horizons and their matrices are reused.
     """
-    need = N + elapsed
-    j = index
-    total = 0
-    while total < need:
-        if j >= len(stances):
-            return None
-        total += stances[j].duration
-        j += 1
-    return (elapsed, tuple(stances[index : min(j + 1, len(stances))]))
+    sched = stances if isinstance(stances, Schedule) else Schedule(stances)
+    end = sched.covered(index, elapsed, N)
+    if end is None:
+        return None
+    return (elapsed, tuple(sched.stances[index:end]))
