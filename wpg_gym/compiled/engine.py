@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .. import tasks as T
 from ..avoidance import CollisionAvoidance
 from ..forming import QPProblem
 from ..gait import Horizon
@@ -31,20 +32,7 @@ from ..plan import Plan
 from ..qp import Backend, DaqpBackend, QPResult
 from ..qp.daqp import DAQP_INF
 from ..solving import LAZY_TOL, solve_problem
-from ..tasks import (
-    CoMVelocity,
-    CoPBounds,
-    CoPPosition,
-    CoPVelocity,
-    DoubleSupportHull,
-    FootstepBounds,
-    FootstepFix,
-    FootstepProposal,
-    RestConstraint,
-    Rows,
-    TerminalConstraint,
-    TerminalCoPCentre,
-)
+from ..tasks import Rows
 from . import kernels
 
 if TYPE_CHECKING:
@@ -52,9 +40,9 @@ if TYPE_CHECKING:
 
 __all__ = ["CompiledEngine", "supports"]
 
-_HARD = (CoPBounds, FootstepBounds, TerminalConstraint, RestConstraint, TerminalCoPCentre, FootstepFix,
-         DoubleSupportHull, CollisionAvoidance)
-_SOFT = (CoMVelocity, CoPVelocity, CoPPosition, FootstepProposal)
+_HARD = (T.CoPBounds, T.FootstepBounds, T.TerminalConstraint, T.RestConstraint, T.TerminalCoPCentre, T.FootstepFix,
+         T.DoubleSupportHull, CollisionAvoidance)
+_SOFT = (T.CoMVelocity, T.CoPVelocity, T.CoPPosition, T.FootstepProposal)
 _EMPTY2 = np.zeros((0, 2))
 _ZERO2 = np.zeros(2)
 
@@ -67,7 +55,7 @@ def supports(mpc: WalkingMPC) -> str:
             return f"hard task {t.name} has no compiled form"
     if len(set(hard)) != len(hard):
         return "a hard task appears twice"
-    if CoPBounds not in hard or FootstepBounds not in hard:
+    if T.CoPBounds not in hard or T.FootstepBounds not in hard:
         return "the compiled engine needs CoPBounds and FootstepBounds"
     if len(mpc.soft_levels) != 1:
         return "the compiled engine solves one soft level (no cascade)"
@@ -93,21 +81,21 @@ class CompiledEngine:
         self.U = np.ascontiguousarray(np.stack([pred.U_p, pred.U_v, pred.U_a, pred.O_u]))
         self.CU = np.ascontiguousarray(np.cumsum(self.U[:, :, ::-1], axis=2)[:, :, ::-1])
         gains = {type(t): t.gain * t.gain for t in mpc.soft_levels[0]}
-        self.w_v = gains.get(CoMVelocity, 0.0)
-        self.w_zd = gains.get(CoPVelocity, 0.0)
-        self.w_z = gains.get(CoPPosition, 0.0)
-        self.w_p = gains.get(FootstepProposal, 0.0)
+        self.w_v = gains.get(T.CoMVelocity, 0.0)
+        self.w_zd = gains.get(T.CoPVelocity, 0.0)
+        self.w_z = gains.get(T.CoPPosition, 0.0)
+        self.w_p = gains.get(T.FootstepProposal, 0.0)
         G = self.w_v * (pred.U_v.T @ pred.U_v) + self.w_zd * (pred.O_u.T @ pred.O_u)
         C = np.cumsum(G[:, ::-1], axis=1)[:, ::-1]
         self.G = np.ascontiguousarray(G)
         self.C = np.ascontiguousarray(C)
         self.D = np.ascontiguousarray(np.cumsum(C[::-1], axis=0)[::-1])
         hard = {type(t): t for t in mpc.hard_tasks}
-        self.terminal = TerminalConstraint in hard
-        self.rest = RestConstraint in hard
-        self.centre = TerminalCoPCentre in hard
-        self.fix = FootstepFix in hard
-        self.hull = hard.get(DoubleSupportHull)
+        self.terminal = T.TerminalConstraint in hard
+        self.rest = T.RestConstraint in hard
+        self.centre = T.TerminalCoPCentre in hard
+        self.fix = T.FootstepFix in hard
+        self.hull = hard.get(T.DoubleSupportHull)
         self.avoid: CollisionAvoidance | None = hard.get(CollisionAvoidance)
         self._obstacles: tuple | None = None
         self._arrays: tuple = ()

@@ -49,10 +49,7 @@ def condense(U: np.ndarray, CU: np.ndarray, yaw: np.ndarray, step_start: np.ndar
     """
     N = yaw.shape[0]
     M = step_start.shape[0]
-    c = np.cos(yaw)
-    s = np.sin(yaw)
-    cf = np.cos(frame_yaw)
-    sf = np.sin(frame_yaw)
+    c, s, cf, sf = np.cos(yaw), np.sin(yaw), np.cos(frame_yaw), np.sin(frame_yaw)
     for b in range(4):
         for i in range(N):
             rx = b * 2 * N + 2 * i
@@ -99,10 +96,7 @@ def hessian(G: np.ndarray, C: np.ndarray, D: np.ndarray, yaw: np.ndarray, step_s
     """
     N = yaw.shape[0]
     M = step_start.shape[0]
-    c = np.cos(yaw)
-    s = np.sin(yaw)
-    cf = np.cos(frame_yaw)
-    sf = np.sin(frame_yaw)
+    c, s, cf, sf = np.cos(yaw), np.sin(yaw), np.cos(frame_yaw), np.sin(frame_yaw)
     for k in range(N):
         for l in range(k, N):  # R(θ_l − θ_k)
             _rot_blocks(H, 2 * k, 2 * l, G[k, l], c[l] * c[k] + s[l] * s[k], s[l] * c[k] - c[l] * s[k])
