@@ -57,10 +57,8 @@ def test_a_new_obstacle_kind_is_avoided_between_samples():
 def test_a_task_name_cannot_be_taken_twice():
     import pytest
 
-    from wpg_gym.tasks import Task, register_task
-
-    class CoPBounds(Task):  # another class under a registered name
-        name = "CoPBounds"
+    from wpg_gym.tasks import Task
 
     with pytest.raises(ValueError, match="task name 'CoPBounds' is already registered by wpg_gym.tasks.CoPBounds"):
-        register_task(CoPBounds)
+        class Impostor(Task, name="CoPBounds"):  # another class under a registered name
+            pass

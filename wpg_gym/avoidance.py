@@ -41,7 +41,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .obstacles import DEGENERATE_NORMAL, HalfPlanes, Obstacle
-from .tasks import FormContext, Rows, Task, register_task
+from .tasks import FormContext, Rows, Task
 
 if TYPE_CHECKING:
     from .config import AvoidanceConfig, RobotConfig, TaskSpec, WalkRunConfig
@@ -76,18 +76,13 @@ def reference_positions(ctx: FormContext, shift: bool) -> tuple[np.ndarray, np.n
     return ref, last[0::3] + last[1::3] / w
 
 
-@register_task
-class CollisionAvoidance(Task):
+class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=False):
     """Per obstacle, N linearised rows on the CoM, plus the capture-point row (and, when moving, its path row).
 
     Built from the config's ``avoidance`` and ``robot`` sections by
     :meth:`from_settings` (the walking MPC's hierarchy and the safety filter
     both build it so).
     """
-
-    name = "CollisionAvoidance"
-    hard = True
-    structural = False
 
     def __init__(
         self,

@@ -87,13 +87,15 @@ class RobotConfig:
     foot_length: float = 0.1372
     foot_width: float = 0.058
     feet_dist_default: float = 0.19
-    # the step box
+    #: the step box, relative to the preceding support: forward / backward reach (m)
     step_x_min: float = -0.2
     step_x_max: float = 0.2
+    #: lateral reach, on the landing foot's side (m)
     step_y_min: float = 0.19
     step_y_max: float = 0.3
+    #: yaw change per step, either way (rad)
     step_yaw_max: float = 0.4
-    # the collision model: a disc around the CoM
+    #: the collision model: a disc of robot_radius around the CoM, kept safety_margin further away (m)
     robot_radius: float = 0.3
     safety_margin: float = 0.05
 
@@ -290,10 +292,12 @@ class FilterConfig:
     ss_cycles: int = 7
     tds_cycles: int = 1
     start_ds_cycles: int = 6
+    #: objective weights (squared-gain form)
     proposal_weight: float = 1000.0
     com_velocity_weight: float = 0.5
     cop_velocity_weight: float = 0.05
     cop_position_weight: float = 10.0
+    #: capture-point feedback gain while standing
     standing_gain: float = 1.0
     intervention_tolerance: float = 0.01
     # plans end at rest, stop_cycles after the landing

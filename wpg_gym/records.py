@@ -52,13 +52,15 @@ class CycleRecord:
     p0_next: np.ndarray | None = None
     lfoot_next: np.ndarray | None = None
     rfoot_next: np.ndarray | None = None
-    # the solve
+    # the solve: its status, iterations and the worst violation of a hard row at its solution
     status: str = "solved"
     ok: bool = True
     iterations: int = 0
     max_bound_violation: float = 0.0
+    # wall-clock seconds forming and solving
     form_time: float = 0.0
     solve_time: float = 0.0
+    # the committed plan followed (no new plan), and by how much the hard rows failed
     fallback: bool = False
     phase1_slack: float = 0.0
     # what happened

@@ -156,7 +156,8 @@ _TASK_MODULES = ("wpg_gym.avoidance",)
 
 
 def register_task(cls: type[Task]) -> type[Task]:
-    """Class decorator: make a task nameable in configs (``hierarchy: [[..., MyTask]]``)."""
+    """Make a task class nameable in configs (``hierarchy: [[..., MyTask]]``); a class that gives
+    ``name=`` in its class line is registered so already."""
     old = TASKS.get(cls.name)
     if old is not None and old is not cls and (old.__module__, old.__qualname__) != (cls.__module__, cls.__qualname__):
         raise ValueError(f"task name {cls.name!r} is already registered by {old.__module__}.{old.__qualname__}")
@@ -189,14 +190,15 @@ def make_task(name: str, gain: float | None = None, options: dict[str, Any] | No
 class Task:
     """Base class: a named source of rows for one level.
 
-    A task class says what it is once: ``name`` (as configs spell it),
-    ``hard`` (constraint rows on level 0, or an objective), ``structural``
-    (its A, and for bounds lb/ub, depend on the horizon's structure only, so
-    the MPC may reuse them), ``default_gain``, and ``rotation_invariant``
-    (an objective whose AᵀA is unchanged when every yaw of the horizon turns
-    by the same angle: its Hessian is reused by relative yaws). Register it
-    with :func:`register_task` to let configs name it;
-    :meth:`from_config` builds it from a hierarchy entry.
+    A task class says what it is once, in its class line:
+    ``class MyTask(Task, name="MyTask", hard=True, structural=False)``:
+    ``name`` (as configs spell it; giving one registers the class, so YAML
+    hierarchies can name it), ``hard`` (constraint rows on level 0, or an
+    objective), ``structural`` (its A, and for bounds lb/ub, depend on the
+    horizon's structure only, so the MPC may reuse them), ``default_gain``,
+    and ``rotation_invariant`` (an objective whose AᵀA is unchanged when
+    every yaw of the horizon turns by the same angle: its Hessian is reused
+    by relative yaws). :meth:`from_config` builds it from a hierarchy entry.
     """
 
     name: ClassVar[str] = "Task"
@@ -204,6 +206,18 @@ class Task:
     structural: ClassVar[bool] = True
     default_gain: ClassVar[float] = 1.0
     rotation_invariant: ClassVar[bool] = False
+
+    def __init_subclass__(cls, name: str | None = None, hard: bool | None = None, structural: bool | None = None,
+                          default_gain: float | None = None, rotation_invariant: bool | None = None,
+                          **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        for attr, value in (("hard", hard), ("structural", structural), ("default_gain", default_gain),
+                            ("rotation_invariant", rotation_invariant)):
+            if value is not None:
+                setattr(cls, attr, value)
+        if name is not None:
+            cls.name = name
+            register_task(cls)
 
     def __init__(self, gain: float = 1.0, **options: Any) -> None:
         if options:
@@ -223,24 +237,16 @@ class Task:
         return f"{self.name}(gain={self.gain:g})"
 
 
-@register_task
-class CoPBounds(Task):
+class CoPBounds(Task, name="CoPBounds", hard=True):
     """Z_k inside the support rectangle of interval k, in its own frame."""
-
-    name = "CoPBounds"
-    hard = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         half = ctx.horizon.cop_half.ravel()
         return [Bounds(np.arange(2 * ctx.horizon.N), -half, half)]
 
 
-@register_task
-class FootstepBounds(Task):
+class FootstepBounds(Task, name="FootstepBounds", hard=True):
     """P_j inside the reachable box relative to the preceding support (fixed where §2 says)."""
-
-    name = "FootstepBounds"
-    hard = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         h = ctx.horizon
@@ -250,13 +256,8 @@ class FootstepBounds(Task):
         return [Bounds(idx, h.step_lb.ravel(), h.step_ub.ravel())]
 
 
-@register_task
-class TerminalConstraint(Task):
+class TerminalConstraint(Task, name="TerminalConstraint", hard=True, structural=False):
     """ċ_N + c̈_N/ω = 0 per axis: the capture point stops moving at the horizon's end."""
-
-    name = "TerminalConstraint"
-    hard = True
-    structural = False
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         cond, w = ctx.cond, ctx.omega
@@ -265,8 +266,7 @@ class TerminalConstraint(Task):
         return [Rows(A, b, b.copy())]
 
 
-@register_task
-class RestConstraint(Task):
+class RestConstraint(Task, name="RestConstraint", hard=True, structural=False):
     """ċ_N = 0 per axis: the plan ends at rest, not only capturable (formulation §5).
 
     With the TerminalConstraint (ċ_N + c̈_N/ω = 0) it also gives c̈_N = 0, so
@@ -276,46 +276,27 @@ class RestConstraint(Task):
     walks into it at 0.1–0.3 m/s.
     """
 
-    name = "RestConstraint"
-    hard = True
-    structural = False
-
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         b = -ctx.s_v[-2:]
         return [Rows(ctx.cond.S_v[-2:], b, b.copy())]
 
 
-@register_task
-class CoMVelocity(Task):
+class CoMVelocity(Task, name="CoMVelocity", default_gain=math.sqrt(0.5), rotation_invariant=True):
     """CoM velocity at the end of every interval tracks v_ref: S_v X = v_ref − s_v."""
-
-    name = "CoMVelocity"
-    default_gain = math.sqrt(0.5)
-    rotation_invariant = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         return [Objective(ctx.cond.S_v, ctx.horizon.vref.ravel() - ctx.s_v, self.gain)]
 
 
-@register_task
-class CoPVelocity(Task):
+class CoPVelocity(Task, name="CoPVelocity", default_gain=math.sqrt(0.05), rotation_invariant=True):
     """CoP velocities ż_0..ż_{N−1} small: S_ż X = −s_ż."""
-
-    name = "CoPVelocity"
-    default_gain = math.sqrt(0.05)
-    rotation_invariant = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         return [Objective(ctx.cond.S_zd, -ctx.s_zd, self.gain)]
 
 
-@register_task
-class CoPPosition(Task):
+class CoPPosition(Task, name="CoPPosition", default_gain=math.sqrt(150.0), rotation_invariant=True):
     """CoP centred in its support: Z = 0."""
-
-    name = "CoPPosition"
-    default_gain = math.sqrt(150.0)
-    rotation_invariant = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         n, N2 = ctx.nvar, 2 * ctx.horizon.N
@@ -333,25 +314,16 @@ def _selection(N2: int, n: int) -> tuple[np.ndarray, np.ndarray]:
     return A, np.arange(N2)
 
 
-@register_task
-class FootstepProposal(Task):
+class FootstepProposal(Task, name="FootstepProposal", default_gain=math.sqrt(2000.0), rotation_invariant=True):
     """The landing footstep pulled to the filter's proposal (Δx, Δy), ``ctx.targets.proposal``."""
 
-    name = "FootstepProposal"
-    default_gain = math.sqrt(2000.0)
-    rotation_invariant = True
-
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
-        prop = ctx.targets.proposal
-        h = ctx.horizon
-        j = landing_step(h)
-        if prop is None or j is None:
+        sel = _landing_variables(ctx, ctx.targets.proposal)
+        if sel is None:
             return []
         A = np.zeros((2, ctx.nvar))
-        A[0, 2 * h.N + 2 * j] = 1.0
-        A[1, 2 * h.N + 2 * j + 1] = 1.0
-        sel = np.array([2 * h.N + 2 * j, 2 * h.N + 2 * j + 1])
-        return [Objective(A, np.asarray(prop, dtype=float)[:2], self.gain, sel)]
+        A[0, sel[0]] = A[1, sel[1]] = 1.0
+        return [Objective(A, np.asarray(ctx.targets.proposal, dtype=float)[:2], self.gain, sel)]
 
 
 def landing_step(h: Horizon) -> int | None:
@@ -359,31 +331,27 @@ def landing_step(h: Horizon) -> int | None:
     return None if h.landing < 0 else h.landing
 
 
-@register_task
-class FootstepFix(Task):
+def _landing_variables(ctx: FormContext, target: np.ndarray | None) -> np.ndarray | None:
+    """The indices in X of the landing step's (Δx, Δy), when there is a target for it and a landing."""
+    j = landing_step(ctx.horizon)
+    if target is None or j is None:
+        return None
+    return 2 * ctx.horizon.N + 2 * j + np.arange(2)
+
+
+class FootstepFix(Task, name="FootstepFix", hard=True, structural=False):
     """Hard: the landing step pinned at ``ctx.targets.fixed_landing`` (the certified footstep)."""
 
-    name = "FootstepFix"
-    hard = True
-    structural = False
-
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
-        fix = ctx.targets.fixed_landing
-        h = ctx.horizon
-        j = landing_step(h)
-        if fix is None or j is None:
+        idx = _landing_variables(ctx, ctx.targets.fixed_landing)
+        if idx is None:
             return []
-        v = np.asarray(fix, dtype=float)[:2]
-        idx = 2 * h.N + 2 * j + np.arange(2)
+        v = np.asarray(ctx.targets.fixed_landing, dtype=float)[:2]
         return [Bounds(idx, v, v)]
 
 
-@register_task
-class TerminalCoPCentre(Task):
+class TerminalCoPCentre(Task, name="TerminalCoPCentre", hard=True):
     """Hard: a plan that ends in a final stance has its last CoP at the support's centre (Z_N = 0)."""
-
-    name = "TerminalCoPCentre"
-    hard = True
 
     def form(self, ctx: FormContext) -> list[Bounds | Rows | Objective]:
         h = ctx.horizon
@@ -393,13 +361,8 @@ class TerminalCoPCentre(Task):
         return [Bounds(idx, np.zeros(2), np.zeros(2))]
 
 
-@register_task
-class DoubleSupportHull(Task):
+class DoubleSupportHull(Task, name="DoubleSupportHull", hard=True, structural=False):
     """Hard: in a hull DS the CoP stays in the convex hull of both feet (linear: the feet are fixed)."""
-
-    name = "DoubleSupportHull"
-    hard = True
-    structural = False
 
     def __init__(self, gain: float = 1.0, foot_length: float = 0.1372, foot_width: float = 0.058) -> None:
         super().__init__(gain)

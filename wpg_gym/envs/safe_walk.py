@@ -84,13 +84,15 @@ class EnvConfig:
     field_x: tuple[float, float] = (0.6, 5.0)
     field_y: tuple[float, float] = (-2.0, 2.0)
     n_obs_obstacles: int = 5
-    # reward weights
+    #: reward: per metre of progress, once at the goal, per metre of correction, per step
     w_progress: float = 1.0
     goal_bonus: float = 10.0
     w_correction: float = 1.0
     step_cost: float = 0.01
+    #: penalties that end the episode
     collision_penalty: float = 10.0
     fall_penalty: float = 10.0
+    #: layout draws before a reset gives up
     max_tries: int = 200
 
     def __post_init__(self) -> None:
