@@ -100,14 +100,17 @@ def write_video(episodes: list[Episode], path: Path, fps: float = 4.0) -> Path:
         return path
     hold = max(1, round(HOLD_S * fps))
     frames = [f for e in episodes for f in e.frames + [e.frames[-1]] * (hold - 1)]
-    try:
-        import imageio.v3 as iio
+    _check_mp4(path)
+    import imageio.v3 as iio
 
-        iio.imwrite(path, np.stack(frames), fps=fps, codec="libx264", plugin="pyav" if _has("av") else None)
-    except (ImportError, ValueError, RuntimeError) as exc:
-        raise ConfigError(f"--out {path.name}: an MP4 needs imageio with imageio-ffmpeg (pip install imageio "
-                          f"imageio-ffmpeg), or write a .gif ({exc})") from None
+    iio.imwrite(path, np.stack(frames), fps=fps, codec="libx264", plugin="pyav" if _has("av") else None)
     return path
+
+
+def _check_mp4(path: Path) -> None:
+    if not (_has("imageio") and (_has("imageio_ffmpeg") or _has("av"))):
+        raise ConfigError(f"--out {path.name}: an MP4 needs imageio with imageio-ffmpeg (pip install imageio "
+                          f"imageio-ffmpeg), or write a .gif")
 
 
 def _has(module: str) -> bool:
@@ -143,6 +146,8 @@ def render_policy(policy: Policy, env_id: str, out: str | Path, safety_filter: s
         raise ConfigError(f"--out: a .gif or .mp4 file, got {out.name!r}")
     if episodes < 1:
         raise ConfigError(f"--episodes: must be an integer >= 1, got {episodes}")
+    if out.suffix.lower() == ".mp4":
+        _check_mp4(out)  # before recording anything
     eps = record_episodes(policy, env_id, safety_filter, episodes, seed0, max_steps, width)
     write_video(eps, out, fps)
     strip_path = None

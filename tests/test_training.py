@@ -237,3 +237,32 @@ def test_ctrl_c_saves_a_checkpoint_to_resume_from(tmp_path, monkeypatch, capsys)
     res = train(cfg, resume=tmp_path / "run")
     assert res.timesteps == 100 + 2 * 128  # PPO goes on in whole rollouts (2 envs x 64 steps)
     assert abs(res.tally["steps"] - res.timesteps) <= cfg.n_envs  # the interrupted call may not be counted
+
+
+def test_eval_and_render_usage_errors_name_the_option(tmp_path, capsys):
+    assert main(["eval", "--episodes", "1"]) == 2  # neither a model nor a --policy
+    assert "--policy" in capsys.readouterr().err
+    assert main(["eval", "--policy", "goal", "--episodes", "0"]) == 2
+    assert "--episodes" in capsys.readouterr().err
+    assert main(["eval", str(tmp_path / "nope")]) == 2
+    assert "nope" in capsys.readouterr().err
+    assert main(["render", "--policy", "goal", "--out", str(tmp_path / "x.avi")]) == 2
+    assert ".gif or .mp4" in capsys.readouterr().err
+    import importlib.util
+
+    if importlib.util.find_spec("imageio_ffmpeg") is None and importlib.util.find_spec("av") is None:
+        assert main(["render", "--policy", "goal", "--out", str(tmp_path / "x.mp4")]) == 2
+        assert "imageio-ffmpeg" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_baseline_renders_to_a_gif_and_a_strip(tmp_path, capsys):
+    gif = tmp_path / "goal.gif"
+    assert main(["render", "--policy", "goal", "--env", "wpg_gym/SafeWalk2-v0", "--episodes", "2", "--max-steps", "3",
+                 "--width", "200", "--out", str(gif)]) == 0
+    from PIL import Image
+
+    with Image.open(gif) as im:
+        assert im.n_frames == 2 * 4 and im.size[0] == 200
+    assert (tmp_path / "goal_strip.png").is_file()
+    assert capsys.readouterr().out.count("episode seed") == 2
