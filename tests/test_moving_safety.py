@@ -80,10 +80,11 @@ def pinned(kind: str, speed: float, offset: float) -> tuple[float, ...]:
     return (-1.2, offset, 0.3, speed, 0.0)  # overtaking from behind
 
 
-@pytest.mark.parametrize("speed", [0.25, 1.0, 2.0])
+@pytest.mark.parametrize("speed", [0.25, 1.0, 2.5])
 @pytest.mark.parametrize("kind", ["head-on", "crossing-left", "crossing-right", "overtaking"])
 def test_pinned_people_never_touch_a_moving_robot(kind, speed):
-    """People head-on, crossing and overtaking: no contact while the CoM moves, between samples too.
+    """People head-on, crossing and overtaking, up to the 2.5 m/s a pinned layout may hold: no contact while
+    the CoM moves, between samples too.
 
     A crossing person's path does not pass through the start, so there is no
     contact at all; head-on and from behind the robot starts inside the path
