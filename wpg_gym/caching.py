@@ -16,10 +16,12 @@ derived matrices) live and die with their object and need no bound.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 from collections.abc import Callable, Hashable, Iterator
 from typing import Any
 
-__all__ = ["Memo", "memo", "set_enabled", "enabled", "disabled", "clear_all", "stats", "DEFAULT_SIZE"]
+__all__ = ["Memo", "memo", "set_enabled", "enabled", "disabled", "clear_all", "stats", "hash_once",
+           "state_without_hash", "DEFAULT_SIZE"]
 
 #: entries per memo: steady walking needs a few dozen; the bound keeps a long training run with
 #: ever-new yaws at a few tens of MB per process
@@ -104,3 +106,21 @@ def clear_all() -> None:
 def stats() -> dict[str, tuple[int, int, int]]:
     """(entries, hits, misses) per memo."""
     return {name: (len(m), m.hits, m.misses) for name, m in _MEMOS.items()}
+
+
+def hash_once(self) -> int:
+    """A frozen dataclass's hash, computed once and kept on the instance (for objects in memo keys).
+
+    Use as ``__hash__ = hash_once`` in the class body (so that @dataclass keeps it); equality stays the
+    dataclass's, by fields.
+    """
+    h = self.__dict__.get("_hash")
+    if h is None:
+        h = hash(tuple(getattr(self, f.name) for f in dataclasses.fields(self)))
+        object.__setattr__(self, "_hash", h)
+    return h
+
+
+def state_without_hash(self) -> dict:
+    """Pickled state of a :func:`hash_once` class: without the kept hash (a str hash differs per process)."""
+    return {k: v for k, v in self.__dict__.items() if k != "_hash"}

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from . import checks
+from .caching import hash_once, state_without_hash
 
 __all__ = [
     "ConfigError",
@@ -84,6 +85,9 @@ class RobotConfig:
     frame: x ∈ [step_x_min, step_x_max]; |y| ∈ [step_y_min, step_y_max] on
     the side of the landing foot.
     """
+
+    __hash__ = hash_once  # the robot keys the horizon skeletons: hashed once
+    __getstate__ = state_without_hash
 
     g: float = 9.8
     com_height: float = 0.814

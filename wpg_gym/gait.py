@@ -35,7 +35,7 @@ from enum import Enum
 
 import numpy as np
 
-from .caching import memo
+from .caching import hash_once, memo, state_without_hash
 from .config import RobotConfig, WalkConfig
 
 __all__ = ["StanceType", "Stance", "Schedule", "walk_stances", "Horizon", "preview", "structure_key", "Feet"]
@@ -64,6 +64,9 @@ class Stance:
     landed foot). hull: a DS whose CoP region is the hull of both feet
     (rows added by the DoubleSupportHull task; CoPBounds then only boxes it).
     """
+
+    __hash__ = hash_once  # stances key the horizon memos: hashed once
+    __getstate__ = state_without_hash
 
     type: StanceType
     duration: int

@@ -24,6 +24,7 @@ with capture-point feedback (:class:`~wpg_gym.standing.Fallback`).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -281,7 +282,7 @@ class WalkingMPC:
         N = h.N
         rec = self._record(pending)
         x = res.x if res.ok else None
-        if x is not None and not np.isfinite(x).all():
+        if x is not None and not math.isfinite(float(x.sum())):  # NaN or inf anywhere (or an absurd overflow)
             x, rec.ok, rec.status = None, False, "nonfinite_solution"
         landing: np.ndarray | None = None
         if x is not None:
@@ -309,8 +310,11 @@ class WalkingMPC:
         rec.cop = z1
         A, B = self.pred.A, self.pred.B
         c = self.com
-        c[0:3] = A @ c[0:3] + B * z1[0]
-        c[3:6] = A @ c[3:6] + B * z1[1]
+        if self.engine is not None:
+            self.engine.integrate(A, B, c, z1)
+        else:
+            c[0:3] = A @ c[0:3] + B * z1[0]
+            c[3:6] = A @ c[3:6] + B * z1[1]
         rec.landed = self._advance(landing)
         rec.com_next = c.copy()
         if self.index < len(self.stances):

@@ -181,6 +181,9 @@ class CompiledEngine:
                 return solve_problem(problem, backend)
         return res
 
+    #: one interval of the model, in place (ĉ ← A ĉ + B z per axis)
+    integrate = staticmethod(kernels.integrate)
+
     def plan(self, h: Horizon, data: tuple, cycle: int, x: np.ndarray) -> Plan:
         S, s, p0 = data
         com, cop, steps = kernels.plan_of(S, s, x, p0, h.step_of, h.yaw, h.step_frame_yaw)

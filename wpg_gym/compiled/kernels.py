@@ -40,7 +40,10 @@ def offsets(K: np.ndarray, c0: np.ndarray, p0: np.ndarray, N: int) -> np.ndarray
 @njit(cache=_CACHE)
 def condense(U: np.ndarray, CU: np.ndarray, yaw: np.ndarray, step_start: np.ndarray,
              frame_yaw: np.ndarray, S: np.ndarray) -> None:
-    """S (4·2N × n) = kron(U, I2)·Mz, block by block (U (4, N, N) per axis: p, v, a, ż; CU reverse cumsums).
+    """S (3·2N × n) = kron(U, I2)·Mz for the CoM positions, velocities, accelerations, block by block.
+
+    (U (4, N, N) per axis: p, v, a, ż; CU its reverse cumsums; the CoP
+    velocities need no S: the gradient goes through the CoPs.)
 
     A Z_k column pair of row block i is U[i, k]·R(θ_k); a P_j pair is
     CU[i, s_j]·R(φ_j) (the response to a step from s_j on). U is lower
@@ -50,7 +53,7 @@ def condense(U: np.ndarray, CU: np.ndarray, yaw: np.ndarray, step_start: np.ndar
     N = yaw.shape[0]
     M = step_start.shape[0]
     c, s, cf, sf = np.cos(yaw), np.sin(yaw), np.cos(frame_yaw), np.sin(frame_yaw)
-    for b in range(4):
+    for b in range(3):
         for i in range(N):
             rx = b * 2 * N + 2 * i
             for k in range(i + 1):
@@ -301,7 +304,7 @@ def form_cycle(
     """One cycle's QP, in the reference path's row order.
 
     Returns (s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu,
-    sense, finite): the offsets (4 × 2N), the condensed S (4·2N × n), the
+    sense, finite): the offsets (4 × 2N), the condensed S (3·2N × n), the
     objective, the merged bounds, the hard rows a first solve sees (the hull
     of both feet, the terminal constraint, rest, the near obstacles' rows,
     the path rows), the far obstacles' rows (lazy; lower bounds only), the
@@ -313,7 +316,7 @@ def form_cycle(
     n = 2 * N + 2 * M
     K = kind.shape[0] if avoid else 0
     R = N + 1 if cp_row else N
-    S = np.zeros((8 * N, n))
+    S = np.zeros((6 * N, n))
     H = np.empty((n, n))
     g = np.empty(n)
     lb_x = np.empty(n)
@@ -426,6 +429,16 @@ def plan_of(S: np.ndarray, s: np.ndarray, x: np.ndarray, p0: np.ndarray, step_of
         cop[k, 0] = base[step_of[k], 0] + (c * zx - sn * zy)
         cop[k, 1] = base[step_of[k], 1] + (sn * zx + c * zy)
     return com, cop, steps
+
+
+@njit(cache=_CACHE)
+def integrate(A: np.ndarray, B: np.ndarray, c: np.ndarray, z: np.ndarray) -> None:
+    """One interval of the model, in place: ĉ ← A ĉ + B z per axis (c the 6-state [x, ẋ, ẍ, y, ẏ, ÿ])."""
+    for a in range(2):
+        o = 3 * a
+        c0, c1, c2 = c[o], c[o + 1], c[o + 2]
+        for r in range(3):
+            c[o + r] = A[r, 0] * c0 + A[r, 1] * c1 + A[r, 2] * c2 + B[r] * z[a]
 
 
 @njit(cache=_CACHE)
