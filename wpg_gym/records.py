@@ -26,7 +26,7 @@ from .plan import Plan
 __all__ = ["CycleRecord", "WalkResult", "CSV_COLUMNS"]
 
 
-@dataclass
+@dataclass(slots=True)
 class CycleRecord:
     """What one MPC cycle saw, decided and did."""
 

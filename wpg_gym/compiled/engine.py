@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .. import caching
 from .. import tasks as T
 from ..avoidance import CollisionAvoidance
 from ..forming import QPProblem
@@ -44,6 +45,7 @@ _HARD = (T.CoPBounds, T.FootstepBounds, T.TerminalConstraint, T.RestConstraint, 
          T.DoubleSupportHull, CollisionAvoidance)
 _SOFT = (T.CoMVelocity, T.CoPVelocity, T.CoPPosition, T.FootstepProposal)
 _EMPTY2 = np.zeros((0, 2))
+_NO_S, _NO_H = np.zeros((0, 0)), np.zeros((0, 0))
 _ZERO2 = np.zeros(2)
 
 
@@ -151,13 +153,21 @@ class CompiledEngine:
             float(mpc.time), self.T, kind, center, vel, normal, d, delta,
             av.stop_margin if av else 0.0, bool(av and av.capture_point_row),
             bool(av and av.terminal_normal == "segment" and av.capture_point_row), bool(av and av.path_rows),
-            av.screen_distance if av else 0.0, DAQP_INF,
+            av.screen_distance if av else 0.0, DAQP_INF, *self._structure(h),
         )
         s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, clean = out
+        if caching.enabled() and "compiled" not in h.cache:
+            h.cache["compiled"] = (S, H)  # structural: reused when this horizon comes again
         lazy = [Rows(lazy_A, lazy_lb, np.full(len(lazy_lb), np.inf), lazy=True, label=CollisionAvoidance.name)
                 ] if len(lazy_lb) else []
         self._prepared = (bl, bu, sense, clean)
         return QPProblem(A, lb, ub, lb_x, ub_x, [], lazy, H, g), (S, s, p0)
+
+    def _structure(self, h: Horizon) -> tuple[np.ndarray, np.ndarray, bool]:
+        known = h.cache.get("compiled")
+        if known is None:
+            return _NO_S, _NO_H, False
+        return known[0], known[1], True
 
     def solve(self, problem: QPProblem, backend: Backend) -> QPResult:
         """The thin path: one DAQP call on the kernels' stacked bounds, the lazy rows checked on its answer.

@@ -299,9 +299,12 @@ def form_cycle(
     avoid: bool, plan_com: np.ndarray, has_plan: bool, off: int, time: float, T: float,
     kind: np.ndarray, center: np.ndarray, vel: np.ndarray, wall_normal: np.ndarray, d: np.ndarray,
     delta: np.ndarray, stop_margin: float, cp_row: bool, segment: bool, path_rows: bool, screen: float,
-    inf: float,
+    inf: float, S_known: np.ndarray, H_known: np.ndarray, known: bool,
 ) -> tuple:
     """One cycle's QP, in the reference path's row order.
+
+    S_known, H_known: the condensed S and the Hessian of this horizon when
+    already computed (known): they depend on its structure only.
 
     Returns (s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu,
     sense, finite): the offsets (4 × 2N), the condensed S (3·2N × n), the
@@ -316,8 +319,13 @@ def form_cycle(
     n = 2 * N + 2 * M
     K = kind.shape[0] if avoid else 0
     R = N + 1 if cp_row else N
-    S = np.zeros((6 * N, n))
-    H = np.empty((n, n))
+    if known:
+        S, H = S_known, H_known
+    else:
+        S = np.zeros((6 * N, n))
+        H = np.empty((n, n))
+        condense(U, CU, yaw, step_start, frame_yaw, S)
+        hessian(G, C, D, yaw, step_start, frame_yaw, w_z, landing, w_p, H)
     g = np.empty(n)
     lb_x = np.empty(n)
     ub_x = np.empty(n)
@@ -329,8 +337,6 @@ def form_cycle(
     olb = np.empty(K * R + K)
     near = np.zeros(K, dtype=np.bool_)
     s = offsets(Kmat, c0, p0, N)
-    condense(U, CU, yaw, step_start, frame_yaw, S)
-    hessian(G, C, D, yaw, step_start, frame_yaw, w_z, landing, w_p, H)
     _gradient(U, CU, yaw, step_start, frame_yaw, s, vref, w_v, w_zd, landing, proposal, has_proposal, w_p, g)
     # simple bounds: CoP boxes, step boxes, the centred last CoP, the pinned landing
     for k in range(N):
