@@ -127,13 +127,16 @@ class MPCConfig:
     ``engine``: "numpy" (the reference path: task objects), "compiled" (the
     numba kernels of :mod:`wpg_gym.compiled`; an error if numba is missing or
     the hierarchy has a task they do not know), or "auto" (compiled when it
-    can, numpy otherwise).
+    can, numpy otherwise). ``osqp_form``, with the OSQP solver: "sparse" (the
+    non-condensed formulation of :mod:`wpg_gym.sparse`; it needs the compiled
+    engine), "condensed", or "auto" (sparse when the compiled engine runs).
     """
 
     T: float = 0.1
     N: int = 16
     solver: str = "daqp"
     engine: str = "auto"
+    osqp_form: str = "auto"
 
     def __post_init__(self) -> None:
         _range("mpc.T", self.T, 1e-4, 10.0)
@@ -142,6 +145,7 @@ class MPCConfig:
         object.__setattr__(self, "N", _int("mpc.N", self.N, 2, 500))
         _choice("mpc.solver", self.solver, ("daqp", "osqp"))
         _choice("mpc.engine", self.engine, ("auto", "numpy", "compiled"))
+        _choice("mpc.osqp_form", self.osqp_form, ("auto", "sparse", "condensed"))  # wpg_gym.sparse.FORMS
 
 
 @dataclass(frozen=True)

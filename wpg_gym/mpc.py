@@ -42,6 +42,7 @@ from .plan import Plan, plan_from
 from .qp import QPResult, make_backend
 from .records import CSV_COLUMNS, CycleRecord, WalkResult
 from .solving import solve_problem
+from .sparse import with_sparse_osqp
 from .standing import Fallback, StandingState
 from .tasks import FormContext, StepTargets, Task, build_task
 
@@ -99,7 +100,7 @@ class WalkingMPC:
         self.hard_tasks = self.former.hard_tasks
         self.soft_levels = self.former.soft_levels
         self.backend = make_backend(m.solver)
-        self.engine = _engine(self, m.engine)
+        self.engine = with_sparse_osqp(self, _engine(self, m.engine))
         self.fallback = Fallback(self.omega)
         # horizons by structure and by position in the stance sequence (this MPC's: they memoise
         # matrices formed with its tasks)

@@ -17,7 +17,7 @@ from .hierarchy import solve_hierarchy, solve_qp_level
 from .qp import Backend, QPResult, phase1_slack
 from .tasks import Rows
 
-__all__ = ["solve_problem"]
+__all__ = ["solve_problem", "phase1_of"]
 
 #: a lazy row counts as violated beyond this (absolute)
 LAZY_TOL = 1e-12
@@ -67,12 +67,17 @@ def solve_problem(problem: QPProblem, backend: Backend) -> QPResult:
         iters += res.iterations
     res.solve_time, res.iterations = total, iters
     if not res.ok and not res.phase1_slack and res.status == "infeasible":
-        A_all = np.vstack([problem.A] + [r.A for r in lazy]) if lazy else problem.A
-        lb_all = np.concatenate([problem.lb] + [r.lb for r in lazy]) if lazy else problem.lb
-        ub_all = np.concatenate([problem.ub] + [r.ub for r in lazy]) if lazy else problem.ub
-        try:
-            slack, _ = phase1_slack(A_all, lb_all, ub_all, problem.lb_x, problem.ub_x, backend)
-        except Exception:  # measuring must never break the loop
-            slack = float("nan")
-        res.phase1_slack = slack
+        res.phase1_slack = phase1_of(problem, lazy, backend)
     return res
+
+
+def phase1_of(problem: QPProblem, lazy: list[Rows], backend: Backend) -> float:
+    """By how much the hard rows of an infeasible problem (and its lazy rows) fail; NaN if that fails too."""
+    A_all = np.vstack([problem.A] + [r.A for r in lazy]) if lazy else problem.A
+    lb_all = np.concatenate([problem.lb] + [r.lb for r in lazy]) if lazy else problem.lb
+    ub_all = np.concatenate([problem.ub] + [r.ub for r in lazy]) if lazy else problem.ub
+    try:
+        slack, _ = phase1_slack(A_all, lb_all, ub_all, problem.lb_x, problem.ub_x, backend)
+    except Exception:  # measuring must never break the loop
+        slack = float("nan")
+    return slack
