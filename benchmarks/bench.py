@@ -4,6 +4,8 @@
     python benchmarks/bench.py obstacles  # time per cycle with 0, 5, 10, 20 obstacles, per backend
     python benchmarks/bench.py env        # env steps per second per id and filter, QP share, rates
     python benchmarks/bench.py soak --steps 100000   # resident memory over one long episode and many short ones
+    python benchmarks/bench.py osqp       # DAQP vs OSQP condensed vs OSQP sparse: walks, scenarios, env, safety
+    python benchmarks/bench.py osqp --episodes 200   # ... with the env's 200-episode random-action safety run
     python benchmarks/bench.py all        # mpc, obstacles, env (not soak: it runs for minutes)
 
 Medians and p90 in microseconds, measured in one run; the machines are
@@ -134,6 +136,123 @@ def bench_env(steps: int) -> None:
             env.close()
 
 
+_SCENARIOS = ("obstacles_humoto", "obstacles_ours", "dead_ahead", "crossing_person", "corridor")
+#: the OSQP variants: (label, mpc.solver, mpc.osqp_form)
+_OSQP_VARIANTS = (("daqp", "daqp", "auto"), ("osqp-condensed", "osqp", "condensed"), ("osqp-sparse", "osqp", "sparse"))
+
+
+def _variant_mpc(cfg, solver: str, form: str) -> WalkingMPC:
+    return WalkingMPC(dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, solver=solver, osqp_form=form)))
+
+
+def _osqp_walks(title: str, cfg, reps: int, caps: dict[str, int | None]) -> None:
+    """Interleaved walks of one config, one MPC per variant: cycle / form / solve medians, statuses, iterations."""
+    mpcs = {label: _variant_mpc(cfg, solver, form) for label, solver, form in _OSQP_VARIANTS if label in caps}
+    runs: dict[str, tuple] = {label: ([], [], [], collections.Counter(), []) for label in mpcs}
+    for _ in range(reps):
+        for label, mpc in mpcs.items():
+            mpc.reset()
+            cycle, form, solve, st, its = runs[label]
+            for _ in range(caps[label] or 10**9):
+                t0 = time.perf_counter()
+                rec = mpc.step()
+                if rec is None:
+                    break
+                cycle.append(time.perf_counter() - t0)
+                form.append(rec.form_time)
+                solve.append(rec.solve_time)
+                its.append(rec.iterations)
+                st[rec.status] += 1
+    print(f"== {title}, x{reps} (us; interleaved)")
+    base = np.median(runs["daqp"][0]) if "daqp" in runs else None
+    for label, (cycle, form, solve, st, its) in runs.items():
+        eng = mpcs[label].engine
+        fallbacks = f", {eng.failures} to the condensed path" if hasattr(eng, "failures") else ""
+        ratio = f"  x{np.median(cycle) / base:4.1f}" if base else ""
+        cap = "" if caps[label] is None else f" (first {caps[label]} cycles)"
+        bad = sum(v for k, v in st.items() if k != "solved")
+        print(f"{label:15s} cycle {_stats(cycle)}{ratio} | form {_stats(form)} | solve {_stats(solve)} | "
+              f"iters median {np.median(its):5.0f} max {max(its):5d} | {len(cycle)} cycles{cap}, "
+              f"{bad} not solved {dict(st)}{fallbacks}")
+
+
+def _env_rates(env_id: str, solver: str, steps: int) -> str:
+    import gymnasium as gym
+
+    env = gym.make(env_id, safety_filter="mpc", mpc={"solver": solver})
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    n = episodes = collisions = 0
+    statuses: collections.Counter = collections.Counter()
+    qp = 0.0
+    t0 = time.perf_counter()
+    while n < steps:
+        _, _, term, trunc, info = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
+        n += 1
+        qp += env.unwrapped.last_report.step_solve_time
+        statuses[info["filter"]["status"]] += 1
+        collisions += info["cost"] > 0
+        if term or trunc:
+            episodes += 1
+            env.reset(seed=episodes)
+    el = time.perf_counter() - t0
+    env.close()
+    return (f"{n / el:6.0f} steps/s  QP share {qp / el:5.1%}  collisions {collisions}  "
+            f"statuses at step starts {dict(statuses)}")
+
+
+def _safety_run(env_id: str, solver: str, episodes: int, steps: int = 25) -> str:
+    """The env test's protocol (tests/test_env.py): seeded resets, random actions from seed 10000 + episode."""
+    import gymnasium as gym
+
+    env = gym.make(env_id, safety_filter="mpc", mpc={"solver": solver}, max_episode_steps=steps)
+    n = moving = standing = fell = 0
+    worst = np.inf
+    t0 = time.perf_counter()
+    for ep in range(episodes):
+        rng = np.random.default_rng(10_000 + ep)
+        env.reset(seed=ep)
+        while True:
+            _, _, term, trunc, info = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
+            n += 1
+            worst = min(worst, info["min_clearance"])
+            if info["cost"] > 0:
+                standing += bool(info["collision_standing"])
+                moving += not info["collision_standing"]
+            fell += bool(info["fell"])
+            if term or trunc:
+                break
+    el = time.perf_counter() - t0
+    eng = env.unwrapped.filter.mpc.engine
+    env.close()
+    fallbacks = f", {eng.failures} sparse solves to the condensed path" if hasattr(eng, "failures") else ""
+    return (f"{episodes} episodes, {n} steps ({n / el:.0f}/s): collisions moving {moving}, at rest {standing}, "
+            f"falls {fell}, min clearance {worst * 1e3:+.1f} mm{fallbacks}")
+
+
+def bench_osqp(reps: int, steps: int, episodes: int) -> None:
+    """DAQP vs OSQP on the condensed QP vs OSQP on the sparse QP (wpg_gym.sparse)."""
+    import wpg_gym
+    from wpg_gym.config import load_config
+
+    root = Path(__file__).resolve().parents[1]
+    every = {label: None for label, _, _ in _OSQP_VARIANTS}
+    _osqp_walks("HuMoTo's default walk (74 cycles)", humoto_hrp2(), reps, every)
+    for name in _SCENARIOS:
+        cfg = load_config(root / "configs" / f"{name}.yaml")
+        # the condensed OSQP path needs up to thousands of iterations a cycle while the robot waits: 150 cycles
+        caps = {**every, "osqp-condensed": 150} if name == "obstacles_humoto" else {"daqp": None, "osqp-sparse": None}
+        _osqp_walks(f"configs/{name}.yaml", cfg, max(1, reps // 10), caps)
+    print(f"== env, one env, random actions, {steps} steps per id and solver (filter mpc)")
+    for env_id in wpg_gym.ENV_IDS[1:]:
+        for solver in ("daqp", "osqp"):
+            print(f"{env_id:22s} {solver:5s} {_env_rates(env_id, solver, steps)}")
+    if episodes:
+        print(f"== safety: {episodes} seeded random-action episodes of 25 steps (tests/test_env.py's protocol)")
+        for env_id in wpg_gym.ENV_IDS[1:]:
+            print(f"{env_id:22s} osqp  {_safety_run(env_id, 'osqp', episodes)}")
+
+
 def _rss_mb() -> float:
     """Resident set size of this process (MB), from /proc/self/status (Linux) or the peak from resource."""
     try:
@@ -193,12 +312,13 @@ def bench_soak(env_id: str, steps: int, every: int) -> None:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("what", choices=["mpc", "obstacles", "env", "soak", "all"])
+    ap.add_argument("what", choices=["mpc", "obstacles", "env", "soak", "osqp", "all"])
     ap.add_argument("--reps", type=int, default=100, help="walk repetitions (mpc, obstacles)")
     ap.add_argument("--steps", type=int, default=None,
                     help="env steps per id and filter (env, default 1000); steps per soak run (soak, default 100000)")
     ap.add_argument("--every", type=int, default=5000, help="soak: print the RSS every this many steps")
     ap.add_argument("--env", default="wpg_gym/SafeWalk2-v0", help="soak: the env id")
+    ap.add_argument("--episodes", type=int, default=0, help="osqp: also run this many seeded safety episodes per env")
     a = ap.parse_args()
     if a.what in ("mpc", "all"):
         bench_mpc(a.reps)
@@ -206,6 +326,8 @@ def main() -> int:
         bench_obstacles(max(1, a.reps // 10))
     if a.what in ("env", "all"):
         bench_env(a.steps or 1000)
+    if a.what == "osqp":
+        bench_osqp(max(1, a.reps // 10), a.steps or 600, a.episodes)
     if a.what == "soak":
         bench_soak(a.env, a.steps or 100_000, a.every)
     return 0

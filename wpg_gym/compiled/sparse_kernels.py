@@ -46,6 +46,8 @@ VZ, VP, VZETA, VPOS, VVEL = 0, 1, 2, 3, 4
 RBZ, RBP, RZETA, RDYN, RHULL, RTERM, RREST, ROBS, RCP, RPATH = 10, 11, 12, 13, 14, 15, 16, 17, 18, 19
 _SAMPLE_BITS = 12
 _NOSHIFT = -1  # a cap below every sample: the entry maps onto the same entry
+#: a pivot below this fraction of its diagonal: the active row depends on the ones before it
+_DEPENDENT = 1e-11
 
 
 @njit(cache=_CACHE)
@@ -374,10 +376,12 @@ def _lower_solve(L: np.ndarray, B: np.ndarray) -> None:
 
 @njit(cache=_CACHE)
 def _kkt(L: np.ndarray, g: np.ndarray, E: np.ndarray, b: np.ndarray) -> tuple:
-    """min ½XᵀHX + gᵀX s.t. E X = b, with H = L Lᵀ: (X, λ, the rows of E are independent).
+    """min ½XᵀHX + gᵀX s.t. E X = b, with H = L Lᵀ: (X, λ, finite).
 
     Stationarity H X + g + Eᵀλ = 0 and E X = b give (WᵀW) λ = −b − Wᵀh
-    with W = L⁻¹Eᵀ, h = L⁻¹g, then X = −L⁻ᵀ(h + W λ).
+    with W = L⁻¹Eᵀ, h = L⁻¹g, then X = −L⁻ᵀ(h + W λ). A row that depends on
+    earlier ones (e.g. the terminal collision row and the capture-point row
+    with the same normal once the plan ends at rest) is left out, λ = 0.
     """
     n = g.shape[0]
     k = b.shape[0]
@@ -399,27 +403,36 @@ def _kkt(L: np.ndarray, g: np.ndarray, E: np.ndarray, b: np.ndarray) -> tuple:
             acc -= W[i, r] * W[i, k]
         rhs[r] = acc
     lam = np.zeros(k)
-    if k > 0:
-        # Cholesky of G by hand: a failed pivot means dependent active rows
-        C = np.zeros((k, k))
-        scale = 0.0
-        for r in range(k):
-            scale = max(scale, G[r, r])
-        for i in range(k):
-            for j in range(i + 1):
+    # Cholesky of G by hand, skipping a row that depends on the ones before it (its pivot vanishes
+    # against its own diagonal): its multiplier stays 0; whether it holds is measured afterwards
+    C = np.zeros((k, k))
+    use = np.zeros(k, dtype=np.bool_)
+    for i in range(k):
+        for j in range(i):
+            if use[j]:
                 acc = G[i, j]
                 for q in range(j):
                     acc -= C[i, q] * C[j, q]
-                if i == j:
-                    if not acc > 1e-13 * scale:
-                        return np.zeros(n), np.zeros(k), False
-                    C[i, i] = np.sqrt(acc)
-                else:
-                    C[i, j] = acc / C[j, j]
-        tmp = rhs.reshape(k, 1).copy()
-        _lower_solve(C, tmp)
-        for i in range(k - 1, -1, -1):  # Cᵀ λ = tmp
-            acc = tmp[i, 0]
+                C[i, j] = acc / C[j, j]
+        piv = G[i, i]
+        for q in range(i):
+            piv -= C[i, q] * C[i, q]
+        if piv > _DEPENDENT * G[i, i]:
+            C[i, i] = np.sqrt(piv)
+            use[i] = True
+        else:
+            for q in range(i):
+                C[i, q] = 0.0
+    z = np.zeros(k)
+    for i in range(k):  # C z = rhs
+        if use[i]:
+            acc = rhs[i]
+            for j in range(i):
+                acc -= C[i, j] * z[j]
+            z[i] = acc / C[i, i]
+    for i in range(k - 1, -1, -1):  # Cᵀ λ = z
+        if use[i]:
+            acc = z[i]
             for j in range(i + 1, k):
                 acc -= C[j, i] * lam[j]
             lam[i] = acc / C[i, i]
@@ -433,31 +446,31 @@ def _kkt(L: np.ndarray, g: np.ndarray, E: np.ndarray, b: np.ndarray) -> tuple:
         for j in range(i + 1, n):
             acc -= L[j, i] * X[j]
         X[i] = acc / L[i, i]
-    return X, lam, True
+    return X, lam, bool(np.isfinite(X).all() and np.isfinite(lam).all())
 
 
 @njit(cache=_CACHE)
 def condensed_polish(L: np.ndarray, g: np.ndarray, E: np.ndarray, b: np.ndarray, side: np.ndarray) -> tuple:
     """The condensed QP with the guessed active rows as equalities, solved exactly: (X, ok).
 
-    ok: the rows are independent and every multiplier has its sign (see
+    ok: the answer is finite and every multiplier has its sign (see
     :func:`wrong_signs`). When some have not, the guess held a constraint
     that is not active (a slack below what ADMM resolves): those rows are
     dropped and the system solved once more.
     """
-    X, lam, independent = _kkt(L, g, E, b)
-    if not independent:
+    X, lam, finite = _kkt(L, g, E, b)
+    if not finite:
         return X, False
     if wrong_signs(lam, side) == 0:
-        return X, bool(np.isfinite(X).all())
+        return X, True
     keep = np.ones(b.shape[0], dtype=np.bool_)
     big = np.max(np.abs(lam))
     tol = 1e-9 * (1.0 + big)
     for r in range(b.shape[0]):
         if (side[r] < 0 and lam[r] > tol) or (side[r] > 0 and lam[r] < -tol):
             keep[r] = False
-    X, lam, independent = _kkt(L, g, E[keep], b[keep])
-    return X, independent and wrong_signs(lam, side[keep]) == 0 and bool(np.isfinite(X).all())
+    X, lam, finite = _kkt(L, g, E[keep], b[keep])
+    return X, finite and wrong_signs(lam, side[keep]) == 0
 
 
 @njit(cache=_CACHE)
