@@ -28,6 +28,10 @@ on where the steps start: OSQP keeps one problem object per pattern.
 Tags: every variable and row carries a code (kind, item, component,
 sample) and a cap, so that the previous cycle's primal and dual solution
 can be shifted one sample onto this cycle's (:func:`shift_index`).
+
+The condensed polish: :func:`active_rows` writes the rows an OSQP iterate
+guesses active on X (through the condensed S, s and the ζ rows), and
+:func:`condensed_polish` solves the condensed QP with them as equalities.
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ from numba import njit
 
 from .kernels import _obstacle_rows, _reference
 
-__all__ = ["sparse_cycle", "shift_index", "shifted", "tag", "active_rows", "condensed_polish", "cholesky"]
+__all__ = ["sparse_cycle", "shift_index", "shifted", "tag", "kinds", "active_rows", "condensed_polish", "cholesky"]
 
 _CACHE = True
 
@@ -45,6 +49,7 @@ _CACHE = True
 VZ, VP, VZETA, VPOS, VVEL = 0, 1, 2, 3, 4
 RBZ, RBP, RZETA, RDYN, RHULL, RTERM, RREST, ROBS, RCP, RPATH = 10, 11, 12, 13, 14, 15, 16, 17, 18, 19
 _SAMPLE_BITS = 12
+_KIND_SHIFT = 20 + 4 + _SAMPLE_BITS  # code >> _KIND_SHIFT is the kind
 _NOSHIFT = -1  # a cap below every sample: the entry maps onto the same entry
 #: a pivot below this fraction of its diagonal: the active row depends on the ones before it
 _DEPENDENT = 1e-11
@@ -54,6 +59,11 @@ _DEPENDENT = 1e-11
 def tag(kind: int, item: int, sub: int, sample: int) -> int:
     """The code of an entry: kind (< 32), item (< 2²⁰), component (< 16), sample (< 4096)."""
     return ((kind * (1 << 20) + item) * 16 + sub) * (1 << _SAMPLE_BITS) + sample
+
+
+def kinds(codes: np.ndarray) -> np.ndarray:
+    """The kinds of tagged entries (VZ … RPATH)."""
+    return codes >> _KIND_SHIFT
 
 
 @njit(cache=_CACHE)
@@ -317,7 +327,7 @@ def active_rows(l: np.ndarray, u: np.ndarray, v: np.ndarray, y: np.ndarray, rcod
     side = np.empty(m, dtype=np.int64)
     cnt = 0
     for i in range(m):
-        kind = rcode[i] >> 36
+        kind = rcode[i] >> _KIND_SHIFT
         if kind == RZETA or kind == RDYN:
             continue
         z = 0.0
