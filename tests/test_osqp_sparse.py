@@ -5,7 +5,8 @@ CoM states from the model), the model's rows hold, every other row of the
 sparse QP is a row of the condensed QP (the same slacks, lazy rows
 included), and the objectives differ by a constant. The solutions: equal to
 DAQP's on the same condensed problem to 1e-9 (measured: ≤ 3e-12) on
-HuMoTo's walks, the obstacle scenarios and the safety filter's cycles, with
+HuMoTo's walks (which reproduce HuMoTo's runs as DAQP does, 1e-9), the
+obstacle scenarios and the safety filter's cycles, with
 every cycle solved on the sparse path (no inaccurate cycle, nothing handed
 to the condensed path); an infeasible cycle is reported as infeasible and
 measured as DAQP measures it. Warm starts are deterministic (the result
@@ -24,7 +25,7 @@ import numpy as np
 import pytest
 
 import wpg_gym  # noqa: F401
-from tests.conftest import CONFIGS
+from tests.conftest import CONFIGS, build_config
 from wpg_gym.compiled.engine import CompiledEngine
 from wpg_gym.compiled.sparse_engine import SparseEngine
 from wpg_gym.compiled.sparse_kernels import RDYN, RZETA, kinds
@@ -173,6 +174,18 @@ def test_same_optimum_as_daqp_and_no_inaccurate_cycle(name):
     assert twin.cycles == len(result.records) > 70
     assert {r.status for r in result.records} == {"solved"}
     twin.check()
+
+
+@pytest.mark.parametrize("run", ["default", "terminal"])
+def test_humoto_reference_runs_to_daqp_precision(run, load_reference):
+    """HuMoTo's runs reproduced as with DAQP (measured 5.7e-13 m; the condensed OSQP path 5.4e-11)."""
+    ref = load_reference(run)
+    mpc = WalkingMPC(build_config(run, "osqp"))
+    assert isinstance(mpc.engine, SparseEngine)
+    res = mpc.run(max_cycles=200)
+    assert res.n_cycles == 74
+    assert np.max(np.abs(res.com[:, [0, 3]] - ref.com("com")[:, [0, 3]])) <= 1e-9
+    assert np.max(np.abs(res.cop - ref.cols("cop_x", "cop_y"))) <= 1e-9
 
 
 @pytest.mark.parametrize("env_id", ["wpg_gym/SafeWalk1-v0", "wpg_gym/SafeWalk2-v0"])

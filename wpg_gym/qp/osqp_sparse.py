@@ -9,9 +9,10 @@ them (``measure``: the worst violation of the condensed problem's rows).
 
 :class:`SparseOsqpSolver`:
 
-* **One OSQP object per pattern** (LRU, ``max_cached``): set up once, then
-  only values are updated (``q``, ``l``, ``u``; ``Ax`` / ``Px`` when they
-  changed, which refactors the KKT matrix).
+* **One OSQP object per pattern** (LRU, ``max_cached`` = 64, about 0.25 MB
+  each at the filter's sizes; SafeWalk2's random episodes meet 63 patterns):
+  set up once, then only values are updated (``q``, ``l``, ``u``; ``Ax`` /
+  ``Px`` when they changed, which refactors the KKT matrix).
 * **Warm start** of primal *and* dual from the solution the previous plan
   came from, shifted by the cycles elapsed (each entry continues the
   previous cycle's entry one sample later, held at the end); zeros without
@@ -208,7 +209,7 @@ class SparseOsqpSolver:
 
     def __init__(self, polish: str = "condensed", chunks: tuple[int, ...] = CHUNKS,
                  ladder: tuple[float, ...] = LADDER, rho: float = RHO, max_iter: int = 4000,
-                 polish_refine_iter: int = 30, feas_tol: float = FEAS_TOL, max_cached: int = 32, **settings) -> None:
+                 polish_refine_iter: int = 30, feas_tol: float = FEAS_TOL, max_cached: int = 64, **settings) -> None:
         import osqp  # imported lazily
 
         if polish not in ("condensed", "osqp"):
