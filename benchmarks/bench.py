@@ -104,6 +104,17 @@ def bench_obstacles(reps: int) -> None:
                   f"solve {_stats(solve)} | {dict(st)}")
 
 
+def _random_steps(env, steps: int):
+    """``steps`` seeded random actions, the env reset at every episode's end; yields each step's info."""
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    for _ in range(steps):
+        _, _, term, trunc, info = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
+        yield info
+        if term or trunc:
+            env.reset()
+
+
 def bench_env(steps: int) -> None:
     import gymnasium as gym
 
@@ -113,13 +124,10 @@ def bench_env(steps: int) -> None:
     for env_id in wpg_gym.ENV_IDS:
         for filt in ("mpc", "none"):
             env = gym.make(env_id, safety_filter=filt)
-            rng = np.random.default_rng(0)
-            env.reset(seed=0)
             n = interventions = fallbacks = standing = collisions = 0
             qp = 0.0
             t0 = time.perf_counter()
-            while n < steps:
-                _, _, term, trunc, info = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
+            for info in _random_steps(env, steps):
                 n += 1
                 f = info["filter"]
                 qp += env.unwrapped.last_report.step_solve_time
@@ -127,8 +135,6 @@ def bench_env(steps: int) -> None:
                 fallbacks += f["fallback"]
                 standing += f["standing"]
                 collisions += info["cost"] > 0
-                if term or trunc:
-                    env.reset()
             el = time.perf_counter() - t0
             print(f"{env_id:22s} {filt:4s} {n / el:6.0f} steps/s  QP share {qp / el:5.1%}  "
                   f"interventions {interventions / n:5.1%}  fallbacks {fallbacks / n:5.1%}  "
@@ -180,25 +186,18 @@ def _env_rates(env_id: str, solver: str, steps: int) -> str:
     import gymnasium as gym
 
     env = gym.make(env_id, safety_filter="mpc", mpc={"solver": solver})
-    rng = np.random.default_rng(0)
-    env.reset(seed=0)
-    n = episodes = collisions = 0
+    collisions = 0
     statuses: collections.Counter = collections.Counter()
     qp = 0.0
     t0 = time.perf_counter()
-    while n < steps:
-        _, _, term, trunc, info = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
-        n += 1
+    for info in _random_steps(env, steps):
         qp += env.unwrapped.last_report.step_solve_time
         statuses[info["filter"]["status"]] += 1
         collisions += info["cost"] > 0
-        if term or trunc:
-            episodes += 1
-            env.reset(seed=episodes)
     el = time.perf_counter() - t0
     env.close()
-    return (f"{n / el:6.0f} steps/s  QP share {qp / el:5.1%}  collisions {collisions}  "
-            f"statuses at step starts {dict(statuses)}")
+    return (f"{steps / el:6.0f} steps/s  QP share {qp / el:5.1%}  collisions {collisions}  "
+            f"statuses of the policy steps {dict(statuses)}")
 
 
 def _safety_run(env_id: str, solver: str, episodes: int, steps: int = 25) -> str:

@@ -44,12 +44,13 @@ class SparseEngine(CompiledEngine):
         self._warm: tuple[SparseSolution | None, int] = (None, 1)
         self._data: tuple = ()
         self._N = 0
+        self._horizon: Horizon | None = None
         self.failures = 0  # sparse solves that failed (and went to the condensed path)
 
     def form(self, mpc: WalkingMPC, h: Horizon, p0: np.ndarray) -> tuple[QPProblem, tuple]:
         """The condensed QPProblem (as the compiled engine forms it) and, kept for solve, its sparse form."""
         problem, data = super().form(mpc, h, p0)
-        self._data, self._N = data, h.N
+        self._data, self._N, self._horizon = data, h.N, h
         self._sparse = self._sparse_qp(mpc, h, p0, problem)
         self._warm = self._warm_start(mpc)
         return problem, data
@@ -131,22 +132,23 @@ class SparseEngine(CompiledEngine):
         equalities and the condensed KKT system solved exactly
         (:func:`~wpg_gym.compiled.sparse_kernels.condensed_polish`); the answer
         stands when every multiplier has its sign (the caller measures
-        feasibility). H's Cholesky factor is computed on the first call.
+        feasibility). H's Cholesky factor is computed on the first call and
+        kept on the horizon (H depends on it only: the engine's weights are fixed).
         """
         S, s, p0 = self._data
-        H, g, nX, N = problem.H, problem.g, qp.nX, self._N
+        H, g, nX, N, h = problem.H, problem.g, qp.nX, self._N, self._horizon
         rowptr = np.zeros(qp.m + 1, dtype=np.int64)
         np.cumsum(np.bincount(qp.A_rows, minlength=qp.m), out=rowptr[1:])
-        factor: list[np.ndarray] = []
 
         def polish(v: np.ndarray, y: np.ndarray) -> np.ndarray | None:
-            if not factor:
+            L = h.cache.get("sparse.chol")
+            if L is None:
                 try:
-                    factor.append(cholesky(H))
+                    L = h.cache["sparse.chol"] = cholesky(H)
                 except np.linalg.LinAlgError:  # H not positive definite: no exact polish
                     return None
             E, b, side = active_rows(qp.l, qp.u, v, y, qp.row_codes, nX, rowptr, qp.A_cols, qp.A_vals, S, s, p0, N)
-            X, ok = condensed_polish(factor[0], g, E, b, side)
+            X, ok = condensed_polish(L, g, E, b, side)
             return X if ok else None
 
         return polish

@@ -93,14 +93,21 @@ def shift_index(prev_codes: np.ndarray, codes: np.ndarray, caps: np.ndarray, off
 
 
 @njit(cache=_CACHE)
-def shifted(values: np.ndarray, prev_codes: np.ndarray, codes: np.ndarray, caps: np.ndarray, off: int) -> np.ndarray:
-    """The previous cycle's values moved onto this cycle's entries (:func:`shift_index`; 0 where none)."""
+def _moved(values: np.ndarray, prev_codes: np.ndarray, codes: np.ndarray, caps: np.ndarray, off: int) -> np.ndarray:
     index = shift_index(prev_codes, codes, caps, off)
     out = np.zeros(codes.shape[0])
     for i in range(codes.shape[0]):
         if index[i] >= 0:
             out[i] = values[index[i]]
     return out
+
+
+@njit(cache=_CACHE)
+def shifted(x: np.ndarray, y: np.ndarray, prev_vcodes: np.ndarray, prev_rcodes: np.ndarray, vcodes: np.ndarray,
+            vcaps: np.ndarray, rcodes: np.ndarray, rcaps: np.ndarray, off: int) -> tuple:
+    """The previous cycle's primal x and dual y moved onto this cycle's variables and rows (0 where none),
+    by :func:`shift_index`."""
+    return _moved(x, prev_vcodes, vcodes, vcaps, off), _moved(y, prev_rcodes, rcodes, rcaps, off)
 
 
 @njit(cache=_CACHE)

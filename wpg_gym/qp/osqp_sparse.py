@@ -281,8 +281,8 @@ class SparseOsqpSolver:
         if warm is None:
             x0, y0 = np.zeros(qp.n), np.zeros(qp.m)
         else:
-            x0 = shifted(warm.x, warm.var_codes, qp.var_codes, qp.var_caps, off)
-            y0 = shifted(warm.y, warm.row_codes, qp.row_codes, qp.row_caps, off)
+            x0, y0 = shifted(warm.x, warm.y, warm.var_codes, warm.row_codes, qp.var_codes, qp.var_caps,
+                             qp.row_codes, qp.row_caps, off)
         with _silenced():
             if ob.rho != self.rho:
                 ob.set(rho=self.rho)
@@ -308,10 +308,7 @@ class SparseOsqpSolver:
             if attempt is None and warm is not None:
                 self.cold_retries += 1
             self._start(ob, qp, attempt, off)
-            if self.polish == "condensed":
-                res, sol = self._chunked(ob, qp, measure, polish)
-            else:
-                res, sol = self._ladder(ob, qp, measure)
+            res, sol = self._rungs(ob, qp, measure, polish)
             iters += res.iterations
             if res.ok or res.status == "infeasible":
                 break
@@ -319,67 +316,66 @@ class SparseOsqpSolver:
         res.solve_time = _perf_counter() - t0
         return res, sol
 
-    def _chunked(self, ob: _Osqp, qp: SparseQP, measure, polish) -> tuple[QPResult, SparseSolution | None]:
-        """ADMM in chunks of iterations; after each, the condensed polish of the iterate's active-set guess."""
+    def _rungs(self, ob: _Osqp, qp: SparseQP, measure, polish) -> tuple[QPResult, SparseSolution | None]:
+        """ADMM rung by rung (chunks of iterations, or the eps ladder), each from where the last stopped,
+        polished after each; the first answer that passes every check stands."""
+        condensed = self.polish == "condensed"
         iters = 0
         res = None
-        for i, chunk in enumerate(self.chunks):
-            if chunk != ob.max_iter:
-                ob.set(max_iter=chunk)
-                ob.max_iter = chunk
+        for i, rung in enumerate(self.chunks if condensed else self.ladder):
+            if condensed and rung != ob.max_iter:
+                ob.set(max_iter=rung)
+                ob.max_iter = rung
+            elif not condensed and rung != ob.eps:
+                ob.set(eps_abs=rung, eps_rel=rung)
+                ob.eps = rung
             with _silenced():
                 info, x, y = ob.run()
             iters += int(info.iter)
-            sv = int(info.status_val)
             if info.rho_updates:
-                ob.rho = math.nan  # adapted during the solve
+                ob.rho = math.nan  # adapted during the solve: set again at the next start
+            sv = int(info.status_val)
             if sv in _INFEASIBLE:
                 return _fail("infeasible", self.name, str(info.status), iterations=iters), None
             v, y = np.array(x), np.array(y)
-            X = polish(v, y)
-            if X is not None:
-                viol = float(measure(X))
-                if viol <= self.feas_tol:
-                    self.rungs[i] += 1
-                    return (QPResult(X, "solved", True, iters, 0.0, viol, self.name, "solved (condensed polish)"),
-                            SparseSolution(v, y, qp.var_codes, qp.row_codes))
-            X = v[: qp.nX].copy()
-            res = _fail("max_iter" if sv != _SOLVED else "inaccurate", self.name, f"{info.status}; polish failed",
-                        X, iters, 0.0, float(measure(X)) if np.isfinite(X).all() else math.inf)
+            X, viol, failure = (self._condensed_polish(qp, sv, v, y, measure, polish) if condensed
+                                else self._osqp_polish(ob, qp, info, v, y, measure))
+            if failure is None:
+                self.rungs[i] += 1
+                raw = "solved (condensed polish)" if condensed else str(info.status)
+                return (QPResult(X, "solved", True, iters, 0.0, viol, self.name, raw),
+                        SparseSolution(v, y, qp.var_codes, qp.row_codes))
+            res = _fail(failure, self.name, f"{info.status} (polish {int(info.status_polish)}); "
+                        f"max_violation {viol:.3g}", X, iters, 0.0, viol)
         return res, None
 
-    def _ladder(self, ob: _Osqp, qp: SparseQP, measure) -> tuple[QPResult, SparseSolution | None]:
-        """ADMM to each tolerance of the ladder in turn, OSQP's polish after each, until one passes."""
-        iters = 0
-        res = None
-        for i, eps in enumerate(self.ladder):
-            if eps != ob.eps:
-                ob.set(eps_abs=eps, eps_rel=eps)
-                ob.eps = eps
-            with _silenced():
-                info, x, y = ob.run()
-            iters += int(info.iter)
-            sv = int(info.status_val)
-            if info.rho_updates:
-                ob.rho = math.nan
-            if sv in _INFEASIBLE:
-                return _fail("infeasible", self.name, str(info.status), iterations=iters), None
-            v, y = np.array(x), np.array(y)
-            X = v[: qp.nX].copy()
-            viol = float(measure(X)) if np.isfinite(X).all() else math.inf
-            if sv == _SOLVED and int(info.status_polish) == _POLISHED:
-                z = ob.A @ v
-                if (viol <= self.feas_tol and float(info.dual_res) <= _DUAL_TOL * (1.0 + _inf_norm(qp.q))
-                        and _violation(z, qp.l, qp.u) <= self.feas_tol and _signs_hold(z, y, qp.l, qp.u)):
-                    self.rungs[i] += 1
-                    return (QPResult(X, "solved", True, iters, 0.0, viol, self.name, str(info.status)),
-                            SparseSolution(v, y, qp.var_codes, qp.row_codes))
-                res = _fail("inaccurate", self.name, f"{info.status}; max_violation {viol:.3g}", X, iters, 0.0, viol)
-            else:
-                status = _OSQP_STATUS.get(sv, "numerical_error")
-                res = _fail("inaccurate" if status == "solved" else status, self.name,
-                            f"{info.status} (polish {int(info.status_polish)})", X, iters, 0.0, viol)
-        return res, None
+    def _condensed_polish(self, qp: SparseQP, sv: int, v, y, measure, polish) -> tuple[np.ndarray, float, str | None]:
+        """(X, its violation, None) when the condensed polish of the iterate passes, else the failure status."""
+        X = polish(v, y)
+        if X is not None:
+            viol = float(measure(X))
+            if viol <= self.feas_tol:
+                return X, viol, None
+        X = v[: qp.nX].copy()
+        return X, _measured(measure, X), "inaccurate" if sv == _SOLVED else "max_iter"
+
+    def _osqp_polish(self, ob: _Osqp, qp: SparseQP, info, v, y, measure) -> tuple[np.ndarray, float, str | None]:
+        """(X, its violation, None) when OSQP's polished point passes every check, else the failure status."""
+        sv = int(info.status_val)
+        X = v[: qp.nX].copy()
+        viol = _measured(measure, X)
+        if sv == _SOLVED and int(info.status_polish) == _POLISHED:
+            z = ob.A @ v
+            if (viol <= self.feas_tol and float(info.dual_res) <= _DUAL_TOL * (1.0 + _inf_norm(qp.q))
+                    and _violation(z, qp.l, qp.u) <= self.feas_tol and _signs_hold(z, y, qp.l, qp.u)):
+                return X, viol, None
+            return X, viol, "inaccurate"
+        status = _OSQP_STATUS.get(sv, "numerical_error")
+        return X, viol, "inaccurate" if status == "solved" else status
+
+
+def _measured(measure, X: np.ndarray) -> float:
+    return float(measure(X)) if np.isfinite(X).all() else math.inf
 
 
 def _inf_norm(v: np.ndarray) -> float:
