@@ -3,16 +3,17 @@
 The formulation: at any X, lifted to the sparse variables (global CoPs and
 CoM states from the model), the model's rows hold, every other row of the
 sparse QP is a row of the condensed QP (the same slacks, lazy rows
-included), and the objectives differ by a constant. The solutions: equal to
-DAQP's on the same condensed problem to 1e-9 (measured: ≤ 3e-12) on
+included), and the objectives differ by a constant. The solutions: equal
+to DAQP's on the same condensed problem to 1e-9 (measured: ≤ 3e-12) on
 HuMoTo's walks (which reproduce HuMoTo's runs as DAQP does, 1e-9), the
-obstacle scenarios and the safety filter's cycles, with
-every cycle solved on the sparse path (no inaccurate cycle, nothing handed
-to the condensed path); an infeasible cycle is reported as infeasible and
-measured as DAQP measures it. Warm starts are deterministic (the result
-depends on the data and the plan's solution only) and pay: fewer iterations
-than cold starts. The 200-episode env run is ``python benchmarks/bench.py
-osqp --episodes 200``; 20 episodes run here.
+obstacle scenarios and the safety filter's cycles, with every cycle solved
+on the sparse path (no inaccurate cycle, nothing handed to the condensed
+path); an infeasible cycle is reported as infeasible and measured as DAQP
+measures it. Warm starts are deterministic (the result depends on the data
+and the plan's solution only) and pay: fewer iterations than cold starts
+(the primal is shifted; the dual starts at zero, which measured slightly
+better than shifting it too). The 200-episode env run is ``python
+benchmarks/bench.py osqp --episodes 200``; 20 episodes run here.
 """
 
 from __future__ import annotations
@@ -215,10 +216,11 @@ def test_infeasible_cycle_reported_and_measured():
     assert twin.slacks
 
 
-def test_osqp_polish_mode_same_optimum():
-    """polish="osqp": OSQP's own polish on the sparse QP (the eps ladder), checked as strictly."""
+@pytest.mark.parametrize("settings", [{"polish": "osqp"}, {"warm_dual": True}], ids=["osqp-polish", "warm-dual"])
+def test_other_settings_same_optimum(settings):
+    """polish="osqp": OSQP's own polish on the sparse QP (the eps ladder), checked as strictly; the dual shifted too."""
     mpc = osqp_mpc("obstacles_ours")
-    mpc.engine = SparseEngine(mpc, polish="osqp")
+    mpc.engine = SparseEngine(mpc, **settings)
     twin = DaqpTwin(mpc.engine)
     mpc.run(max_cycles=150)
     assert twin.cycles == 150

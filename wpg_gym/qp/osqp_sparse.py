@@ -13,20 +13,25 @@ them (``measure``: the worst violation of the condensed problem's rows).
   each at the filter's sizes; SafeWalk2's random episodes meet 63 patterns):
   set up once, then only values are updated (``q``, ``l``, ``u``; ``Ax`` /
   ``Px`` when they changed, which refactors the KKT matrix).
-* **Warm start** of primal *and* dual from the solution the previous plan
-  came from, shifted by the cycles elapsed (each entry continues the
-  previous cycle's entry one sample later, held at the end); zeros without
-  one. The start and ``rho`` are set explicitly every solve, so the result
-  depends on the data and that solution only, never on what the object
-  solved before.
+* **Warm start** of the primal solution, and of the dual with
+  ``warm_dual=True``, from the solution the previous plan came from,
+  shifted by the cycles elapsed (each entry continues the previous cycle's
+  entry one sample later, held at the end); zeros without one. The start
+  and ``rho`` are set explicitly every solve, so the result depends on the
+  data and that solution only, never on what the object solved before.
+  Measured (mean ADMM iterations per cycle): no warm start 123 on HuMoTo's
+  obstacle test, 85 on ours; primal 25 and 18; primal and dual 27 and 20
+  (the filter: 10 either way). With the stiff rho below, the shifted
+  multipliers do not help: the dual starts at zero by default.
 * **No Ruiz scaling** and a **large fixed rho** (``scaling=0``, ``rho=30``):
   measured on these problems, OSQP's equilibration made ADMM several times
   slower (cycles at the iteration limit on the corridor walk), and from a
   warm start a stiff rho finds the active set in a fraction of the
   iterations OSQP's own residual-balancing rho takes (on HuMoTo's obstacle
-  test a median of 10 ADMM iterations per cycle against 50; carrying OSQP's
-  rho estimate from cycle to cycle was worse still). Adaptive rho stays on
-  for long solves.
+  test a mean of 25 ADMM iterations per cycle against 205 with OSQP's
+  rho 0.1, 147 with rho 1, 82 with Ruiz scaling; carrying OSQP's rho
+  estimate from cycle to cycle was worse too). Adaptive rho stays on for
+  long solves.
 * **Polishing**, two ways (``polish``):
 
   - ``"condensed"`` (the default): ADMM runs in short chunks (``chunks``);
@@ -199,7 +204,8 @@ class SparseOsqpSolver:
     """OSQP on :class:`SparseQP` problems (see the module docstring).
 
     polish: "condensed" or "osqp"; chunks / ladder: their schedules; rho:
-    the ADMM step every solve starts from; max_iter: per rung of the ladder
+    the ADMM step every solve starts from; warm_dual: shift the previous
+    multipliers too (else the dual starts at zero); max_iter: per rung of the ladder
     (the chunks set their own); settings: more OSQP settings. Counters:
     setups, solves, cold_retries, rungs (how many solves ended on each chunk
     or rung).
@@ -208,7 +214,7 @@ class SparseOsqpSolver:
     name = "osqp"
 
     def __init__(self, polish: str = "condensed", chunks: tuple[int, ...] = CHUNKS,
-                 ladder: tuple[float, ...] = LADDER, rho: float = RHO, max_iter: int = 4000,
+                 ladder: tuple[float, ...] = LADDER, rho: float = RHO, warm_dual: bool = False, max_iter: int = 4000,
                  polish_refine_iter: int = 30, feas_tol: float = FEAS_TOL, max_cached: int = 64, **settings) -> None:
         import osqp  # imported lazily
 
@@ -219,6 +225,7 @@ class SparseOsqpSolver:
         self.chunks = tuple(int(c) for c in chunks)
         self.ladder = tuple(float(e) for e in ladder)
         self.rho = float(rho)
+        self.warm_dual = bool(warm_dual)
         self.feas_tol = float(feas_tol)
         self.max_cached = int(max_cached)
         eps = 1e-7 if polish == "condensed" else self.ladder[0]
@@ -283,6 +290,8 @@ class SparseOsqpSolver:
         else:
             x0, y0 = shifted(warm.x, warm.y, warm.var_codes, warm.row_codes, qp.var_codes, qp.var_caps,
                              qp.row_codes, qp.row_caps, off)
+            if not self.warm_dual:
+                y0[:] = 0.0
         with _silenced():
             if ob.rho != self.rho:
                 ob.set(rho=self.rho)
