@@ -24,14 +24,14 @@ them (``measure``: the worst violation of the condensed problem's rows).
   (the filter: 10 either way). With the stiff rho below, the shifted
   multipliers do not help: the dual starts at zero by default.
 * **No Ruiz scaling** and a **large fixed rho** (``scaling=0``, ``rho=30``):
-  measured on these problems, OSQP's equilibration made ADMM several times
-  slower (cycles at the iteration limit on the corridor walk), and from a
-  warm start a stiff rho finds the active set in a fraction of the
-  iterations OSQP's own residual-balancing rho takes (on HuMoTo's obstacle
-  test a mean of 25 ADMM iterations per cycle against 205 with OSQP's
-  rho 0.1, 147 with rho 1, 82 with Ruiz scaling; carrying OSQP's rho
-  estimate from cycle to cycle was worse too). Adaptive rho stays on for
-  long solves.
+  measured on these problems, OSQP's equilibration slows ADMM down (with
+  OSQP's own polish and rho, 30 of 258 cycles of the corridor walk hit the
+  iteration limit with it, none without), and from a warm start a stiff
+  rho finds the active set in a fraction of the iterations OSQP's
+  residual-balancing rho takes (on HuMoTo's obstacle test a mean of 25
+  ADMM iterations per cycle against 205 with OSQP's rho 0.1, 147 with
+  rho 1, 82 with Ruiz scaling; carrying OSQP's rho estimate from cycle to
+  cycle was worse too). Adaptive rho stays on for long solves.
 * **Polishing**, two ways (``polish``):
 
   - ``"condensed"`` (the default): ADMM runs in short chunks (``chunks``);
@@ -39,7 +39,8 @@ them (``measure``: the worst violation of the condensed problem's rows).
     (lower-active when z − l < −y, upper-active when u − z < y) is handed to
     the caller's ``polish(v, y)``, which solves the *condensed* problem with
     those rows as equalities exactly (a small dense KKT system, see
-    :mod:`wpg_gym.compiled.sparse_engine`) and keeps it only if every
+    :mod:`wpg_gym.compiled.sparse_engine`; a guessed row whose multiplier
+    has the wrong sign is dropped once) and keeps it only if every
     multiplier has its sign. The answer stands when the condensed rows hold
     to ``feas_tol``: it is then the exact optimum (KKT conditions met).
   - ``"osqp"``: OSQP's own polish on the sparse problem, with an eps ladder
@@ -48,10 +49,12 @@ them (``measure``: the worst violation of the condensed problem's rows).
     and polished, its dual residual is at rounding level (OSQP counts a
     polish a success when it merely improves on ADMM's residuals), every
     row of the sparse problem holds (the model's equalities too), the
-    condensed rows hold and the multipliers have their signs. Measured:
-    OSQP's polish costs 120–200 µs a cycle here (a new reduced KKT
-    factorisation and 30 refinement steps, which the unstable model needs),
-    the condensed polish about 10 µs.
+    condensed rows hold and the multipliers have their signs. Measured on
+    HuMoTo's obstacle test: OSQP's polish costs 120–200 µs a cycle (a new
+    reduced KKT factorisation, and refinement steps, about 4 µs each, that
+    the unstable model needs: with 30 one polished X was still 4e-8 from the
+    optimum, with 100 1e-13), the condensed polish 10–20 µs; the ladder
+    needs 72 ADMM iterations a cycle on average, the chunks 25.
 
   Either way, a failure from the warm start is retried once from a cold
   start; then it is reported (``"inaccurate"``, ``"max_iter"``, ...), never
