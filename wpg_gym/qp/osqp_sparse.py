@@ -54,7 +54,7 @@ them (``measure``: the worst violation of the condensed problem's rows).
     reduced KKT factorisation, and refinement steps, about 4 µs each, that
     the unstable model needs: with 30 one polished X was still 4e-8 from the
     optimum, with 100 1e-13), the condensed polish 10–20 µs; the ladder
-    needs 72 ADMM iterations a cycle on average, the chunks 25.
+    needs 68 ADMM iterations a cycle on average, the chunks 25.
 
   Either way, a failure from the warm start is retried once from a cold
   start; then it is reported (``"inaccurate"``, ``"max_iter"``, ...), never
