@@ -101,8 +101,13 @@ class SafeWalkMetrics(BaseCallback):
             t.collisions_moving += moving
             t.collisions_at_rest += at_rest
             t.falls += fell
-            for key, value in (("success_rate", success), ("collision_rate", collided),
-                               ("collisions_moving", moving), ("collisions_at_rest", at_rest), ("falls", fell)):
+            for key, value in (
+                ("success_rate", success),
+                ("collision_rate", collided),
+                ("collisions_moving", moving),
+                ("collisions_at_rest", at_rest),
+                ("falls", fell),
+            ):
                 log.record_mean(f"safewalk/{key}", float(value))
             stats = info.get("episode_stats") or {}
             if stats.get("length"):
@@ -128,8 +133,7 @@ class PeriodicEvaluation(BaseCallback):
         super().__init__()
         self.cfg, self.files, self.started = cfg, files, started
         rows = read_evals(files.evals)
-        self.best: tuple[float, float] | None = max(((r["success_rate"], r["mean_return"]) for r in rows),
-                                                    default=None)
+        self.best: tuple[float, float] | None = max(((r["success_rate"], r["mean_return"]) for r in rows), default=None)
         self.last_success: float | None = rows[-1]["success_rate"] if rows else None
         self._every: _Every | None = None
         self._done_at: int | None = int(rows[-1]["timesteps"]) if rows else None
@@ -148,13 +152,27 @@ class PeriodicEvaluation(BaseCallback):
     def run(self, model: Any) -> dict[str, Any]:
         """Evaluate ``model`` now (at its num_timesteps); log, append to evals.csv, keep it if best."""
         cfg, steps = self.cfg, int(model.num_timesteps)
-        res = evaluate(predictor(model, model.get_vec_normalize_env()), cfg.env_id, cfg.safety_filter,
-                       cfg.eval_episodes, cfg.max_episode_steps, seed0=cfg.eval_seed)
+        res = evaluate(
+            predictor(model, model.get_vec_normalize_env()),
+            cfg.env_id,
+            cfg.safety_filter,
+            cfg.eval_episodes,
+            cfg.max_episode_steps,
+            seed0=cfg.eval_seed,
+        )
         if self._done_at == steps:  # already evaluated at this step (a resume at the final step)
             return res
         self._done_at = steps
-        for key in ("success_rate", "collision_rate", "collisions_moving", "mean_return", "mean_length",
-                    "interventions_per_step", "fallbacks_per_step", "mean_correction"):
+        for key in (
+            "success_rate",
+            "collision_rate",
+            "collisions_moving",
+            "mean_return",
+            "mean_length",
+            "interventions_per_step",
+            "fallbacks_per_step",
+            "mean_correction",
+        ):
             model.logger.record(f"eval/{key}", res[key])
         append_eval(self.files.evals, steps, self._wall0 + time.perf_counter() - self.started, res)
         self.last_success = res["success_rate"]
@@ -204,8 +222,14 @@ class ProgressBar(BaseCallback):
     def _on_training_start(self) -> None:
         from tqdm import tqdm
 
-        self.bar = tqdm(total=self.total, initial=self.num_timesteps, unit="step", dynamic_ncols=True,
-                        desc=self.label, smoothing=0.05)
+        self.bar = tqdm(
+            total=self.total,
+            initial=self.num_timesteps,
+            unit="step",
+            dynamic_ncols=True,
+            desc=self.label,
+            smoothing=0.05,
+        )
         self._shown = self.num_timesteps
 
     def _on_step(self) -> bool:
@@ -219,4 +243,3 @@ class ProgressBar(BaseCallback):
     def _on_training_end(self) -> None:
         self.bar.set_postfix(self.describe())
         self.bar.close()
-

@@ -36,17 +36,29 @@ def _error(msg: str) -> int:
 
 
 def _policy_arguments(p: argparse.ArgumentParser, episodes: int) -> None:
-    p.add_argument("model", nargs="?", metavar="RUN|MODEL.zip",
-                   help="a run folder (its final model, or --which) or a model file; or use --policy")
+    p.add_argument(
+        "model",
+        nargs="?",
+        metavar="RUN|MODEL.zip",
+        help="a run folder (its final model, or --which) or a model file; or use --policy",
+    )
     p.add_argument("--policy", choices=sorted(BASELINES), help="a baseline policy instead of a trained model")
-    p.add_argument("--which", choices=("final", "best", "latest"), default="final",
-                   help="which model of a run folder: final (model.zip), best (best_model.zip), latest checkpoint")
+    p.add_argument(
+        "--which",
+        choices=("final", "best", "latest"),
+        default="final",
+        help="which model of a run folder: final (model.zip), best (best_model.zip), latest checkpoint",
+    )
     p.add_argument("--algo", help="the model's SB3 algorithm (default: the run's config, else PPO)")
     p.add_argument("--env", choices=list(wpg_gym.ENV_IDS), help="default: the env the model was trained on")
     p.add_argument("--episodes", type=int, default=episodes, help=f"seeded episodes (default {episodes})")
-    p.add_argument("--seed0", type=int, default=TEST_SEED,
-                   help=f"the first episode's seed (default {TEST_SEED}: held out from training and from the "
-                        f"periodic evaluations)")
+    p.add_argument(
+        "--seed0",
+        type=int,
+        default=TEST_SEED,
+        help=f"the first episode's seed (default {TEST_SEED}: held out from training and from the "
+        f"periodic evaluations)",
+    )
     p.add_argument("--max-steps", type=int, help="policy steps before truncation (default: the env's, 120)")
 
 
@@ -107,9 +119,19 @@ def cmd_render(a: argparse.Namespace) -> int:
         if a.fps <= 0:
             raise ConfigError(f"--fps: must be > 0, got {a.fps}")
         act, env_id, trained_filter, label = _policy(a)
-        res = render_mod.render_policy(act, env_id, a.out, a.filter or trained_filter or "mpc", a.episodes, a.seed0,
-                            a.max_steps, a.fps, a.width, None if a.no_strip else (a.strip or "auto"),
-                            a.strip_frames)
+        res = render_mod.render_policy(
+            act,
+            env_id,
+            a.out,
+            a.filter or trained_filter or "mpc",
+            a.episodes,
+            a.seed0,
+            a.max_steps,
+            a.fps,
+            a.width,
+            None if a.no_strip else (a.strip or "auto"),
+            a.strip_frames,
+        )
     except ConfigError as exc:
         return _error(str(exc))
     for e in res.episodes:
@@ -138,8 +160,11 @@ def cmd_configs(a: argparse.Namespace) -> int:
         except ConfigError as exc:
             return _error(str(exc))
         return 0
-    for folder, what in (("", "walks and scenarios (wpg-gym walk NAME)"), ("train", "training (wpg-gym train NAME)"),
-                         ("zoo", "rl-zoo3 hyperparameters (--conf-file \"$(wpg-gym configs zoo/NAME)\")")):
+    for folder, what in (
+        ("", "walks and scenarios (wpg-gym walk NAME)"),
+        ("train", "training (wpg-gym train NAME)"),
+        ("zoo", 'rl-zoo3 hyperparameters (--conf-file "$(wpg-gym configs zoo/NAME)")'),
+    ):
         print(f"{what}:")
         for name in shipped_configs(folder):
             path = find_config(name)
@@ -153,27 +178,40 @@ def cmd_configs(a: argparse.Namespace) -> int:
 
 def add_commands(sub: Any) -> None:
     """Add train, eval, render and configs to the ``wpg-gym`` subparsers ``sub``."""
-    t = sub.add_parser("train", help="train an agent (SB3) from a training config", formatter_class=_RAW,
-                       description=train_mod.__doc__)
+    t = sub.add_parser(
+        "train", help="train an agent (SB3) from a training config", formatter_class=_RAW, description=train_mod.__doc__
+    )
     train_mod.add_arguments(t)
     t.set_defaults(func=train_mod.run)
 
-    e = sub.add_parser("eval", help="evaluate a trained model or a baseline on seeded held-out layouts",
-                       formatter_class=_RAW, description=(
-                           "Evaluate on seeded episodes: success, collisions (at rest, moving, checked between "
-                           "samples), falls, in-step QP failures, return, length, interventions, fallbacks, "
-                           "standing, correction.\n\n"
-                           "    wpg-gym eval runs/ppo_safewalk1 --filter both\n"
-                           "    wpg-gym eval --policy sidestep --env wpg_gym/SafeWalk2-v0 --episodes 100"))
+    e = sub.add_parser(
+        "eval",
+        help="evaluate a trained model or a baseline on seeded held-out layouts",
+        formatter_class=_RAW,
+        description=(
+            "Evaluate on seeded episodes: success, collisions (at rest, moving, checked between "
+            "samples), falls, in-step QP failures, return, length, interventions, fallbacks, "
+            "standing, correction.\n\n"
+            "    wpg-gym eval runs/ppo_safewalk1 --filter both\n"
+            "    wpg-gym eval --policy sidestep --env wpg_gym/SafeWalk2-v0 --episodes 100"
+        ),
+    )
     _policy_arguments(e, episodes=100)
-    e.add_argument("--filter", choices=_FILTERS,
-                   help="the safety filter (footstep and humoto: the benchmark's), or both: mpc and none, one "
-                        "evaluation each; default: the training one")
+    e.add_argument(
+        "--filter",
+        choices=_FILTERS,
+        help="the safety filter (footstep and humoto: the benchmark's), or both: mpc and none, one "
+        "evaluation each; default: the training one",
+    )
     e.add_argument("--json", metavar="OUT.json", help="write the results here")
     e.set_defaults(func=cmd_eval)
 
-    r = sub.add_parser("render", help="a GIF or MP4 of evaluated episodes, and a PNG strip", formatter_class=_RAW,
-                       description=render_mod.__doc__)
+    r = sub.add_parser(
+        "render",
+        help="a GIF or MP4 of evaluated episodes, and a PNG strip",
+        formatter_class=_RAW,
+        description=render_mod.__doc__,
+    )
     _policy_arguments(r, episodes=1)
     r.add_argument("--filter", choices=FILTER_NAMES, help="the safety filter (default: the training one)")
     r.add_argument("--out", default="episodes.gif", metavar="OUT.gif|OUT.mp4", help="the video (default episodes.gif)")
@@ -184,8 +222,11 @@ def add_commands(sub: Any) -> None:
     r.add_argument("--no-strip", action="store_true", help="no strip")
     r.set_defaults(func=cmd_render)
 
-    c = sub.add_parser("configs", help="list the shipped configs, or print the path of one",
-                       description="List the shipped configs (walks, training, rl-zoo3), or print one's path: "
-                                   "python -m rl_zoo3.train ... --conf-file \"$(wpg-gym configs zoo/ppo)\"")
+    c = sub.add_parser(
+        "configs",
+        help="list the shipped configs, or print the path of one",
+        description="List the shipped configs (walks, training, rl-zoo3), or print one's path: "
+        'python -m rl_zoo3.train ... --conf-file "$(wpg-gym configs zoo/ppo)"',
+    )
     c.add_argument("name", nargs="?", help="a shipped config's name (humoto_default, train/ppo_safewalk1, zoo/ppo)")
     c.set_defaults(func=cmd_configs)

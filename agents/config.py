@@ -34,8 +34,17 @@ from wpg_gym import checks
 from wpg_gym.config import ConfigError, find_config
 from wpg_gym.filter import FILTER_NAMES
 
-__all__ = ["ALGOS", "EVAL_SEED", "TEST_SEED", "NormalizeConfig", "TrainConfig", "load_train_config", "load_zoo_entry",
-           "model_kwargs", "accepted_hyperparameters"]
+__all__ = [
+    "ALGOS",
+    "EVAL_SEED",
+    "TEST_SEED",
+    "NormalizeConfig",
+    "TrainConfig",
+    "load_train_config",
+    "load_zoo_entry",
+    "model_kwargs",
+    "accepted_hyperparameters",
+]
 
 ALGOS = ("PPO", "SAC", "TD3", "A2C")
 #: the layouts of the periodic evaluations (best-model selection): seeds EVAL_SEED, EVAL_SEED + 1, ...
@@ -45,9 +54,15 @@ TEST_SEED = 20_000
 #: off-policy algorithms (a replay buffer; action noise for TD3)
 OFF_POLICY = ("SAC", "TD3")
 #: constructor arguments that ``train`` sets itself
-_RESERVED = {"policy": "train.policy", "env": "train.env_id", "seed": "train.seed", "device": "(always cpu)",
-             "verbose": "(the progress bar and the logs)", "tensorboard_log": "train.tensorboard",
-             "_init_setup_model": "(internal)"}
+_RESERVED = {
+    "policy": "train.policy",
+    "env": "train.env_id",
+    "seed": "train.seed",
+    "device": "(always cpu)",
+    "verbose": "(the progress bar and the logs)",
+    "tensorboard_log": "train.tensorboard",
+    "_init_setup_model": "(internal)",
+}
 #: rl-zoo3's action-noise keys (turned into an ``action_noise`` object): off-policy algorithms only
 NOISE_KEYS = ("noise_type", "noise_std")
 NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
@@ -84,8 +99,10 @@ class NormalizeConfig:
         if isinstance(value, cls):
             return value
         if isinstance(value, str):  # rl-zoo3 also allows a Python expression: refuse it with the YAML form
-            raise ConfigError(f"train.normalize: write a mapping ({{norm_obs: true, norm_reward: false}}), "
-                              f"not a string; got {value!r}")
+            raise ConfigError(
+                f"train.normalize: write a mapping ({{norm_obs: true, norm_reward: false}}), "
+                f"not a string; got {value!r}"
+            )
         if not isinstance(value, Mapping):
             raise ConfigError(f"train.normalize: expected true, false or a mapping, got {checks.got(value)}")
         _refuse_unknown("train.normalize", value, [f.name for f in fields(cls)])
@@ -127,9 +144,17 @@ class TrainConfig:
         checks.choice("train.safety_filter", self.safety_filter, FILTER_NAMES, err=ConfigError)
         checks.choice("train.algo", self.algo, ALGOS, err=ConfigError)
         checks.choice("train.vec_env", self.vec_env, ("dummy", "subproc"), err=ConfigError)
-        for name, lo in (("total_timesteps", 1), ("n_envs", 1), ("max_episode_steps", 1), ("eval_freq", 0),
-                         ("eval_episodes", 0), ("eval_seed", 0), ("checkpoint_freq", 0), ("seed", 0),
-                         ("torch_threads", 1)):
+        for name, lo in (
+            ("total_timesteps", 1),
+            ("n_envs", 1),
+            ("max_episode_steps", 1),
+            ("eval_freq", 0),
+            ("eval_episodes", 0),
+            ("eval_seed", 0),
+            ("checkpoint_freq", 0),
+            ("seed", 0),
+            ("torch_threads", 1),
+        ):
             object.__setattr__(self, name, checks.integer(f"train.{name}", getattr(self, name), lo, err=ConfigError))
         for name in ("tensorboard", "progress_bar"):
             checks.flag(f"train.{name}", getattr(self, name), err=ConfigError)
@@ -139,8 +164,10 @@ class TrainConfig:
         object.__setattr__(self, "env_config", dict(_mapping("train.env_config", self.env_config)))
         object.__setattr__(self, "hyperparameters", dict(_mapping("train.hyperparameters", self.hyperparameters)))
         if "n_obs_obstacles" in self.env_config:
-            raise ConfigError("train.env_config.n_obs_obstacles: the observation must stay the registered env's "
-                              "(evaluation runs on it)")
+            raise ConfigError(
+                "train.env_config.n_obs_obstacles: the observation must stay the registered env's "
+                "(evaluation runs on it)"
+            )
         self.env_settings()  # EnvConfig checks every field, naming it
         check_hyperparameters(self.algo, self.policy, self.hyperparameters)
 
@@ -178,8 +205,7 @@ def _mapping(path: str, value: Any) -> Mapping[str, Any]:
     return value
 
 
-def _refuse_unknown(path: str, data: Mapping[str, Any], accepted: list[str] | tuple[str, ...],
-                    why: str = "") -> None:
+def _refuse_unknown(path: str, data: Mapping[str, Any], accepted: list[str] | tuple[str, ...], why: str = "") -> None:
     unknown = [k for k in data if k not in accepted]
     if unknown:
         keys = ", ".join(repr(k) for k in unknown)
@@ -217,13 +243,15 @@ def check_hyperparameters(algo: str, policy: str, hp: Mapping[str, Any]) -> None
         raise ConfigError(f"train.policy: {algo} has no policy {policy!r}; accepted: {sorted(cls.policy_aliases)}")
     pk = _mapping("train.hyperparameters.policy_kwargs", hp.get("policy_kwargs"))
     policy_cls = cls.policy_aliases[policy]
-    accepted = [n for n in inspect.signature(policy_cls.__init__).parameters
-                if n not in ("self", "observation_space", "action_space", "lr_schedule")]
+    accepted = [
+        n
+        for n in inspect.signature(policy_cls.__init__).parameters
+        if n not in ("self", "observation_space", "action_space", "lr_schedule")
+    ]
     _refuse_unknown(f"train.hyperparameters.policy_kwargs ({algo}'s {policy}, {policy_cls.__name__})", pk, accepted)
     act = pk.get("activation_fn")
     if act is not None and act not in ACTIVATIONS:
-        raise ConfigError(f"train.hyperparameters.policy_kwargs.activation_fn: one of {list(ACTIVATIONS)}, "
-                          f"got {act!r}")
+        raise ConfigError(f"train.hyperparameters.policy_kwargs.activation_fn: one of {list(ACTIVATIONS)}, got {act!r}")
     if "noise_type" in hp:
         checks.choice("train.hyperparameters.noise_type", hp["noise_type"], NOISE_TYPES, err=ConfigError)
     if "noise_std" in hp:

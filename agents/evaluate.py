@@ -27,15 +27,32 @@ import wpg_gym.filter
 from .baselines import BASELINES
 
 
-def evaluate(policy: Callable[[np.ndarray], np.ndarray], env_id: str, safety_filter: str = "mpc",
-             episodes: int = 20, max_steps: int | None = None, seed0: int = 0) -> dict[str, Any]:
+def evaluate(
+    policy: Callable[[np.ndarray], np.ndarray],
+    env_id: str,
+    safety_filter: str = "mpc",
+    episodes: int = 20,
+    max_steps: int | None = None,
+    seed0: int = 0,
+) -> dict[str, Any]:
     kwargs: dict[str, Any] = {"safety_filter": safety_filter}
     if max_steps is not None:
         kwargs["max_episode_steps"] = max_steps
     env = gym.make(env_id, **kwargs)
-    out = {"success": 0, "collision_episodes": 0, "collisions_at_rest": 0, "collisions_moving": 0, "falls": 0,
-           "return": 0.0, "length": 0, "interventions": 0, "fallbacks": 0, "standing": 0, "correction": 0.0,
-           "in_step_failures": 0}
+    out = {
+        "success": 0,
+        "collision_episodes": 0,
+        "collisions_at_rest": 0,
+        "collisions_moving": 0,
+        "falls": 0,
+        "return": 0.0,
+        "length": 0,
+        "interventions": 0,
+        "fallbacks": 0,
+        "standing": 0,
+        "correction": 0.0,
+        "in_step_failures": 0,
+    }
     steps = 0
     for ep in range(episodes):
         obs, _ = env.reset(seed=seed0 + ep)
@@ -62,11 +79,17 @@ def evaluate(policy: Callable[[np.ndarray], np.ndarray], env_id: str, safety_fil
     env.close()
     n = max(1, episodes)
     return {
-        "env": env_id, "filter": safety_filter, "episodes": episodes,
-        "success_rate": out["success"] / n, "collision_rate": out["collision_episodes"] / n,
-        "collisions_at_rest": out["collisions_at_rest"], "collisions_moving": out["collisions_moving"],
-        "falls": out["falls"], "in_step_failures": out["in_step_failures"],
-        "mean_return": out["return"] / n, "mean_length": steps / n,
+        "env": env_id,
+        "filter": safety_filter,
+        "episodes": episodes,
+        "success_rate": out["success"] / n,
+        "collision_rate": out["collision_episodes"] / n,
+        "collisions_at_rest": out["collisions_at_rest"],
+        "collisions_moving": out["collisions_moving"],
+        "falls": out["falls"],
+        "in_step_failures": out["in_step_failures"],
+        "mean_return": out["return"] / n,
+        "mean_length": steps / n,
         "interventions_per_step": out["interventions"] / max(1, steps),
         "fallbacks_per_step": out["fallbacks"] / max(1, steps),
         "standing_per_step": out["standing"] / max(1, steps),

@@ -59,8 +59,15 @@ def _resized(frame: np.ndarray, width: int | None) -> np.ndarray:
     return np.asarray(Image.fromarray(frame).resize((width, height), Image.LANCZOS))
 
 
-def record_episodes(policy: Policy, env_id: str, safety_filter: str = "mpc", episodes: int = 1, seed0: int = 10_000,
-                    max_steps: int | None = None, width: int | None = None) -> list[Episode]:
+def record_episodes(
+    policy: Policy,
+    env_id: str,
+    safety_filter: str = "mpc",
+    episodes: int = 1,
+    seed0: int = 10_000,
+    max_steps: int | None = None,
+    width: int | None = None,
+) -> list[Episode]:
     """Run ``episodes`` seeded episodes and keep every frame (``width`` pixels wide if given)."""
     kwargs: dict[str, Any] = {"safety_filter": safety_filter, "render_mode": "rgb_array"}
     if max_steps is not None:
@@ -94,8 +101,11 @@ def write_video(episodes: list[Episode], path: Path, fps: float = 4.0) -> Path:
 
         images = [Image.fromarray(f) for e in episodes for f in e.frames]
         step_ms = round(1000 / fps)
-        durations = [step_ms if i < len(e.frames) - 1 else max(step_ms, round(1000 * HOLD_S))
-                     for e in episodes for i in range(len(e.frames))]
+        durations = [
+            step_ms if i < len(e.frames) - 1 else max(step_ms, round(1000 * HOLD_S))
+            for e in episodes
+            for i in range(len(e.frames))
+        ]
         images[0].save(path, save_all=True, append_images=images[1:], duration=durations, loop=0)
         return path
     hold = max(1, round(HOLD_S * fps))
@@ -109,8 +119,10 @@ def write_video(episodes: list[Episode], path: Path, fps: float = 4.0) -> Path:
 
 def _check_mp4(path: Path) -> None:
     if not (_has("imageio") and (_has("imageio_ffmpeg") or _has("av"))):
-        raise ConfigError(f"--out {path.name}: an MP4 needs imageio with imageio-ffmpeg (pip install imageio "
-                          f"imageio-ffmpeg), or write a .gif")
+        raise ConfigError(
+            f"--out {path.name}: an MP4 needs imageio with imageio-ffmpeg (pip install imageio "
+            f"imageio-ffmpeg), or write a .gif"
+        )
 
 
 def _has(module: str) -> bool:
@@ -137,9 +149,19 @@ def write_strip(episode: Episode, path: Path, n: int = 6, height: int = 240) -> 
     return path
 
 
-def render_policy(policy: Policy, env_id: str, out: str | Path, safety_filter: str = "mpc", episodes: int = 1,
-                  seed0: int = 10_000, max_steps: int | None = None, fps: float = 4.0, width: int | None = 480,
-                  strip: str | Path | None = "auto", strip_frames: int = 6) -> RenderResult:
+def render_policy(
+    policy: Policy,
+    env_id: str,
+    out: str | Path,
+    safety_filter: str = "mpc",
+    episodes: int = 1,
+    seed0: int = 10_000,
+    max_steps: int | None = None,
+    fps: float = 4.0,
+    width: int | None = 480,
+    strip: str | Path | None = "auto",
+    strip_frames: int = 6,
+) -> RenderResult:
     """Record, then write the video and (``strip="auto"``: ``OUT_strip.png``) the strip."""
     out = Path(out)
     if out.suffix.lower() not in VIDEO_SUFFIXES:

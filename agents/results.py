@@ -112,8 +112,11 @@ def train_seed(name: str, base: TrainConfig, seed: int, out: Path) -> RunOutcome
         resume = files.latest_checkpoint()
         if summary is not None:
             resume = files.model  # finished with a smaller budget: go on from its final model
-        print(f"== train {name} seed {seed} ({cfg.total_timesteps} env steps)"
-              + (f", resuming {resume}" if resume else ""), flush=True)
+        print(
+            f"== train {name} seed {seed} ({cfg.total_timesteps} env steps)"
+            + (f", resuming {resume}" if resume else ""),
+            flush=True,
+        )
         summary = train(cfg, resume=resume).to_dict()
     return RunOutcome(name, seed, cfg, files, summary)
 
@@ -122,6 +125,7 @@ def evaluate_run(run: RunOutcome, models: Sequence[str], episodes: int) -> None:
     """The test evaluations of a run (final/best × filter on/off), cached in the run folder."""
     for which in models:
         for f in FILTERS:
+
             def compute(which=which, f=f):
                 policy = load_policy(run.files.root, which)
                 return evaluate(policy.act, run.cfg.env_id, f, episodes, run.cfg.max_episode_steps, seed0=TEST_SEED)
@@ -137,8 +141,11 @@ def evaluate_baselines(envs: Sequence[str], names: Sequence[str], episodes: int,
             for f in FILTERS:
                 path = out / "baselines" / f"{env_id.split('/')[-1]}_{name}_{f}_{episodes}.json"
                 res[(env_id, name, f)] = _cached(
-                    path, lambda env_id=env_id, name=name, f=f: evaluate(BASELINES[name](), env_id, f, episodes,
-                                                                          seed0=TEST_SEED))
+                    path,
+                    lambda env_id=env_id, name=name, f=f: evaluate(
+                        BASELINES[name](), env_id, f, episodes, seed0=TEST_SEED
+                    ),
+                )
     return res
 
 
@@ -150,11 +157,23 @@ def _mean_std(values: Sequence[float]) -> tuple[float, float]:
 def _row(env: str, policy: str, model: str, f: str, evals: Sequence[dict[str, Any]], **extra: Any) -> Row:
     sm, ss = _mean_std([e["success_rate"] for e in evals])
     cm, cs = _mean_std([e["collision_rate"] for e in evals])
-    return Row(env, policy, model, f, len(evals), sm, ss, cm, cs,
-               int(sum(e["collisions_moving"] for e in evals)), int(sum(e["collisions_at_rest"] for e in evals)),
-               float(np.mean([e["interventions_per_step"] for e in evals])),
-               float(np.mean([e["fallbacks_per_step"] for e in evals])),
-               float(np.mean([e["mean_length"] for e in evals])), **extra)
+    return Row(
+        env,
+        policy,
+        model,
+        f,
+        len(evals),
+        sm,
+        ss,
+        cm,
+        cs,
+        int(sum(e["collisions_moving"] for e in evals)),
+        int(sum(e["collisions_at_rest"] for e in evals)),
+        float(np.mean([e["interventions_per_step"] for e in evals])),
+        float(np.mean([e["fallbacks_per_step"] for e in evals])),
+        float(np.mean([e["mean_length"] for e in evals])),
+        **extra,
+    )
 
 
 def aggregate(runs: Sequence[RunOutcome], baselines: dict, models: Sequence[str]) -> list[Row]:
@@ -166,10 +185,13 @@ def aggregate(runs: Sequence[RunOutcome], baselines: dict, models: Sequence[str]
         env = group[0].cfg.env_id
         reach = [r.steps_to_reach for r in group]
         reached = [s for s in reach if s is not None]
-        extra = {"steps_to_80": float(np.mean(reached)) if reached else None, "seeds_reaching_80": len(reached),
-                 "train_minutes": float(np.mean([r.summary["train_seconds"] for r in group])) / 60,
-                 "train_collisions_moving": int(sum(r.summary["tally"]["collisions_moving"] for r in group)),
-                 "train_steps": int(np.mean([r.summary["timesteps"] for r in group]))}
+        extra = {
+            "steps_to_80": float(np.mean(reached)) if reached else None,
+            "seeds_reaching_80": len(reached),
+            "train_minutes": float(np.mean([r.summary["train_seconds"] for r in group])) / 60,
+            "train_collisions_moving": int(sum(r.summary["tally"]["collisions_moving"] for r in group)),
+            "train_steps": int(np.mean([r.summary["timesteps"] for r in group])),
+        }
         for which in models:
             for f in FILTERS:
                 rows.append(_row(env, name, which, f, [r.tests[(which, f)] for r in group], **extra))
@@ -185,23 +207,57 @@ def _pct(mean: float, std: float, n: int) -> str:
 
 def write_table(rows: Sequence[Row], out: Path, episodes: int) -> tuple[Path, Path]:
     md, csv_path = out / "results.md", out / "results.csv"
-    head = ["env", "policy", "model", "filter", "seeds", "success", "episodes with a collision",
-            "collisions moving / at rest", "interventions / step", "fallbacks / step", "mean length",
-            f"steps to {REACH:.0%} (seeds)", "env steps", "train min", "training moving collisions"]
-    lines = [f"Test layouts: {episodes} per evaluation, seeds {TEST_SEED}–{TEST_SEED + episodes - 1}; mean ± std "
-             f"over training seeds.", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    head = [
+        "env",
+        "policy",
+        "model",
+        "filter",
+        "seeds",
+        "success",
+        "episodes with a collision",
+        "collisions moving / at rest",
+        "interventions / step",
+        "fallbacks / step",
+        "mean length",
+        f"steps to {REACH:.0%} (seeds)",
+        "env steps",
+        "train min",
+        "training moving collisions",
+    ]
+    lines = [
+        f"Test layouts: {episodes} per evaluation, seeds {TEST_SEED}–{TEST_SEED + episodes - 1}; mean ± std "
+        f"over training seeds.",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
     for r in rows:
-        reach = "–" if r.seeds_reaching_80 is None else (
-            f"{r.steps_to_80 / 1000:.0f}k ({r.seeds_reaching_80}/{r.seeds})" if r.steps_to_80 is not None
-            else f"not reached (0/{r.seeds})")
-        cells = [r.env.split("/")[-1], r.policy, r.model, r.filter, str(r.seeds),
-                 _pct(r.success_mean, r.success_std, r.seeds), _pct(r.collision_mean, r.collision_std, r.seeds),
-                 f"{r.collisions_moving} / {r.collisions_at_rest}",
-                 "–" if r.filter == "none" else f"{r.interventions_per_step:.2f}",
-                 "–" if r.filter == "none" else f"{r.fallbacks_per_step:.3f}", f"{r.mean_length:.0f}", reach,
-                 "–" if r.train_steps is None else f"{r.train_steps / 1000:.0f}k",
-                 "–" if r.train_minutes is None else f"{r.train_minutes:.1f}",
-                 "–" if r.train_collisions_moving is None else str(r.train_collisions_moving)]
+        reach = (
+            "–"
+            if r.seeds_reaching_80 is None
+            else (
+                f"{r.steps_to_80 / 1000:.0f}k ({r.seeds_reaching_80}/{r.seeds})"
+                if r.steps_to_80 is not None
+                else f"not reached (0/{r.seeds})"
+            )
+        )
+        cells = [
+            r.env.split("/")[-1],
+            r.policy,
+            r.model,
+            r.filter,
+            str(r.seeds),
+            _pct(r.success_mean, r.success_std, r.seeds),
+            _pct(r.collision_mean, r.collision_std, r.seeds),
+            f"{r.collisions_moving} / {r.collisions_at_rest}",
+            "–" if r.filter == "none" else f"{r.interventions_per_step:.2f}",
+            "–" if r.filter == "none" else f"{r.fallbacks_per_step:.3f}",
+            f"{r.mean_length:.0f}",
+            reach,
+            "–" if r.train_steps is None else f"{r.train_steps / 1000:.0f}k",
+            "–" if r.train_minutes is None else f"{r.train_minutes:.1f}",
+            "–" if r.train_collisions_moving is None else str(r.train_collisions_moving),
+        ]
         lines.append("| " + " | ".join(cells) + " |")
     md.write_text("\n".join(lines) + "\n")
     with open(csv_path, "w", newline="") as fh:
@@ -235,8 +291,11 @@ def plot_learning_curve(runs: Sequence[RunOutcome], baselines: dict, out: Path) 
             if len(interp):
                 ax.plot(grid, interp.mean(axis=0), lw=2.4, color="black", label=f"mean of {len(interp)}")
         env = group[0].cfg.env_id
-        best = max(((n, res["success_rate"]) for (e, n, f), res in baselines.items() if e == env and f == "mpc"),
-                   key=lambda t: t[1], default=None)
+        best = max(
+            ((n, res["success_rate"]) for (e, n, f), res in baselines.items() if e == env and f == "mpc"),
+            key=lambda t: t[1],
+            default=None,
+        )
         if best is not None:
             ax.axhline(best[1], ls="--", color="tab:gray", label=f"{best[0]} (test, filter on)")
         ax.axhline(REACH, ls=":", color="tab:green", lw=0.8)
@@ -252,9 +311,15 @@ def plot_learning_curve(runs: Sequence[RunOutcome], baselines: dict, out: Path) 
     return path
 
 
-def run_results(configs: Sequence[str], seeds: Sequence[int], out: Path, episodes: int = 100,
-                baselines: Sequence[str] = ("sidestep", "goal", "random"), models: Sequence[str] = ("final", "best"),
-                **overrides: Any) -> tuple[list[Row], list[RunOutcome]]:
+def run_results(
+    configs: Sequence[str],
+    seeds: Sequence[int],
+    out: Path,
+    episodes: int = 100,
+    baselines: Sequence[str] = ("sidestep", "goal", "random"),
+    models: Sequence[str] = ("final", "best"),
+    **overrides: Any,
+) -> tuple[list[Row], list[RunOutcome]]:
     """Train, evaluate, tabulate and plot (see the module docstring); ``overrides`` go to every config."""
     bases = {Path(c).stem: load_train_config(c, **overrides) for c in configs}  # every config checked first
     out.mkdir(parents=True, exist_ok=True)
@@ -268,20 +333,40 @@ def run_results(configs: Sequence[str], seeds: Sequence[int], out: Path, episode
     rows = aggregate(runs, base_res, models)
     write_table(rows, out, episodes)
     plot_learning_curve(runs, base_res, out)
-    (out / "results.json").write_text(json.dumps({
-        "rows": [asdict(r) for r in rows],
-        "runs": [{"config": r.config_name, "seed": r.seed, "out": str(r.files.root), "summary": r.summary,
-                  "tests": {f"{m}/{f}": v for (m, f), v in r.tests.items()}} for r in runs],
-        "baselines": {f"{e}/{n}/{f}": v for (e, n, f), v in base_res.items()},
-    }, indent=2, default=str))
+    (out / "results.json").write_text(
+        json.dumps(
+            {
+                "rows": [asdict(r) for r in rows],
+                "runs": [
+                    {
+                        "config": r.config_name,
+                        "seed": r.seed,
+                        "out": str(r.files.root),
+                        "summary": r.summary,
+                        "tests": {f"{m}/{f}": v for (m, f), v in r.tests.items()},
+                    }
+                    for r in runs
+                ],
+                "baselines": {f"{e}/{n}/{f}": v for (e, n, f), v in base_res.items()},
+            },
+            indent=2,
+            default=str,
+        )
+    )
     return rows, runs
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m agents.results", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--configs", nargs="+", default=["ppo_safewalk1", "ppo_safewalk2"], metavar="CONFIG",
-                    help="training configs (files or shipped names); default: ppo_safewalk1 ppo_safewalk2")
+    ap = argparse.ArgumentParser(
+        prog="python -m agents.results", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--configs",
+        nargs="+",
+        default=["ppo_safewalk1", "ppo_safewalk2"],
+        metavar="CONFIG",
+        help="training configs (files or shipped names); default: ppo_safewalk1 ppo_safewalk2",
+    )
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2], help="training seeds (default 0 1 2)")
     ap.add_argument("--out", default="results", help="the results folder (default results/)")
     ap.add_argument("--episodes", type=int, default=100, help="test layouts per evaluation (default 100)")
@@ -298,9 +383,19 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     t0 = time.perf_counter()
     try:
-        rows, _ = run_results(a.configs, a.seeds, Path(a.out), a.episodes, a.baselines, a.models,
-                              total_timesteps=a.timesteps, eval_freq=a.eval_freq, eval_episodes=a.eval_episodes,
-                              checkpoint_freq=a.checkpoint_freq, progress_bar=False if a.no_progress else None)
+        rows, _ = run_results(
+            a.configs,
+            a.seeds,
+            Path(a.out),
+            a.episodes,
+            a.baselines,
+            a.models,
+            total_timesteps=a.timesteps,
+            eval_freq=a.eval_freq,
+            eval_episodes=a.eval_episodes,
+            checkpoint_freq=a.checkpoint_freq,
+            progress_bar=False if a.no_progress else None,
+        )
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

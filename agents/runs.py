@@ -34,8 +34,18 @@ __all__ = ["RunFiles", "companion", "LoadedPolicy", "load_policy", "predictor", 
 
 Policy = Callable[[np.ndarray], np.ndarray]
 #: the evaluate() results kept per periodic evaluation, after ``timesteps`` and ``wall_seconds``
-EVAL_COLUMNS = ("success_rate", "collision_rate", "collisions_moving", "collisions_at_rest", "falls",
-                "mean_return", "mean_length", "interventions_per_step", "fallbacks_per_step", "mean_correction")
+EVAL_COLUMNS = (
+    "success_rate",
+    "collision_rate",
+    "collisions_moving",
+    "collisions_at_rest",
+    "falls",
+    "mean_return",
+    "mean_length",
+    "interventions_per_step",
+    "fallbacks_per_step",
+    "mean_correction",
+)
 _CHECKPOINT = re.compile(r"model_(\d+)_steps\.zip$")
 
 
@@ -132,6 +142,7 @@ class LoadedPolicy:
 
 def predictor(model: Any, vec_normalize: Any = None) -> Policy:
     """obs -> the model's deterministic action, through VecNormalize's observation statistics if given."""
+
     def act(obs: np.ndarray) -> np.ndarray:
         if vec_normalize is not None:
             obs = vec_normalize.normalize_obs(obs)
@@ -162,8 +173,14 @@ def load_policy(spec: str | Path, which: str = "final", algo: str | None = None)
     if stats.is_file():
         vec_normalize = VecNormalize.load(str(stats), _ObservationOnly(model.observation_space, model.action_space))
         vec_normalize.training = False
-    return LoadedPolicy(predictor(model, vec_normalize), path, algo, cfg.get("env_id"), cfg.get("safety_filter"),
-                        vec_normalize is not None)
+    return LoadedPolicy(
+        predictor(model, vec_normalize),
+        path,
+        algo,
+        cfg.get("env_id"),
+        cfg.get("safety_filter"),
+        vec_normalize is not None,
+    )
 
 
 class _ObservationOnly:

@@ -78,15 +78,22 @@ def make_env(cfg: TrainConfig, seed: int, vec_normalize: Path | None = None):
     if cfg.env_config:
         env_kwargs["config"] = dict(cfg.env_config)
     # "wpg_gym:" makes every worker import wpg_gym (which registers the ids), whatever its start method
-    env = make_vec_env("wpg_gym:" + cfg.env_id, n_envs=cfg.n_envs, seed=seed, vec_env_cls=vec_cls,
-                       env_kwargs=env_kwargs)
+    env = make_vec_env(
+        "wpg_gym:" + cfg.env_id, n_envs=cfg.n_envs, seed=seed, vec_env_cls=vec_cls, env_kwargs=env_kwargs
+    )
     if vec_normalize is not None and vec_normalize.is_file():
         env = VecNormalize.load(str(vec_normalize), env)
         env.training = True
     elif cfg.normalize is not None:
         n = cfg.normalize
-        env = VecNormalize(env, norm_obs=n.norm_obs, norm_reward=n.norm_reward, clip_obs=n.clip_obs,
-                           clip_reward=n.clip_reward, gamma=float(cfg.hyperparameters.get("gamma", 0.99)))
+        env = VecNormalize(
+            env,
+            norm_obs=n.norm_obs,
+            norm_reward=n.norm_reward,
+            clip_obs=n.clip_obs,
+            clip_reward=n.clip_reward,
+            gamma=float(cfg.hyperparameters.get("gamma", 0.99)),
+        )
     return env
 
 
@@ -133,8 +140,10 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
     start_steps = 0 if checkpoint is None else _steps_of(checkpoint)
     remaining = cfg.total_timesteps - start_steps
     if remaining <= 0:
-        raise ConfigError(f"train.total_timesteps: {cfg.total_timesteps} env steps, but the checkpoint is at "
-                          f"{start_steps}: ask for more (--timesteps)")
+        raise ConfigError(
+            f"train.total_timesteps: {cfg.total_timesteps} env steps, but the checkpoint is at "
+            f"{start_steps}: ask for more (--timesteps)"
+        )
     if checkpoint is not None:
         model, env, tally = _load(cfg, checkpoint, start_steps)
     else:
@@ -150,6 +159,7 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
     checkpoints = Checkpoints(cfg, files, tally)
     callbacks = [metrics, checkpoints, evaluation]
     if cfg.progress_bar:
+
         def describe() -> dict[str, str]:
             shown = {"moving collisions": str(tally.collisions_moving)}
             if metrics.recent_success is not None:
@@ -165,8 +175,11 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
     except KeyboardInterrupt:
         saved = checkpoints.save(model)
         _close(env)  # the subprocess workers got the Ctrl-C too
-        print(f"\ninterrupted at {model.num_timesteps} env steps; saved {saved}\n"
-              f"go on with: wpg-gym train --resume {files.root}", file=sys.stderr)
+        print(
+            f"\ninterrupted at {model.num_timesteps} env steps; saved {saved}\n"
+            f"go on with: wpg-gym train --resume {files.root}",
+            file=sys.stderr,
+        )
         raise
     wall = time.perf_counter() - t0
     save_model(model, files.model)
@@ -176,12 +189,17 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
         save_model(model, files.best_model)
     env.close()
     result = TrainResult(
-        out=str(files.root), model=str(files.model),
+        out=str(files.root),
+        model=str(files.model),
         best_model=str(files.best_model) if files.best_model.is_file() else None,
-        timesteps=int(model.num_timesteps), train_seconds=wall,
+        timesteps=int(model.num_timesteps),
+        train_seconds=wall,
         steps_per_second=(model.num_timesteps - start_steps) / max(wall, 1e-9),
-        resumed_from=None if checkpoint is None else str(checkpoint), tally=asdict(tally), final=final,
-        config=cfg.to_dict())
+        resumed_from=None if checkpoint is None else str(checkpoint),
+        tally=asdict(tally),
+        final=final,
+        config=cfg.to_dict(),
+    )
     files.summary.write_text(json.dumps(result.to_dict(), indent=2, default=str))
     return result
 
@@ -210,9 +228,13 @@ def _checkpoint_to_resume(resume: str | Path) -> Path:
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
-    ap.add_argument("config", nargs="?", metavar="CONFIG",
-                    help="a training config: a YAML file or a shipped name (ppo_safewalk1, ppo_safewalk2, "
-                         "sac_safewalk1, td3_safewalk1; see `wpg-gym configs`); with --resume, default: the run's")
+    ap.add_argument(
+        "config",
+        nargs="?",
+        metavar="CONFIG",
+        help="a training config: a YAML file or a shipped name (ppo_safewalk1, ppo_safewalk2, "
+        "sac_safewalk1, td3_safewalk1; see `wpg-gym configs`); with --resume, default: the run's",
+    )
     ap.add_argument("--timesteps", type=int, metavar="N", help="total env steps (overrides total_timesteps)")
     ap.add_argument("--out", metavar="DIR", help="the run folder (overrides out)")
     ap.add_argument("--seed", type=int, help="the training seed (overrides seed)")
@@ -235,9 +257,17 @@ def config_from_args(a: argparse.Namespace) -> TrainConfig:
     if spec is None:
         raise ConfigError("CONFIG: name a training config (or --resume a run)")
     return load_train_config(
-        spec, total_timesteps=a.timesteps, out=a.out, seed=a.seed, n_envs=a.n_envs, eval_freq=a.eval_freq,
-        eval_episodes=a.eval_episodes, checkpoint_freq=a.checkpoint_freq,
-        progress_bar=False if a.no_progress else None, tensorboard=False if a.no_tensorboard else None)
+        spec,
+        total_timesteps=a.timesteps,
+        out=a.out,
+        seed=a.seed,
+        n_envs=a.n_envs,
+        eval_freq=a.eval_freq,
+        eval_episodes=a.eval_episodes,
+        checkpoint_freq=a.checkpoint_freq,
+        progress_bar=False if a.no_progress else None,
+        tensorboard=False if a.no_tensorboard else None,
+    )
 
 
 def run(a: argparse.Namespace) -> int:
@@ -252,18 +282,26 @@ def run(a: argparse.Namespace) -> int:
         return 2
     except KeyboardInterrupt:
         return 130
-    brief = {"out": res.out, "timesteps": res.timesteps, "train_seconds": round(res.train_seconds, 1),
-             "steps_per_second": round(res.steps_per_second, 1), "tally": res.tally}
+    brief = {
+        "out": res.out,
+        "timesteps": res.timesteps,
+        "train_seconds": round(res.train_seconds, 1),
+        "steps_per_second": round(res.steps_per_second, 1),
+        "tally": res.tally,
+    }
     if res.final is not None:
-        brief["final"] = {k: res.final[k] for k in ("success_rate", "collision_rate", "collisions_moving",
-                                                     "interventions_per_step", "mean_length")}
+        brief["final"] = {
+            k: res.final[k]
+            for k in ("success_rate", "collision_rate", "collisions_moving", "interventions_per_step", "mean_length")
+        }
     print(json.dumps(brief, indent=2))
     return 0
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m agents.train", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="python -m agents.train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     add_arguments(ap)
     ap.add_argument("--config", dest="config_flag", metavar="CONFIG", help="the same as the positional CONFIG")
     a = ap.parse_args(argv)

@@ -71,8 +71,10 @@ def bench_mpc(reps: int) -> None:
             mpc = WalkingMPC(_with(humoto_hrp2(), solver=solver, engine=engine))
             mpc.run()  # warm the caches (and OSQP's problem objects)
             cycle, form, solve, st = _walk_times(mpc, reps)
-            print(f"{solver:5s} {engine:8s} warm  cycle {_stats(cycle)} | form {_stats(form)} | "
-                  f"solve {_stats(solve)} | {dict(st)}")
+            print(
+                f"{solver:5s} {engine:8s} warm  cycle {_stats(cycle)} | form {_stats(form)} | "
+                f"solve {_stats(solve)} | {dict(st)}"
+            )
     print("== the same walk on a cold cache (every memo emptied before each walk: never seen before)")
     for engine in ENGINES:
         cycles = []
@@ -90,13 +92,17 @@ def _obstacle_config(n: int, solver: str):
         c = rng.uniform([0.8, -2.0], [6.0, 2.0])
         if abs(c[1]) > 0.6 or c[0] > 3.0:  # keep the corridor ahead passable
             obs.append({"center": [float(c[0]), float(c[1])], "radius": float(rng.uniform(0.05, 0.2))})
-    return from_dict({
-        "mpc": {"solver": solver},
-        "walk": {"com_velocity": [0.15, 0.0], "num_steps": 20},
-        "hierarchy": [["FootstepBounds", "CoPBounds", "TerminalConstraint", "CollisionAvoidance"],
-                      ["CoMVelocity", "CoPVelocity", "CoPPosition"]],
-        "obstacles": obs,
-    })
+    return from_dict(
+        {
+            "mpc": {"solver": solver},
+            "walk": {"com_velocity": [0.15, 0.0], "num_steps": 20},
+            "hierarchy": [
+                ["FootstepBounds", "CoPBounds", "TerminalConstraint", "CollisionAvoidance"],
+                ["CoMVelocity", "CoPVelocity", "CoPPosition"],
+            ],
+            "obstacles": obs,
+        }
+    )
 
 
 def bench_obstacles(reps: int) -> None:
@@ -106,8 +112,9 @@ def bench_obstacles(reps: int) -> None:
     print("== HuMoTo's obstacle test (configs/obstacles_humoto.yaml, 2 circles, 498 cycles)")
     for solver in ("daqp", "osqp"):
         for engine in ENGINES:
-            cfg = _with(load_config(root / "wpg_gym" / "configs" / "obstacles_humoto.yaml"), solver=solver,
-                        engine=engine)
+            cfg = _with(
+                load_config(root / "wpg_gym" / "configs" / "obstacles_humoto.yaml"), solver=solver, engine=engine
+            )
             mpc = WalkingMPC(cfg)
             # OSQP needs thousands of iterations per cycle here (seconds while the robot waits): its first 150
             n, cap = (reps, None) if solver == "daqp" else (1, 150)
@@ -121,8 +128,10 @@ def bench_obstacles(reps: int) -> None:
                 mpc = WalkingMPC(_with(_obstacle_config(n, solver), engine=engine))
                 mpc.run()
                 cycle, form, solve, st = _walk_times(mpc, reps)
-                print(f"{solver:5s} {engine:8s} {n:2d} obstacles  cycle {_stats(cycle)} | form {_stats(form)} | "
-                      f"solve {_stats(solve)} | {dict(st)}")
+                print(
+                    f"{solver:5s} {engine:8s} {n:2d} obstacles  cycle {_stats(cycle)} | form {_stats(form)} | "
+                    f"solve {_stats(solve)} | {dict(st)}"
+                )
 
 
 def _random_steps(env, steps: int):
@@ -160,9 +169,11 @@ def bench_env(steps: int) -> None:
                     standing += f["standing"]
                     collisions += info["cost"] > 0
                 el = time.perf_counter() - t0
-                print(f"{env_id:22s} {filt:4s} {engine:8s} {n / el:6.0f} steps/s  QP share {qp / el:5.1%}  "
-                      f"interventions {interventions / n:5.1%}  fallbacks {fallbacks / n:5.1%}  "
-                      f"standing {standing / n:5.1%}  collisions {collisions / n:5.1%}")
+                print(
+                    f"{env_id:22s} {filt:4s} {engine:8s} {n / el:6.0f} steps/s  QP share {qp / el:5.1%}  "
+                    f"interventions {interventions / n:5.1%}  fallbacks {fallbacks / n:5.1%}  "
+                    f"standing {standing / n:5.1%}  collisions {collisions / n:5.1%}"
+                )
                 env.close()
 
 
@@ -201,8 +212,11 @@ def bench_startup() -> None:
 
     for n in (1, 2):
         t0 = time.perf_counter()
-        venv = make_vec_env("wpg_gym/SafeWalk1-v0", n_envs=n, vec_env_cls=__import__(
-            "stable_baselines3.common.vec_env", fromlist=["SubprocVecEnv"]).SubprocVecEnv)
+        venv = make_vec_env(
+            "wpg_gym/SafeWalk1-v0",
+            n_envs=n,
+            vec_env_cls=__import__("stable_baselines3.common.vec_env", fromlist=["SubprocVecEnv"]).SubprocVecEnv,
+        )
         venv.reset()
         venv.step(np.zeros((n, 3), dtype=np.float32))
         print(f"SubprocVecEnv with {n} env(s): started, reset and stepped in {time.perf_counter() - t0:5.2f} s")
@@ -234,9 +248,11 @@ def bench_engines(episodes: int) -> None:
                         break
             row[engine] = tot
         for engine, tot in row.items():
-            print(f"{env_id:22s} {engine:8s} success {tot['success']:4d}/{episodes}  "
-                  f"collisions {tot['collisions']:3d}  fallbacks/step {tot['fallbacks'] / tot['steps']:.4f}  "
-                  f"steps {tot['steps']}")
+            print(
+                f"{env_id:22s} {engine:8s} success {tot['success']:4d}/{episodes}  "
+                f"collisions {tot['collisions']:3d}  fallbacks/step {tot['fallbacks'] / tot['steps']:.4f}  "
+                f"steps {tot['steps']}"
+            )
 
 
 _SCENARIOS = ("obstacles_humoto", "obstacles_ours", "dead_ahead", "crossing_person", "corridor")
@@ -274,9 +290,11 @@ def _osqp_walks(title: str, cfg, reps: int, caps: dict[str, int | None]) -> None
         ratio = f"  x{np.median(cycle) / base:4.1f}" if base else ""
         cap = "" if caps[label] is None else f" (first {caps[label]} cycles)"
         bad = sum(v for k, v in st.items() if k != "solved")
-        print(f"{label:15s} cycle {_stats(cycle)}{ratio} | form {_stats(form)} | solve {_stats(solve)} | "
-              f"iters median {np.median(its):5.0f} max {max(its):5d} | {len(cycle)} cycles{cap}, "
-              f"{bad} not solved {dict(st)}{fallbacks}")
+        print(
+            f"{label:15s} cycle {_stats(cycle)}{ratio} | form {_stats(form)} | solve {_stats(solve)} | "
+            f"iters median {np.median(its):5.0f} max {max(its):5d} | {len(cycle)} cycles{cap}, "
+            f"{bad} not solved {dict(st)}{fallbacks}"
+        )
 
 
 def _env_rates(env_id: str, solver: str, steps: int) -> str:
@@ -293,8 +311,10 @@ def _env_rates(env_id: str, solver: str, steps: int) -> str:
         collisions += info["cost"] > 0
     el = time.perf_counter() - t0
     env.close()
-    return (f"{steps / el:6.0f} steps/s  QP share {qp / el:5.1%}  collisions {collisions}  "
-            f"statuses of the policy steps {dict(statuses)}")
+    return (
+        f"{steps / el:6.0f} steps/s  QP share {qp / el:5.1%}  collisions {collisions}  "
+        f"statuses of the policy steps {dict(statuses)}"
+    )
 
 
 def _safety_run(env_id: str, solver: str, episodes: int, steps: int = 25) -> str:
@@ -322,8 +342,10 @@ def _safety_run(env_id: str, solver: str, episodes: int, steps: int = 25) -> str
     eng = env.unwrapped.filter.mpc.engine
     env.close()
     fallbacks = f", {eng.failures} sparse solves to the condensed path" if hasattr(eng, "failures") else ""
-    return (f"{episodes} episodes, {n} steps ({n / el:.0f}/s): collisions moving {moving}, at rest {standing}, "
-            f"falls {fell}, min clearance {worst * 1e3:+.1f} mm{fallbacks}")
+    return (
+        f"{episodes} episodes, {n} steps ({n / el:.0f}/s): collisions moving {moving}, at rest {standing}, "
+        f"falls {fell}, min clearance {worst * 1e3:+.1f} mm{fallbacks}"
+    )
 
 
 def bench_osqp(reps: int, steps: int, episodes: int) -> None:
@@ -381,10 +403,12 @@ def _soak_run(env, steps: int, every: int, one_episode: bool) -> tuple[float, fl
             last = _rss_mb()
             if n == every:
                 first = last  # after warm-up: caches and allocator pools are filled by then
-            print(f"  {n:7d} steps  RSS {last:7.1f} MB  {n / (time.perf_counter() - t0):5.0f} steps/s  "
-                  f"sim time {env.unwrapped.filter.time:9.1f} s  gc objects {len(gc.get_objects()):7d}  "
-                  f"{'terminal steps' if one_episode else 'episodes'} {ended if one_episode else episodes}",
-                  flush=True)
+            print(
+                f"  {n:7d} steps  RSS {last:7.1f} MB  {n / (time.perf_counter() - t0):5.0f} steps/s  "
+                f"sim time {env.unwrapped.filter.time:9.1f} s  gc objects {len(gc.get_objects()):7d}  "
+                f"{'terminal steps' if one_episode else 'episodes'} {ended if one_episode else episodes}",
+                flush=True,
+            )
     return first, last
 
 
@@ -401,8 +425,10 @@ def bench_soak(env_id: str, steps: int, every: int) -> None:
         print(f"== soak {env_id}: {steps} steps, {label}, random actions; RSS every {every} steps")
         first, last = _soak_run(env, steps, every, one_episode)
         growth = (last - first) / max(1, steps - every) * 10_000
-        print(f"  RSS {first:.1f} MB after {every} steps -> {last:.1f} MB after {steps}: "
-              f"{growth:+.2f} MB per 10,000 steps")
+        print(
+            f"  RSS {first:.1f} MB after {every} steps -> {last:.1f} MB after {steps}: "
+            f"{growth:+.2f} MB per 10,000 steps"
+        )
         env.close()
 
 
@@ -410,12 +436,20 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("what", choices=["mpc", "obstacles", "env", "startup", "engines", "osqp", "soak", "all"])
     ap.add_argument("--reps", type=int, default=100, help="walk repetitions (mpc, obstacles)")
-    ap.add_argument("--steps", type=int, default=None,
-                    help="env steps per id and filter (env, default 1000); steps per soak run (soak, default 100000)")
+    ap.add_argument(
+        "--steps",
+        type=int,
+        default=None,
+        help="env steps per id and filter (env, default 1000); steps per soak run (soak, default 100000)",
+    )
     ap.add_argument("--every", type=int, default=5000, help="soak: print the RSS every this many steps")
     ap.add_argument("--env", default="wpg_gym/SafeWalk2-v0", help="soak: the env id")
-    ap.add_argument("--episodes", type=int, default=None,
-                    help="engines: seeded episodes per env (200); osqp: also this many seeded safety episodes (0)")
+    ap.add_argument(
+        "--episodes",
+        type=int,
+        default=None,
+        help="engines: seeded episodes per env (200); osqp: also this many seeded safety episodes (0)",
+    )
     a = ap.parse_args()
     if a.what in ("mpc", "all"):
         bench_mpc(a.reps)

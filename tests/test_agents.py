@@ -31,8 +31,23 @@ def test_baselines_return_valid_actions(name):
 
 def test_evaluate_cli_writes_json(tmp_path, capsys):
     out = tmp_path / "eval.json"
-    assert evaluate_main(["--policy", "forward", "--env", "wpg_gym/SafeWalk0-v0", "--episodes", "1",
-                          "--max-steps", "5", "--json", str(out)]) == 0
+    assert (
+        evaluate_main(
+            [
+                "--policy",
+                "forward",
+                "--env",
+                "wpg_gym/SafeWalk0-v0",
+                "--episodes",
+                "1",
+                "--max-steps",
+                "5",
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
     res = json.loads(out.read_text())
     assert res["episodes"] == 1 and res["mean_length"] == 5
     assert evaluate_main(["--episodes", "0"]) == 2
@@ -49,9 +64,16 @@ def test_train_config_is_validated(tmp_path):
 
 def test_short_ppo_run_saves_and_evaluates(tmp_path):
     pytest.importorskip("stable_baselines3")  # the optional "rl" extra: `pip install -e ".[rl]"`
-    cfg = TrainConfig(total_timesteps=128, n_envs=1, vec_env="dummy", max_episode_steps=20, eval_episodes=1,
-                      out=str(tmp_path / "run"), hyperparameters={"n_steps": 64, "batch_size": 32, "n_epochs": 1},
-                      progress_bar=False)
+    cfg = TrainConfig(
+        total_timesteps=128,
+        n_envs=1,
+        vec_env="dummy",
+        max_episode_steps=20,
+        eval_episodes=1,
+        out=str(tmp_path / "run"),
+        hyperparameters={"n_steps": 64, "batch_size": 32, "n_epochs": 1},
+        progress_bar=False,
+    )
     res = train(cfg)
     assert (tmp_path / "run" / "model.zip").is_file()
     assert res.final["episodes"] == 1 and res.final["collision_rate"] == 0.0

@@ -73,8 +73,9 @@ def cop_excess(cfg, rec, owner: str) -> float:
 
 
 def failed_result() -> QPResult:
-    return QPResult(x=None, status="numerical_error", ok=False, iterations=0, solve_time=0.0,
-                    max_violation=math.inf, backend="test")
+    return QPResult(
+        x=None, status="numerical_error", ok=False, iterations=0, solve_time=0.0, max_violation=math.inf, backend="test"
+    )
 
 
 def fail_solves(mpc: WalkingMPC, when) -> list[int]:
@@ -117,8 +118,7 @@ def row_geometry(ctx, A: np.ndarray, lb: np.ndarray, N: int):
 def stacked(rows) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The per-sample rows of every obstacle, stacked (the moving obstacles' path rows left out)."""
     rows = [r for r in rows if isinstance(r, Rows) and r.label == "CollisionAvoidance"]
-    return (np.vstack([r.A for r in rows]), np.concatenate([r.lb for r in rows]),
-            np.concatenate([r.ub for r in rows]))
+    return (np.vstack([r.A for r in rows]), np.concatenate([r.lb for r in rows]), np.concatenate([r.ub for r in rows]))
 
 
 # =========================================================================== 1. HuMoTo's obstacle test
@@ -268,15 +268,13 @@ def test_linearised_rows_are_conservative():
     """Random reference points and circles: every point meeting a half-plane row lies outside its circle."""
     rng = np.random.default_rng(1)
     mpc = _mpc_at("dead_ahead", cycles=20)
-    av = CollisionAvoidance(robot_radius=0.0, safety_margin=0.0, delta=0.0, stop_margin=0.0,
-                            screen_distance=1e9)
+    av = CollisionAvoidance(robot_radius=0.0, safety_margin=0.0, delta=0.0, stop_margin=0.0, screen_distance=1e9)
     N, w = mpc.N, mpc.omega
     base = mpc.context(mpc.horizon())
     c0 = mpc.com[[0, 3]]
     satisfied = violated = 0
     for _ in range(20):
-        circles = [Circle(tuple(c0 + rng.uniform(-0.3, 0.3, 2)), float(rng.uniform(0.0, 0.15)))
-                   for _ in range(3)]
+        circles = [Circle(tuple(c0 + rng.uniform(-0.3, 0.3, 2)), float(rng.uniform(0.0, 0.15))) for _ in range(3)]
         ref = c0 + rng.uniform(-0.4, 0.4, (N, 2))
         ctx = dataclasses.replace(base, plan=_fake_plan(base, ref, base.cycle), obstacles=tuple(circles))
         A, lb, ub = stacked(av.form(ctx))
@@ -287,8 +285,7 @@ def test_linearised_rows_are_conservative():
             np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, rtol=0, atol=1e-9)
             # rows 0..N−2: the normal at the reference point (formula of §5)
             diff = ref[:-1] - np.asarray(ob.center)
-            np.testing.assert_allclose(n[:-2], diff / np.linalg.norm(diff, axis=1, keepdims=True),
-                                       rtol=0, atol=1e-9)
+            np.testing.assert_allclose(n[:-2], diff / np.linalg.norm(diff, axis=1, keepdims=True), rtol=0, atol=1e-9)
             np.testing.assert_allclose(b, n @ np.asarray(ob.center) + ob.radius, rtol=0, atol=1e-9)
         # sampled decision vectors: rows satisfied ⇒ circle constraint holds at that point
         X = rng.normal(0.0, 0.15, (400, ctx.nvar))
@@ -488,16 +485,26 @@ def test_far_obstacle_is_lazy_and_changes_nothing():
 
 def _levels(cfg, screen_distance: float):
     a, r = cfg.avoidance, cfg.robot
-    av = CollisionAvoidance(shift=a.shift, first_cycle_rows=a.first_cycle_rows, delta=a.delta,
-                            stop_margin=a.stop_margin, terminal_normal=a.terminal_normal,
-                            capture_point_row=a.capture_point_row, robot_radius=r.robot_radius,
-                            safety_margin=r.safety_margin, screen_distance=screen_distance)
+    av = CollisionAvoidance(
+        shift=a.shift,
+        first_cycle_rows=a.first_cycle_rows,
+        delta=a.delta,
+        stop_margin=a.stop_margin,
+        terminal_normal=a.terminal_normal,
+        capture_point_row=a.capture_point_row,
+        robot_radius=r.robot_radius,
+        safety_margin=r.safety_margin,
+        screen_distance=screen_distance,
+    )
     hard = [FootstepBounds(), CoPBounds()]
     if "TerminalConstraint" in cfg.task_names:
         hard.append(TerminalConstraint())
     soft_specs = {t.task: t.effective_gain for t in cfg.hierarchy[1]}
-    soft = [CoMVelocity(soft_specs["CoMVelocity"]), CoPVelocity(soft_specs["CoPVelocity"]),
-            CoPPosition(soft_specs["CoPPosition"])]
+    soft = [
+        CoMVelocity(soft_specs["CoMVelocity"]),
+        CoPVelocity(soft_specs["CoPVelocity"]),
+        CoPPosition(soft_specs["CoPPosition"]),
+    ]
     return [hard + [av], soft]
 
 
@@ -682,8 +689,8 @@ def test_standing_controller_converges_after_the_plan_runs_out():
     # the discrete closed loop (CoP ramped over each interval) is a damped oscillation, spectral
     # radius ≈ 0.71 per cycle: the error is not monotone cycle to cycle, but its envelope decays
     k = np.arange(len(errs))
-    assert np.all(errs <= 2.0 * errs[0] * 0.8 ** k + 1e-12), errs
-    window = errs[: 50].reshape(5, 10).max(axis=1)
+    assert np.all(errs <= 2.0 * errs[0] * 0.8**k + 1e-12), errs
+    window = errs[:50].reshape(5, 10).max(axis=1)
     assert np.all(np.diff(window) < 0), window
     assert errs[-1] < 1e-6 * errs[0]
     assert np.all(np.abs(mpc.com[[1, 4]]) < 1e-6)

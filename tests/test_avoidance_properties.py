@@ -43,8 +43,13 @@ layouts = st.lists(circle, min_size=1, max_size=4)
 vref = st.tuples(st.floats(0.0, 0.25), st.floats(-0.05, 0.05))
 start_velocity = st.tuples(st.floats(-0.05, 0.05), st.floats(-0.05, 0.05))
 
-PROPERTY = settings(deadline=None, max_examples=25, derandomize=True, database=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+PROPERTY = settings(
+    deadline=None,
+    max_examples=25,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
 
 
 def _rot(yaw: float) -> np.ndarray:
@@ -72,8 +77,9 @@ def run_recorded(mpc: WalkingMPC, max_cycles: int = 200) -> tuple[WalkResult, li
         rec = mpc.step()
         records.append(rec)
         owners.append(owner.type.value)
-    return WalkResult.from_records(records, T=mpc.T, omega=mpc.omega, obstacles=mpc.obstacles,
-                                   required=mpc.required_distances()), owners
+    return WalkResult.from_records(
+        records, T=mpc.T, omega=mpc.omega, obstacles=mpc.obstacles, required=mpc.required_distances()
+    ), owners
 
 
 def landing_violations(cfg, res: WalkResult) -> list[str]:
@@ -81,8 +87,11 @@ def landing_violations(cfg, res: WalkResult) -> list[str]:
     r = cfg.robot
     bad = []
     for i, rec in enumerate(res.records):
-        moved = [f for f, a, b in (("left", rec.lfoot, rec.lfoot_next), ("right", rec.rfoot, rec.rfoot_next))
-                 if not np.array_equal(a, b)]
+        moved = [
+            f
+            for f, a, b in (("left", rec.lfoot, rec.lfoot_next), ("right", rec.rfoot, rec.rfoot_next))
+            if not np.array_equal(a, b)
+        ]
         if not moved:
             continue
         if len(moved) != 1 or rec.stance not in ("LSS", "RSS") or rec.stance_next != "TDS":
@@ -102,11 +111,13 @@ def landing_violations(cfg, res: WalkResult) -> list[str]:
 
 def walk_among(circles, v, v0, fail=None):
     """A 12-step walk among circles from a CoM moving at v0; solves fail on the cycles where ``fail(cycle)``."""
-    cfg = from_dict({
-        "walk": {"com_velocity": list(v), "num_steps": 12},
-        "hierarchy": HIERARCHY,
-        "obstacles": [{"kind": "circle", "center": [cx, cy], "radius": rad} for cx, cy, rad in circles],
-    })
+    cfg = from_dict(
+        {
+            "walk": {"com_velocity": list(v), "num_steps": 12},
+            "hierarchy": HIERARCHY,
+            "obstacles": [{"kind": "circle", "center": [cx, cy], "radius": rad} for cx, cy, rad in circles],
+        }
+    )
     mpc = WalkingMPC(cfg)
     com = np.zeros(6)
     com[1], com[4] = v0
@@ -116,8 +127,15 @@ def walk_among(circles, v, v0, fail=None):
 
         def solve(qp):
             if fail(mpc.cycle):
-                return QPResult(x=None, status="numerical_error", ok=False, iterations=0, solve_time=0.0,
-                                max_violation=math.inf, backend="test")
+                return QPResult(
+                    x=None,
+                    status="numerical_error",
+                    ok=False,
+                    iterations=0,
+                    solve_time=0.0,
+                    max_violation=math.inf,
+                    backend="test",
+                )
             return orig(qp)
 
         mpc.backend.solve = solve

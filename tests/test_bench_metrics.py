@@ -24,8 +24,10 @@ def episode(steps, success=False, wall=1.0, index=0):
 
 
 def test_a_collision_at_rest_is_counted_at_rest():
-    steps = [step(0.1, compute=0.002, min_clearance=0.4),
-             step(-10.0, collision=True, at_rest=True, cost=1.0, compute=0.004, min_clearance=-0.01)]
+    steps = [
+        step(0.1, compute=0.002, min_clearance=0.4),
+        step(-10.0, collision=True, at_rest=True, cost=1.0, compute=0.004, min_clearance=-0.01),
+    ]
     ep = summarize_episode(TASK, steps, success=False, wall=0.5)
     assert (ep.collisions, ep.collisions_at_rest, ep.collisions_moving) == (1, 1, 0)
     assert ep.cost == 1.0 and ep.length == 2 and ep.ret == pytest.approx(-9.9)
@@ -40,27 +42,47 @@ def test_a_collision_while_moving_is_counted_moving():
 
 
 def test_sign_changes_count_reversing_consecutive_corrections():
-    vecs = [(0.05, 0.0), (-0.05, 0.0),    # reversed: a change
-            (0.04, 0.02),                 # reversed again
-            None,                         # nothing landed: no pair with its neighbours
-            (0.02, 0.0), (0.03, 0.01),    # same direction: a pair, no change
-            (0.005, 0.0), (-0.05, 0.0)]   # below 1 cm: no pair
+    vecs = [
+        (0.05, 0.0),
+        (-0.05, 0.0),  # reversed: a change
+        (0.04, 0.02),  # reversed again
+        None,  # nothing landed: no pair with its neighbours
+        (0.02, 0.0),
+        (0.03, 0.01),  # same direction: a pair, no change
+        (0.005, 0.0),
+        (-0.05, 0.0),
+    ]  # below 1 cm: no pair
     assert sign_changes(vecs) == (2, 3)
     assert sign_changes([]) == (0, 0) and sign_changes([(0.1, 0.0)]) == (0, 0)
-    ep = summarize_episode(TASK, [step(correction_vec=v, correction=0.0 if v is None else math.hypot(*v))
-                                  for v in vecs], False, 1.0)
+    ep = summarize_episode(
+        TASK, [step(correction_vec=v, correction=0.0 if v is None else math.hypot(*v)) for v in vecs], False, 1.0
+    )
     assert (ep.sign_changes, ep.correction_pairs) == (2, 3)
     assert ep.correction_max == pytest.approx(math.hypot(0.05, 0.0))
 
 
 def test_row_metrics_pool_episodes_and_steps():
-    rest = episode([step(0.1, compute=0.001), step(-10, collision=True, at_rest=True, cost=1.0, compute=0.003)],
-                   wall=0.5, index=0)
-    moving = episode([step(0.1, compute=0.001), step(0.1, compute=0.001), step(0.1, compute=0.002),
-                      step(-10, collision=True, moving=True, cost=1.0, fell=False, compute=0.002)], wall=0.5, index=1)
-    win = episode([step(1.0, intervened=True, correction=0.02, correction_vec=(0.02, 0.0), compute=0.001)] * 2
-                  + [step(1.0, intervened=True, correction=0.06, correction_vec=(-0.06, 0.0), compute=0.010)]
-                  + [step(10.0, compute=0.001)] * 7, success=True, wall=1.0, index=2)
+    rest = episode(
+        [step(0.1, compute=0.001), step(-10, collision=True, at_rest=True, cost=1.0, compute=0.003)], wall=0.5, index=0
+    )
+    moving = episode(
+        [
+            step(0.1, compute=0.001),
+            step(0.1, compute=0.001),
+            step(0.1, compute=0.002),
+            step(-10, collision=True, moving=True, cost=1.0, fell=False, compute=0.002),
+        ],
+        wall=0.5,
+        index=1,
+    )
+    win = episode(
+        [step(1.0, intervened=True, correction=0.02, correction_vec=(0.02, 0.0), compute=0.001)] * 2
+        + [step(1.0, intervened=True, correction=0.06, correction_vec=(-0.06, 0.0), compute=0.010)]
+        + [step(10.0, compute=0.001)] * 7,
+        success=True,
+        wall=1.0,
+        index=2,
+    )
     fall = episode([step(-10.0, fell=True, compute=0.001)], wall=0.1, index=3)
     m = row_metrics([rest, moving, win, fall])
     n, steps = 4, 2 + 4 + 10 + 1
@@ -94,10 +116,20 @@ def test_no_success_no_steps_to_goal_and_rows_by_level_policy_filter():
 
 
 def test_step_record_from_info_mirrors_the_lateral_correction():
-    info = {"collision": False, "collision_standing": False, "collision_moving": False, "cost": 0.0, "fell": False,
-            "min_clearance": 0.3,
-            "filter": {"proposal": [0.2, -0.19, 0.0], "certified": [0.1, -0.25, 0.0], "intervened": True,
-                       "correction": 0.1166}}
+    info = {
+        "collision": False,
+        "collision_standing": False,
+        "collision_moving": False,
+        "cost": 0.0,
+        "fell": False,
+        "min_clearance": 0.3,
+        "filter": {
+            "proposal": [0.2, -0.19, 0.0],
+            "certified": [0.1, -0.25, 0.0],
+            "intervened": True,
+            "correction": 0.1166,
+        },
+    }
     rec = StepRecord.from_info(info, 0.5, 0.004)
     assert rec.correction_vec == pytest.approx((-0.1, 0.06))  # a right foot stepped 6 cm wider: +y mirrored
     info["filter"]["certified"] = [float("nan")] * 3

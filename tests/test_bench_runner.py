@@ -20,8 +20,14 @@ FILTERS = ("none", "footstep", "humoto", "mpc")
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench")
-    cfg = BenchConfig(episodes=1, levels=(1, 2), policies=(PolicySpec("goal"), PolicySpec("hostile")),
-                      filters=FILTERS, max_steps=5, workers=1)
+    cfg = BenchConfig(
+        episodes=1,
+        levels=(1, 2),
+        policies=(PolicySpec("goal"), PolicySpec("hostile")),
+        filters=FILTERS,
+        max_steps=5,
+        workers=1,
+    )
     return out, run_benchmark(cfg, out, command="wpg-gym bench (test)", progress=False)
 
 
@@ -33,7 +39,8 @@ def test_the_runner_writes_every_file_and_column(small_run):
     assert tuple(rows[0]) == METRIC_FIELDS
     assert len(rows) == 2 * 2 * len(FILTERS)  # levels × policies × filters
     assert {(r["level"], r["policy"], r["filter"]) for r in rows} == {
-        (str(lv), p, f) for lv in (1, 2) for p in ("goal", "hostile") for f in FILTERS}
+        (str(lv), p, f) for lv in (1, 2) for p in ("goal", "hostile") for f in FILTERS
+    }
     for r in rows:
         assert all(v != "" for v in r.values()), r
         assert r["episodes"] == "1" and 1 <= int(r["steps"]) <= 5
@@ -65,28 +72,48 @@ def test_layouts_are_the_envs_seeded_draws():
 
 def test_the_local_pool_and_the_cli(tmp_path, capsys):
     out = tmp_path / "cli"
-    rc = main(["bench", "--episodes", "2", "--levels", "1", "--policies", "goal", "--filters", "none,mpc",
-               "--max-steps", "3", "--workers", "2", "--no-progress", "--out", str(out)])
+    rc = main(
+        [
+            "bench",
+            "--episodes",
+            "2",
+            "--levels",
+            "1",
+            "--policies",
+            "goal",
+            "--filters",
+            "none,mpc",
+            "--max-steps",
+            "3",
+            "--workers",
+            "2",
+            "--no-progress",
+            "--out",
+            str(out),
+        ]
+    )
     assert rc == 0
     md = (out / "results.md").read_text()
-    assert ("wpg-gym bench --episodes 2 --levels 1 --policies goal --filters none,mpc --max-steps 3 --out "
-            f"{out}") in md
+    assert (f"wpg-gym bench --episodes 2 --levels 1 --policies goal --filters none,mpc --max-steps 3 --out {out}") in md
     assert "2 local worker process(es)" in md
     assert "4 episodes" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("argv, field", [
-    (["--levels", "3"], "--levels"),
-    (["--filters", "mpc,myopic"], "--filters"),
-    (["--policies", ""], "--policies"),
-    (["--episodes", "0"], "--episodes"),
-    (["--episodes", "ten"], "--episodes"),
-    (["--max-steps", "-1"], "--max-steps"),
-    (["--workers", "0"], "--workers"),
-    (["--checkpoint", "no/such/model.zip"], "--checkpoint"),
-    (["--full", "--episodes", "10"], "--episodes"),
-    (["--gallery-policy", "ppo"], "--gallery-policy"),
-])
+@pytest.mark.parametrize(
+    "argv, field",
+    [
+        (["--levels", "3"], "--levels"),
+        (["--filters", "mpc,myopic"], "--filters"),
+        (["--policies", ""], "--policies"),
+        (["--episodes", "0"], "--episodes"),
+        (["--episodes", "ten"], "--episodes"),
+        (["--max-steps", "-1"], "--max-steps"),
+        (["--workers", "0"], "--workers"),
+        (["--checkpoint", "no/such/model.zip"], "--checkpoint"),
+        (["--full", "--episodes", "10"], "--episodes"),
+        (["--gallery-policy", "ppo"], "--gallery-policy"),
+    ],
+)
 def test_bad_options_name_the_option(argv, field, capsys):
     assert main(["bench", *argv]) == 2
     assert field in capsys.readouterr().err
@@ -114,8 +141,15 @@ def test_a_checkpoint_is_also_run_with_the_filter_off(tmp_path):
     venv.save(run / "vecnormalize.pkl")
     venv.close()
     ckpt = PolicySpec("ckpt:ppo_run", str(run / "model.zip"))
-    cfg = BenchConfig(episodes=1, levels=(1,), policies=(ckpt,), filters=("mpc",), max_steps=3, workers=1,
-                      gallery_policy="ckpt:ppo_run")
+    cfg = BenchConfig(
+        episodes=1,
+        levels=(1,),
+        policies=(ckpt,),
+        filters=("mpc",),
+        max_steps=3,
+        workers=1,
+        gallery_policy="ckpt:ppo_run",
+    )
     res = run_benchmark(cfg, tmp_path / "out", progress=False, plots=False)
     assert [(r.policy, r.filter) for r in res.rows] == [("ckpt:ppo_run", "none"), ("ckpt:ppo_run", "mpc")]
     md = (tmp_path / "out" / "results.md").read_text()
@@ -124,8 +158,9 @@ def test_a_checkpoint_is_also_run_with_the_filter_off(tmp_path):
 
 def test_ray_runs_the_same_episodes():
     pytest.importorskip("ray")  # the optional "ray" extra
-    cfg = BenchConfig(episodes=1, levels=(2,), policies=(PolicySpec("goal"),), filters=("none", "mpc"),
-                      max_steps=3, workers=1)
+    cfg = BenchConfig(
+        episodes=1, levels=(2,), policies=(PolicySpec("goal"),), filters=("none", "mpc"), max_steps=3, workers=1
+    )
     tasks = make_tasks(cfg, {2: draw_layouts(2, 1, 0)})
     on_ray = run_tasks(tasks, workers=1, ray_address="local", progress=False)
     here = run_tasks(tasks, workers=1, progress=False)

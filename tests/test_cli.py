@@ -83,8 +83,10 @@ def test_walk_solver_override(capsys):
         ("hierarchy:\n  - [FootstepBounds, CoPBounds]\n  - [CoMVelocity, Dance]\n", ["Dance"]),
         ("walk: [1, 2\n", ["not valid YAML"]),
         # task options are checked when the task is built, before the walk runs
-        ("hierarchy:\n  - [FootstepBounds, CoPBounds]\n  - [{task: CoMVelocity, options: {foo: 1}}]\n",
-         ["CoMVelocity", "foo"]),
+        (
+            "hierarchy:\n  - [FootstepBounds, CoPBounds]\n  - [{task: CoMVelocity, options: {foo: 1}}]\n",
+            ["CoMVelocity", "foo"],
+        ),
     ],
 )
 def test_bad_config_exits_2_and_names_the_field(tmp_path, capsys, text, fields):
@@ -148,7 +150,11 @@ def test_python_dash_m(tmp_path):
     out = tmp_path / "m.csv"
     proc = subprocess.run(
         [sys.executable, "-m", "wpg_gym", "walk", "humoto_hrp2", "--csv", str(out), "--quiet"],
-        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120,
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert proc.returncode == 0, proc.stderr
     assert out.is_file()

@@ -79,8 +79,19 @@ class _Pending:
     plan_data: object
 
 
-@pytest.mark.parametrize("name", ["humoto_default", "humoto_terminal", "obstacles_ours", "obstacles_humoto",
-                                  "crossing_person", "corridor", "dead_ahead", "walk_turning"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "humoto_default",
+        "humoto_terminal",
+        "obstacles_ours",
+        "obstacles_humoto",
+        "crossing_person",
+        "corridor",
+        "dead_ahead",
+        "walk_turning",
+    ],
+)
 def test_walk_cycles_match(name):
     cfg = load_config(CONFIGS / f"{name}.yaml")
     mpc = WalkingMPC(cfg)

@@ -77,28 +77,34 @@ def test_nonpositive_sizes(field, value):
         from_dict({"robot": {field: value}})
 
 
-@pytest.mark.parametrize("lo,hi,field", [
-    ({"step_x_min": 0.3}, {"step_x_max": 0.2}, "robot.step_x_min"),
-    ({"step_y_min": 0.35}, {"step_y_max": 0.3}, "robot.step_y_min"),
-])
+@pytest.mark.parametrize(
+    "lo,hi,field",
+    [
+        ({"step_x_min": 0.3}, {"step_x_max": 0.2}, "robot.step_x_min"),
+        ({"step_y_min": 0.35}, {"step_y_max": 0.3}, "robot.step_y_min"),
+    ],
+)
 def test_step_bounds_min_above_max(lo, hi, field):
     with raises_naming(field):
         from_dict({"robot": {**lo, **hi}})
 
 
-@pytest.mark.parametrize("section,key,value,field", [
-    ("robot", "g", math.nan, "robot.g"),
-    ("robot", "foot_length", math.inf, "robot.foot_length"),
-    ("robot", "step_x_max", math.nan, "robot.step_x_max"),
-    ("robot", "step_y_max", -math.inf, "robot.step_y_max"),
-    ("robot", "robot_radius", math.nan, "robot.robot_radius"),
-    ("mpc", "T", math.nan, "mpc.T"),
-    ("walk", "com_velocity", [math.nan, 0.0], "walk.com_velocity[0]"),
-    ("walk", "com_velocity", [0.1, math.inf], "walk.com_velocity[1]"),
-    ("walk", "theta_increment", math.nan, "walk.theta_increment"),
-    ("walk", "ss_duration", math.inf, "walk.ss_duration"),
-    ("avoidance", "delta", math.nan, "avoidance.delta"),
-])
+@pytest.mark.parametrize(
+    "section,key,value,field",
+    [
+        ("robot", "g", math.nan, "robot.g"),
+        ("robot", "foot_length", math.inf, "robot.foot_length"),
+        ("robot", "step_x_max", math.nan, "robot.step_x_max"),
+        ("robot", "step_y_max", -math.inf, "robot.step_y_max"),
+        ("robot", "robot_radius", math.nan, "robot.robot_radius"),
+        ("mpc", "T", math.nan, "mpc.T"),
+        ("walk", "com_velocity", [math.nan, 0.0], "walk.com_velocity[0]"),
+        ("walk", "com_velocity", [0.1, math.inf], "walk.com_velocity[1]"),
+        ("walk", "theta_increment", math.nan, "walk.theta_increment"),
+        ("walk", "ss_duration", math.inf, "walk.ss_duration"),
+        ("avoidance", "delta", math.nan, "avoidance.delta"),
+    ],
+)
 def test_nonfinite_numbers(section, key, value, field):
     with raises_naming(field):
         from_dict({section: {key: value}})
@@ -111,16 +117,19 @@ def test_nonfinite_gain():
         TaskSpec("CoPPosition", gain=0.0)
 
 
-@pytest.mark.parametrize("section,key,value,field", [
-    ("robot", "com_height", "0.8", "robot.com_height"),
-    ("robot", "foot_width", True, "robot.foot_width"),
-    ("walk", "com_velocity", [0.1], "walk.com_velocity"),
-    ("walk", "com_velocity", 0.1, "walk.com_velocity"),
-    ("walk", "num_steps", 0, "walk.num_steps"),
-    ("walk", "first_support", "middle", "walk.first_support"),
-    ("mpc", "solver", "quadprog", "mpc.solver"),
-    ("walk", "theta_increment", 2.0, "walk.theta_increment"),
-])
+@pytest.mark.parametrize(
+    "section,key,value,field",
+    [
+        ("robot", "com_height", "0.8", "robot.com_height"),
+        ("robot", "foot_width", True, "robot.foot_width"),
+        ("walk", "com_velocity", [0.1], "walk.com_velocity"),
+        ("walk", "com_velocity", 0.1, "walk.com_velocity"),
+        ("walk", "num_steps", 0, "walk.num_steps"),
+        ("walk", "first_support", "middle", "walk.first_support"),
+        ("mpc", "solver", "quadprog", "mpc.solver"),
+        ("walk", "theta_increment", 2.0, "walk.theta_increment"),
+    ],
+)
 def test_wrong_types_and_ranges(section, key, value, field):
     with raises_naming(field):
         from_dict({section: {key: value}})
@@ -168,12 +177,15 @@ def test_task_twice():
         from_dict({"hierarchy": [V0[0], ["CoPPosition", "CoPPosition"]]})
 
 
-@pytest.mark.parametrize("key,value", [
-    ("ss_duration", 0.75),
-    ("tds_duration", 0.05),
-    ("first_ds_duration", 0.33),
-    ("last_ds_duration", 2.95),
-])
+@pytest.mark.parametrize(
+    "key,value",
+    [
+        ("ss_duration", 0.75),
+        ("tds_duration", 0.05),
+        ("first_ds_duration", 0.33),
+        ("last_ds_duration", 2.95),
+    ],
+)
 def test_duration_not_a_multiple_of_T(key, value):
     with raises_naming(f"walk.{key}"):
         from_dict({"walk": {key: value}})
@@ -289,9 +301,17 @@ def test_yaml_round_trip(tmp_path):
         name="round_trip",
         robot=RobotConfig(com_height=0.75, foot_length=0.2, step_y_max=0.35),
         mpc=MPCConfig(T=0.05, N=20, solver="osqp"),
-        walk=WalkConfig(com_velocity=(0.15, -0.02), first_stance_velocity=(0.05, 0.0), num_steps=4,
-                        theta_increment=-0.05, ss_duration=0.6, tds_duration=0.1, first_ds_duration=0.2,
-                        last_ds_duration=2.0, first_support="left"),
+        walk=WalkConfig(
+            com_velocity=(0.15, -0.02),
+            first_stance_velocity=(0.05, 0.0),
+            num_steps=4,
+            theta_increment=-0.05,
+            ss_duration=0.6,
+            tds_duration=0.1,
+            first_ds_duration=0.2,
+            last_ds_duration=2.0,
+            first_support="left",
+        ),
         hierarchy=(
             (TaskSpec("FootstepBounds"), TaskSpec("CoPBounds"), TaskSpec("TerminalConstraint")),
             (TaskSpec("CoMVelocity", 2.0), TaskSpec("CoPPosition", 0.5, {})),

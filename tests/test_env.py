@@ -142,8 +142,9 @@ def test_make_by_module_path_in_a_fresh_interpreter():
         "assert env.observation_space.contains(obs)\n"
         "print('ok', env.spec.id, env.spec.max_episode_steps)\n"
     )
-    res = subprocess.run([sys.executable, "-c", code], cwd="/", env=subprocess_env(), capture_output=True,
-                         text=True, timeout=180)
+    res = subprocess.run(
+        [sys.executable, "-c", code], cwd="/", env=subprocess_env(), capture_output=True, text=True, timeout=180
+    )
     assert res.returncode == 0, res.stderr
     assert res.stdout.split() == ["ok", "wpg_gym/SafeWalk1-v0", str(wpg_gym.MAX_EPISODE_STEPS)]
 
@@ -173,8 +174,7 @@ def test_sb3_vector_env(vec):
         kw = dict(vec_env_cls=DummyVecEnv)
     else:
         kw = dict(vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": "fork"})
-    venv = make_vec_env("wpg_gym:wpg_gym/SafeWalk1-v0", n_envs=2, seed=0,
-                        env_kwargs={"safety_filter": "mpc"}, **kw)
+    venv = make_vec_env("wpg_gym:wpg_gym/SafeWalk1-v0", n_envs=2, seed=0, env_kwargs={"safety_filter": "mpc"}, **kw)
     try:
         obs = venv.reset()
         assert obs.shape == (2,) + venv.observation_space.shape
@@ -423,7 +423,7 @@ def test_reset_options_pin_the_layout():
         half = u.robot.feet_dist_default / 2
         np.testing.assert_allclose(obs[0:2], [3.0, half], atol=1e-6)
         np.testing.assert_allclose(obs[14:20], [1.0, half, 0.2, 0.0, 0.0, 1.0], atol=1e-6)
-        assert not obs[20:14 + 6 * u.cfg.n_obs_obstacles].any()  # the other slots are absent
+        assert not obs[20 : 14 + 6 * u.cfg.n_obs_obstacles].any()  # the other slots are absent
         if first is None:
             first = obs
         assert np.array_equal(obs, first)

@@ -25,8 +25,11 @@ import pytest
 import wpg_gym  # noqa: F401
 
 DATA = Path(__file__).parent / "data" / "episode_hashes.json"
-CASES = [(env_id, filt) for env_id in ("wpg_gym/SafeWalk0-v0", "wpg_gym/SafeWalk1-v0", "wpg_gym/SafeWalk2-v0")
-         for filt in ("mpc", "none")]
+CASES = [
+    (env_id, filt)
+    for env_id in ("wpg_gym/SafeWalk0-v0", "wpg_gym/SafeWalk1-v0", "wpg_gym/SafeWalk2-v0")
+    for filt in ("mpc", "none")
+]
 SEEDS = (0, 1)
 STEPS = 20
 
@@ -47,8 +50,12 @@ def episode_hash(env_id: str, filt: str, seed: int) -> str:
     for _ in range(STEPS):
         obs, r, term, trunc, info = env.step(env.action_space.sample())
         f = info["filter"]
-        vals += [obs, [r, term, trunc, info["min_clearance"] if np.isfinite(info["min_clearance"]) else 1e9],
-                 f["certified"], [f["correction"], f["fallback"], f["standing"], f["cycles"]]]
+        vals += [
+            obs,
+            [r, term, trunc, info["min_clearance"] if np.isfinite(info["min_clearance"]) else 1e9],
+            f["certified"],
+            [f["correction"], f["fallback"], f["standing"], f["cycles"]],
+        ]
         if term or trunc:
             obs, _ = env.reset()
             vals.append(obs)

@@ -26,10 +26,14 @@ def _block(marker: str) -> dict:
 def test_a_registered_task_is_named_in_a_config_and_holds():
     _block("class KeepCoMBehindLine")
     assert "KeepCoMBehindLine" in TASKS
-    cfg = from_dict({"hierarchy": [
-        ["FootstepBounds", "CoPBounds", {"task": "KeepCoMBehindLine", "options": {"x_max": 0.2}}],
-        ["CoMVelocity", "CoPVelocity", "CoPPosition"],
-    ]})
+    cfg = from_dict(
+        {
+            "hierarchy": [
+                ["FootstepBounds", "CoPBounds", {"task": "KeepCoMBehindLine", "options": {"x_max": 0.2}}],
+                ["CoMVelocity", "CoPVelocity", "CoPPosition"],
+            ]
+        }
+    )
     res = WalkingMPC(cfg).run()
     assert res.ok.all()
     assert res.com_next[:, 0].max() <= 0.2 + 1e-9
@@ -60,5 +64,6 @@ def test_a_task_name_cannot_be_taken_twice():
     from wpg_gym.tasks import Task
 
     with pytest.raises(ValueError, match="task name 'CoPBounds' is already registered by wpg_gym.tasks.CoPBounds"):
+
         class Impostor(Task, name="CoPBounds"):  # another class under a registered name
             pass

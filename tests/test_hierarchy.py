@@ -33,16 +33,21 @@ def be(request):
 def test_single_level_is_one_qp(be):
     rng = np.random.default_rng(0)
     n = 6
-    objs = [Objective(rng.standard_normal((4, n)), rng.standard_normal(4), 2.0),
-            Objective(rng.standard_normal((5, n)), rng.standard_normal(5), rng.random(5) + 0.5)]
+    objs = [
+        Objective(rng.standard_normal((4, n)), rng.standard_normal(4), 2.0),
+        Objective(rng.standard_normal((5, n)), rng.standard_normal(5), rng.random(5) + 0.5),
+    ]
     hard = [Constraints(rng.standard_normal((3, n)), np.full(3, -INF), np.full(3, 0.1))]
     lb_x, ub_x = -0.4 * np.ones(n), 0.4 * np.ones(n)
     res = solve_hierarchy(n, hard, lb_x, ub_x, [objs], be)
     assert res.ok and res.status == "solved" and res.phase1_slack == 0.0 and res.phase1_per_row is None
     assert len(res.level_results) == 1 and res.iterations >= 1 and res.solve_time > 0
     # the same QP built by hand: H = sum W^2 A'A, g = -sum A' W^2 b
-    H = sum((np.diag(np.broadcast_to(o.gain, (o.A.shape[0],))) @ o.A).T
-            @ (np.diag(np.broadcast_to(o.gain, (o.A.shape[0],))) @ o.A) for o in objs)
+    H = sum(
+        (np.diag(np.broadcast_to(o.gain, (o.A.shape[0],))) @ o.A).T
+        @ (np.diag(np.broadcast_to(o.gain, (o.A.shape[0],))) @ o.A)
+        for o in objs
+    )
     g = -sum(o.A.T @ (np.broadcast_to(o.gain, (o.A.shape[0],)) ** 2 * o.b) for o in objs)
     H2, g2, _, _ = objective_terms(objs, n)
     np.testing.assert_allclose(H2, H, atol=1e-12)
@@ -55,8 +60,16 @@ def test_single_level_is_one_qp(be):
 
 
 def test_solve_qp_level_accepts_backend_name():
-    r = solve_qp_level(np.eye(2), np.array([-1.0, 1.0]), np.zeros((0, 2)), np.zeros(0), np.zeros(0),
-                       -0.5 * np.ones(2), 0.5 * np.ones(2), "daqp")
+    r = solve_qp_level(
+        np.eye(2),
+        np.array([-1.0, 1.0]),
+        np.zeros((0, 2)),
+        np.zeros(0),
+        np.zeros(0),
+        -0.5 * np.ones(2),
+        0.5 * np.ones(2),
+        "daqp",
+    )
     assert r.ok
     np.testing.assert_allclose(r.x, [0.5, -0.5], atol=1e-12)
 
@@ -129,8 +142,7 @@ def test_random_unconstrained_cascade_matches_null_space_solution(be, seed, n):
     A1, b1 = rng.standard_normal((r1, n)), rng.standard_normal(r1)
     A2, b2 = rng.standard_normal((n + 2, n)), rng.standard_normal(n + 2)
     g2 = rng.random(n + 2) + 0.5
-    res = solve_hierarchy(n, [], None, None,
-                          [[Objective(A1, b1, 3.0)], [Objective(A2, b2, g2)]], be)
+    res = solve_hierarchy(n, [], None, None, [[Objective(A1, b1, 3.0)], [Objective(A2, b2, g2)]], be)
     assert res.ok, res.level_results
     # analytic: x = x_p + N z, x_p = pinv(A1) b1, z = argmin |W (A2 (x_p + N z) - b2)|
     xp = np.linalg.lstsq(A1, b1, rcond=None)[0]
@@ -143,9 +155,11 @@ def test_backends_agree_on_constrained_cascade():
     rng = np.random.default_rng(5)
     n = 8
     hard = [(rng.standard_normal((4, n)), np.full(4, -INF), np.full(4, 0.2))]
-    levels = [[Objective(rng.standard_normal((3, n)), rng.standard_normal(3) * 3, 2.0)],
-              [Objective(rng.standard_normal((3, n)), rng.standard_normal(3) * 3)],
-              [Objective(np.eye(n), np.zeros(n), 0.1)]]
+    levels = [
+        [Objective(rng.standard_normal((3, n)), rng.standard_normal(3) * 3, 2.0)],
+        [Objective(rng.standard_normal((3, n)), rng.standard_normal(3) * 3)],
+        [Objective(np.eye(n), np.zeros(n), 0.1)],
+    ]
     lb_x, ub_x = -np.ones(n), np.ones(n)
     xs = []
     for name in BACKENDS:
@@ -252,8 +266,14 @@ def _hard_violation(hard, lb_x, ub_x, x):
     """Independent worst violation of one hard block and the box at x."""
     A, lb, ub = hard
     ax = A @ x
-    return float(max(np.max(lb - ax, initial=0.0), np.max(ax - ub, initial=0.0),
-                     np.max(lb_x - x, initial=0.0), np.max(x - ub_x, initial=0.0)))
+    return float(
+        max(
+            np.max(lb - ax, initial=0.0),
+            np.max(ax - ub, initial=0.0),
+            np.max(lb_x - x, initial=0.0),
+            np.max(x - ub_x, initial=0.0),
+        )
+    )
 
 
 def test_hierarchy_result_is_a_qp_result(be):
@@ -262,8 +282,7 @@ def test_hierarchy_result_is_a_qp_result(be):
     n = 5
     hard = (rng.standard_normal((3, n)), np.full(3, -INF), np.full(3, 0.1))
     lb_x, ub_x = -0.5 * np.ones(n), 0.5 * np.ones(n)
-    levels = [[Objective(rng.standard_normal((2, n)), 3 * rng.standard_normal(2))],
-              [Objective(np.eye(n), np.ones(n))]]
+    levels = [[Objective(rng.standard_normal((2, n)), 3 * rng.standard_normal(2))], [Objective(np.eye(n), np.ones(n))]]
     res = solve_hierarchy(n, [hard], lb_x, ub_x, levels, be)
     assert isinstance(res, QPResult) and isinstance(res, HierarchyResult)
     assert res.ok and res.backend == be.name and res.raw_status
@@ -302,8 +321,9 @@ def test_failure_on_a_lower_level_measures_the_kept_x():
     box = (np.array([-INF, 0.5]), np.array([INF, INF]))
     res = solve_hierarchy(2, [], *box, [L1, L2], _FailWithRows("max_iter"))
     assert res.status == "max_iter" and res.x is not None
-    assert res.max_violation == pytest.approx(_hard_violation((np.zeros((0, 2)), np.zeros(0), np.zeros(0)),
-                                                              *box, res.x), abs=1e-15)
+    assert res.max_violation == pytest.approx(
+        _hard_violation((np.zeros((0, 2)), np.zeros(0), np.zeros(0)), *box, res.x), abs=1e-15
+    )
     assert res.max_violation <= 1e-9 and res.backend == "daqp"
 
 
@@ -316,8 +336,7 @@ def test_no_soft_level_gives_min_norm_feasible_point(be):
 
 def test_duck_typed_objectives_and_tuple_blocks(be):
     obj = SimpleNamespace(A=np.array([[1.0, 0.0], [0.0, 1.0]]), b=np.array([3.0, -3.0]), gain=2.0)
-    hard = [(np.array([[1.0, 0.0]]), np.array([-INF]), np.array([1.0])),
-            Constraints(np.array([[0.0, 1.0]]), -2.0, INF)]
+    hard = [(np.array([[1.0, 0.0]]), np.array([-INF]), np.array([1.0])), Constraints(np.array([[0.0, 1.0]]), -2.0, INF)]
     res = solve_hierarchy(2, hard, None, None, [[obj]], be)
     assert res.ok
     np.testing.assert_allclose(res.x, [1.0, -2.0], atol=1e-8)
@@ -347,8 +366,9 @@ def test_osqp_backend_reused_across_cycles():
 
 def test_qp_result_is_writable_for_callers():
     # the MPC accumulates times/iterations and may attach phase1_slack
-    r = solve_qp_level(np.eye(1), np.zeros(1), np.zeros((0, 1)), np.zeros(0), np.zeros(0),
-                       -np.ones(1), np.ones(1), DaqpBackend())
+    r = solve_qp_level(
+        np.eye(1), np.zeros(1), np.zeros((0, 1)), np.zeros(0), np.zeros(0), -np.ones(1), np.ones(1), DaqpBackend()
+    )
     r.solve_time, r.iterations = 1.0, 3
     r.phase1_slack = 0.0
     assert isinstance(QP(np.eye(1), np.zeros(1)).A, np.ndarray)

@@ -41,12 +41,20 @@ def installed(tmp_path_factory) -> tuple[Path, dict[str, str]]:
     """(the venv's bin folder, an environment without PYTHONPATH) with the freshly built wheel installed."""
     tmp = tmp_path_factory.mktemp("install")
     src = tmp / "src"  # build from a copy: the build's own folders stay out of the checkout
-    shutil.copytree(REPO, src, ignore=shutil.ignore_patterns(".git", "build", "*.egg-info", "runs", "__pycache__",
-                                                             ".pytest_cache", ".hypothesis", "logs", "results"))
+    shutil.copytree(
+        REPO,
+        src,
+        ignore=shutil.ignore_patterns(
+            ".git", "build", "*.egg-info", "runs", "__pycache__", ".pytest_cache", ".hypothesis", "logs", "results"
+        ),
+    )
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     wheels = tmp / "wheels"
-    _run([sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", *_offline_build(), "-q", "-w", str(wheels)],
-         tmp, env)
+    _run(
+        [sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", *_offline_build(), "-q", "-w", str(wheels)],
+        tmp,
+        env,
+    )
     (wheel,) = wheels.glob("wpg_gym-*.whl")
     venv = tmp / "venv"
     _run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)], tmp, env)
@@ -59,9 +67,16 @@ def test_the_wheel_runs_walk_train_eval_from_an_empty_folder(installed, tmp_path
     bin_dir, env = installed
     work = tmp_path / "empty"
     work.mkdir()
-    where = _run([str(bin_dir / "python"), "-c", "import agents, wpg_gym, wpg_gym.config as c; "
-                  "print(agents.__file__); print(wpg_gym.__file__); print(c.find_config('train/ppo_safewalk1'))"],
-                 work, env).split()
+    where = _run(
+        [
+            str(bin_dir / "python"),
+            "-c",
+            "import agents, wpg_gym, wpg_gym.config as c; "
+            "print(agents.__file__); print(wpg_gym.__file__); print(c.find_config('train/ppo_safewalk1'))",
+        ],
+        work,
+        env,
+    ).split()
     venv = bin_dir.parent.resolve()
     assert all(Path(p).resolve().is_relative_to(venv) for p in where), where
 
@@ -69,8 +84,26 @@ def test_the_wheel_runs_walk_train_eval_from_an_empty_folder(installed, tmp_path
     out = _run([wpg, "walk", "humoto_default"], work, env)
     assert "cycles            74" in out and "failed cycles     0" in out
     # a shipped training config by name, cut down: 2 subprocess envs, one PPO rollout (2 x 512 steps)
-    _run([wpg, "train", "ppo_safewalk1", "--timesteps", "1024", "--out", "run", "--eval-freq", "0",
-          "--eval-episodes", "1", "--checkpoint-freq", "1024", "--no-progress"], work, env)
+    _run(
+        [
+            wpg,
+            "train",
+            "ppo_safewalk1",
+            "--timesteps",
+            "1024",
+            "--out",
+            "run",
+            "--eval-freq",
+            "0",
+            "--eval-episodes",
+            "1",
+            "--checkpoint-freq",
+            "1024",
+            "--no-progress",
+        ],
+        work,
+        env,
+    )
     summary = json.loads((work / "run" / "summary.json").read_text())
     assert summary["timesteps"] == 1024 and summary["config"]["n_envs"] == 2
     assert (work / "run" / "vecnormalize.pkl").is_file() and (work / "run" / "checkpoints").is_dir()

@@ -61,8 +61,12 @@ def moving_contacts(steps) -> list[float]:
 def test_head_on_person_from_the_issue_meets_a_robot_at_rest():
     """SafeWalk1, a person head-on at 0.5 m/s, the robot asked to walk straight at it."""
     env = gym.make("wpg_gym/SafeWalk1-v0")
-    steps = run_episode(env, lambda obs: np.array([1.0, 0.0, 0.0], dtype=np.float32), seed=0,
-                        options={"obstacles": [(2.75, 0.05, 0.3, -0.5, 0.0)], "goal": (3.0, 0.0)})
+    steps = run_episode(
+        env,
+        lambda obs: np.array([1.0, 0.0, 0.0], dtype=np.float32),
+        seed=0,
+        options={"obstacles": [(2.75, 0.05, 0.3, -0.5, 0.0)], "goal": (3.0, 0.0)},
+    )
     assert moving_contacts(steps) == []
     info, o = steps[-1]
     if info["collision"]:  # the person walks into the robot: at rest
@@ -92,8 +96,9 @@ def test_pinned_people_never_touch_a_moving_robot(kind, speed):
     """
     env = gym.make("wpg_gym/SafeWalk2-v0", max_episode_steps=40)
     for offset in (0.0, 0.4, 0.8):
-        steps = run_episode(env, goal_seeking, seed=0,
-                            options={"obstacles": [pinned(kind, speed, offset)], "goal": (3.5, 0.0)})
+        steps = run_episode(
+            env, goal_seeking, seed=0, options={"obstacles": [pinned(kind, speed, offset)], "goal": (3.5, 0.0)}
+        )
         assert moving_contacts(steps) == [], (kind, speed, offset)
         if kind.startswith("crossing"):
             assert not any(info["collision"] for info, _ in steps), (kind, speed, offset)

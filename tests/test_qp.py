@@ -106,8 +106,13 @@ BACKENDS = ["daqp", "osqp"]
 
 # --------------------------------------------------------------------------- agreement + KKT
 @settings(max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(seed=st.integers(0, 2**32 - 1), n=st.integers(2, 24), m=st.integers(0, 30),
-       n_eq=st.integers(0, 3), n_fix=st.integers(0, 3))
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(2, 24),
+    m=st.integers(0, 30),
+    n_eq=st.integers(0, 3),
+    n_fix=st.integers(0, 3),
+)
 def test_backends_agree_and_satisfy_kkt(daqp_be, osqp_be, seed, n, m, n_eq, n_fix):
     qp = random_qp(np.random.default_rng(seed), n, m, n_eq, n_fix)
     rd = daqp_be.solve(qp)
@@ -231,8 +236,7 @@ NAN_CASES = ["H", "g", "A", "lb", "ub_x"]
 
 
 def _qp_with_nan(field: str) -> QP:
-    qp = QP(np.eye(2), np.ones(2), np.ones((1, 2)), np.array([-1.0]), np.array([1.0]),
-            -np.ones(2), np.ones(2))
+    qp = QP(np.eye(2), np.ones(2), np.ones((1, 2)), np.array([-1.0]), np.array([1.0]), -np.ones(2), np.ones(2))
     arr = getattr(qp, field).copy()
     arr.flat[0] = np.nan
     setattr(qp, field, arr)
@@ -259,8 +263,9 @@ def test_validate_rejects_inf_in_data_and_bad_shapes():
     with pytest.raises(ValueError, match=r"QP\.H must be symmetric"):
         QP(np.array([[1.0, 0.5], [0.0, 1.0]]), np.zeros(2)).validate()
     # infinite bounds are fine
-    QP(np.eye(2), np.zeros(2), np.ones((1, 2)), np.array([-INF]), np.array([INF]),
-       np.full(2, -INF), np.full(2, INF)).validate()
+    QP(
+        np.eye(2), np.zeros(2), np.ones((1, 2)), np.array([-INF]), np.array([INF]), np.full(2, -INF), np.full(2, INF)
+    ).validate()
 
 
 @pytest.mark.parametrize("field", NAN_CASES)
@@ -426,8 +431,7 @@ def test_daqp_singular_hessian_is_reported_not_hidden():
 
 
 def test_daqp_iteration_limit_maps_to_max_iter():
-    r = DaqpBackend(iter_limit=2).solve(QP(np.eye(5), -10 * np.ones(5), None, None, None,
-                                           -np.ones(5), np.ones(5)))
+    r = DaqpBackend(iter_limit=2).solve(QP(np.eye(5), -10 * np.ones(5), None, None, None, -np.ones(5), np.ones(5)))
     assert not r.ok and r.status == "max_iter"
 
 
@@ -560,8 +564,15 @@ def test_make_backend_names():
 
 
 def test_max_violation_and_result_fields(daqp_be):
-    qp = QP(np.eye(2), np.zeros(2), np.array([[1.0, 1.0]]), np.array([1.0]), np.array([2.0]),
-            np.array([-INF, 0.0]), np.array([INF, 0.5]))
+    qp = QP(
+        np.eye(2),
+        np.zeros(2),
+        np.array([[1.0, 1.0]]),
+        np.array([1.0]),
+        np.array([2.0]),
+        np.array([-INF, 0.0]),
+        np.array([INF, 0.5]),
+    )
     assert max_violation(qp, np.array([0.5, 0.5])) == 0.0
     assert max_violation(qp, np.array([2.0, 0.75])) == pytest.approx(0.75)
     assert max_violation(qp, None) == np.inf

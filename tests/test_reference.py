@@ -24,6 +24,7 @@ MAX_CYCLES = 200
 def run_walk(cfg):
     return WalkingMPC(cfg).run(max_cycles=MAX_CYCLES)
 
+
 BACKENDS = ["daqp", "osqp"]
 RUNS = ["default", "terminal"]
 YAML = {"default": CONFIGS / "humoto_default.yaml", "terminal": CONFIGS / "humoto_terminal.yaml"}
@@ -78,11 +79,14 @@ def test_every_cycle_solved(case):
     assert np.max(res.max_bound_violation) <= 1e-9
 
 
-@pytest.mark.parametrize("field,cols", [
-    ("pos", (0, 3)),
-    ("vel", (1, 4)),
-    ("acc", (2, 5)),
-])
+@pytest.mark.parametrize(
+    "field,cols",
+    [
+        ("pos", (0, 3)),
+        ("vel", (1, 4)),
+        ("acc", (2, 5)),
+    ],
+)
 def test_com_every_cycle(case, field, cols):
     run, backend, res, ref = case
     tol = _tols(backend)[field]

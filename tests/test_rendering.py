@@ -50,13 +50,13 @@ def _rgb(colour: str) -> np.ndarray:
 def _near(frame: np.ndarray, rc: tuple[int, int], colour: str, radius: int = 2, tol: float = 60.0) -> bool:
     """Whether a pixel within ``radius`` of (row, col) has about the given colour (an outline of a few px)."""
     r, c = rc
-    patch = frame[max(r - radius, 0):r + radius + 1, max(c - radius, 0):c + radius + 1].astype(float)
+    patch = frame[max(r - radius, 0) : r + radius + 1, max(c - radius, 0) : c + radius + 1].astype(float)
     return bool((np.linalg.norm(patch - _rgb(colour), axis=-1) < tol).any())
 
 
 def _mean_colour(frame: np.ndarray, rc: tuple[int, int], radius: int = 4) -> np.ndarray:
     r, c = rc
-    return frame[r - radius:r + radius + 1, c - radius:c + radius + 1].reshape(-1, 3).astype(float).mean(axis=0)
+    return frame[r - radius : r + radius + 1, c - radius : c + radius + 1].reshape(-1, 3).astype(float).mean(axis=0)
 
 
 @pytest.fixture
@@ -67,8 +67,7 @@ def renderer():
 
 
 def test_frame_shape_dtype_and_content(renderer):
-    frame = renderer.rgb_array(_scene(goal=np.array([1.0, 0.5]), obstacles=[Circle((1.0, -0.8), 0.3)],
-                                      required=[0.7]))
+    frame = renderer.rgb_array(_scene(goal=np.array([1.0, 0.5]), obstacles=[Circle((1.0, -0.8), 0.3)], required=[0.7]))
     assert frame.shape == (H, W, 3)
     assert frame.dtype == np.uint8
     assert frame.flags.c_contiguous
@@ -112,8 +111,9 @@ def test_wall_shades_the_blocked_side(renderer):
 def test_feet_colours_and_support_filled():
     r = Renderer(W, H, view=0.4)  # close up: a foot is ~50 px long
     try:
-        frame = r.rgb_array(_scene(proposal=None, certified=None, plan_com=None, plan_cop=None, com=None,
-                                   com_trail=None, text=()))
+        frame = r.rgb_array(
+            _scene(proposal=None, certified=None, plan_com=None, plan_cop=None, com=None, com_trail=None, text=())
+        )
         # the support (left) foot is filled blue (between its centre and its heel: clear of the toe line)
         red, green, blue = (int(v) for v in frame[r.world_to_pixel(-0.03, 0.1)])
         assert blue > red + 60 and blue > green + 30
@@ -160,8 +160,13 @@ def test_view_moves_continuously_as_goal_comes_into_reach(renderer):
 
 
 def test_deterministic_and_independent_of_history(renderer):
-    a = _scene(obstacles=[Circle((1.0, 0.5), 0.3, (0.1, 0.0)), Wall((0.0, -1.2), (0.0, 1.0))],
-               required=[0.6, 0.35], time=1.5, goal=np.array([1.5, 0.0]), collided=True)
+    a = _scene(
+        obstacles=[Circle((1.0, 0.5), 0.3, (0.1, 0.0)), Wall((0.0, -1.2), (0.0, 1.0))],
+        required=[0.6, 0.35],
+        time=1.5,
+        goal=np.array([1.5, 0.0]),
+        collided=True,
+    )
     first = renderer.rgb_array(a)
     renderer.rgb_array(_scene(support="right", text=("something else",), goal=np.array([9.0, 9.0])))
     again = renderer.rgb_array(dataclasses.replace(a))
@@ -184,13 +189,27 @@ def test_empty_and_missing_parts(renderer):
     minimal = Scene(feet=(np.array([0.0, 0.1, 0.0]), np.array([0.0, -0.1, 0.0])), support="right")
     frame = renderer.rgb_array(minimal)
     assert frame.shape == (H, W, 3)
-    frame = renderer.rgb_array(dataclasses.replace(minimal, obstacles=[], required=[], text=[], goal=None,
-                                                   plan_com=np.zeros((0, 2)), com_trail=np.zeros((0, 2))))
+    frame = renderer.rgb_array(
+        dataclasses.replace(
+            minimal,
+            obstacles=[],
+            required=[],
+            text=[],
+            goal=None,
+            plan_com=np.zeros((0, 2)),
+            com_trail=np.zeros((0, 2)),
+        )
+    )
     assert frame.shape == (H, W, 3)
     # obstacles without required distances, NaN poses (e.g. no certificate) and NaN gaps in a plan
-    frame = renderer.rgb_array(dataclasses.replace(
-        minimal, obstacles=[Circle((1.0, 0.0), 0.2), Circle((0.0, 1.0), 0.0)], certified=np.full(3, np.nan),
-        plan_cop=np.array([[0.0, 0.0], [np.nan, np.nan], [0.3, 0.1]])))
+    frame = renderer.rgb_array(
+        dataclasses.replace(
+            minimal,
+            obstacles=[Circle((1.0, 0.0), 0.2), Circle((0.0, 1.0), 0.0)],
+            certified=np.full(3, np.nan),
+            plan_cop=np.array([[0.0, 0.0], [np.nan, np.nan], [0.3, 0.1]]),
+        )
+    )
     assert frame.shape == (H, W, 3)
 
 
@@ -265,9 +284,12 @@ def test_human_with_non_gui_backend_draws_off_screen(renderer, monkeypatch, no_w
 
 def test_frame_time():
     r = Renderer()
-    scene = _scene(obstacles=[Circle((1.0, 0.5), 0.3, (0.1, 0.0)), Circle((2.0, -1.0), 0.5),
-                              Wall((0.0, -1.5), (0.0, 1.0))], required=[0.6, 0.8, 0.35], time=1.0,
-                   goal=np.array([2.5, 0.5]))
+    scene = _scene(
+        obstacles=[Circle((1.0, 0.5), 0.3, (0.1, 0.0)), Circle((2.0, -1.0), 0.5), Wall((0.0, -1.5), (0.0, 1.0))],
+        required=[0.6, 0.8, 0.35],
+        time=1.0,
+        goal=np.array([2.5, 0.5]),
+    )
     try:
         r.rgb_array(scene)
         cpu = []
@@ -321,6 +343,7 @@ def test_proposal_and_certificate_in_different_colours_joined_when_apart():
         p_px, c_px = r.world_to_pixel(*_toe_mid(proposal, grow)), r.world_to_pixel(*_toe_mid(certified, grow))
         assert _near(frame, p_px, rendering.PROPOSAL_COLOUR) and not _near(frame, p_px, rendering.CERTIFIED_COLOUR)
         assert _near(frame, c_px, rendering.CERTIFIED_COLOUR) and not _near(frame, c_px, rendering.PROPOSAL_COLOUR)
+
         # along the front edges: the certificate's outline is solid, the proposal's dashed
         def edge(pose: np.ndarray, colour: str) -> float:
             toe = _toe_mid(pose, grow)
@@ -364,8 +387,9 @@ def test_env_frame_feet_at_least_30_px_and_layout_in_frame():
         r = u._renderer
         assert frame.shape == (640, 640, 3)
         foot = u.filter.feet.left
-        heel, toe = (foot[:2] + s * 0.5 * u.robot.foot_length * np.array([np.cos(foot[2]), np.sin(foot[2])])
-                     for s in (-1.0, 1.0))
+        heel, toe = (
+            foot[:2] + s * 0.5 * u.robot.foot_length * np.array([np.cos(foot[2]), np.sin(foot[2])]) for s in (-1.0, 1.0)
+        )
         assert np.hypot(*np.subtract(r.world_to_pixel(*toe), r.world_to_pixel(*heel))) >= 30
         boxes = r.layout()
         for name in ("view", "legend", "text"):
@@ -411,8 +435,9 @@ def _safewalk2_frames(seed: int) -> tuple[list[np.ndarray], Any]:
     """A pinned SafeWalk2 layout (a person crossing ahead, a static circle): a few long strides, corrected."""
     env = gym.make("wpg_gym/SafeWalk2-v0", render_mode="rgb_array")
     try:
-        env.reset(seed=seed, options={"obstacles": [(1.4, 0.75, 0.25), (1.3, -1.4, 0.25, 0.0, 0.3)],
-                                      "goal": (3.5, 0.0)})
+        env.reset(
+            seed=seed, options={"obstacles": [(1.4, 0.75, 0.25), (1.3, -1.4, 0.25, 0.0, 0.3)], "goal": (3.5, 0.0)}
+        )
         frames = []
         for _ in range(6):
             env.step(np.array([1.0, -1.0, 0.0], dtype=np.float32))
@@ -479,8 +504,14 @@ def test_a_new_obstacle_kind_is_drawn_by_its_shape_alone(renderer, tmp_path, mon
     monkeypatch.setitem(obstacles.KINDS, "ellipse", _Ellipse)
     n = 5
     walk = types.SimpleNamespace(
-        com=np.zeros((n, 6)), cop=np.zeros((n, 2)), time=np.linspace(0.0, 0.4, n),
-        lfoot=np.tile([0.0, 0.1, 0.0], (n, 1)), rfoot=np.tile([0.0, -0.1, 0.0], (n, 1)), landings=[], records=[])
+        com=np.zeros((n, 6)),
+        cop=np.zeros((n, 2)),
+        time=np.linspace(0.0, 0.4, n),
+        lfoot=np.tile([0.0, 0.1, 0.0], (n, 1)),
+        rfoot=np.tile([0.0, -0.1, 0.0], (n, 1)),
+        landings=[],
+        records=[],
+    )
     png = plotting.plot_walk(walk, tmp_path / "walk.png", obstacles=[ell], required=[0.3])
     from matplotlib.image import imread
 

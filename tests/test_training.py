@@ -17,9 +17,18 @@ pytest.importorskip("stable_baselines3")  # the optional "rl" extra: pip install
 
 #: a run small enough for the tests: SafeWalk1, 2 envs, PPO updates every 128 env steps
 TINY = {
-    "env_id": "wpg_gym/SafeWalk1-v0", "algo": "PPO", "n_envs": 2, "vec_env": "dummy", "total_timesteps": 256,
-    "max_episode_steps": 10, "eval_freq": 128, "eval_episodes": 2, "checkpoint_freq": 128, "normalize": True,
-    "progress_bar": False, "hyperparameters": {"n_steps": 64, "batch_size": 32, "n_epochs": 1},
+    "env_id": "wpg_gym/SafeWalk1-v0",
+    "algo": "PPO",
+    "n_envs": 2,
+    "vec_env": "dummy",
+    "total_timesteps": 256,
+    "max_episode_steps": 10,
+    "eval_freq": 128,
+    "eval_episodes": 2,
+    "checkpoint_freq": 128,
+    "normalize": True,
+    "progress_bar": False,
+    "hyperparameters": {"n_steps": 64, "batch_size": 32, "n_epochs": 1},
 }
 
 
@@ -36,15 +45,18 @@ def _rows(path: Path) -> list[dict[str, str]]:
 # --------------------------------------------------------------------------- config checks
 
 
-@pytest.mark.parametrize("data, named, accepted", [
-    ({"hyperparameters": {"n_stepz": 64}}, "'n_stepz'", "n_steps"),
-    ({"algo": "SAC", "hyperparameters": {"n_epochs": 3}}, "'n_epochs'", "buffer_size"),
-    ({"hyperparameters": {"policy_kwargs": {"net_arc": [64]}}}, "'net_arc'", "net_arch"),
-    ({"hyperparameters": {"noise_std": 0.1}}, "'noise_std'", "ent_coef"),  # action noise: off-policy only
-    ({"env_config": {"goal_bonuss": 1}}, "goal_bonuss", "goal_bonus"),
-    ({"normalize": {"norm_ob": True}}, "'norm_ob'", "norm_obs"),
-    ({"eval_freqq": 10}, "'eval_freqq'", "eval_freq"),
-])
+@pytest.mark.parametrize(
+    "data, named, accepted",
+    [
+        ({"hyperparameters": {"n_stepz": 64}}, "'n_stepz'", "n_steps"),
+        ({"algo": "SAC", "hyperparameters": {"n_epochs": 3}}, "'n_epochs'", "buffer_size"),
+        ({"hyperparameters": {"policy_kwargs": {"net_arc": [64]}}}, "'net_arc'", "net_arch"),
+        ({"hyperparameters": {"noise_std": 0.1}}, "'noise_std'", "ent_coef"),  # action noise: off-policy only
+        ({"env_config": {"goal_bonuss": 1}}, "goal_bonuss", "goal_bonus"),
+        ({"normalize": {"norm_ob": True}}, "'norm_ob'", "norm_obs"),
+        ({"eval_freqq": 10}, "'eval_freqq'", "eval_freq"),
+    ],
+)
 def test_a_typo_names_the_key_and_the_accepted_ones(tmp_path, data, named, accepted):
     path = _write(tmp_path / "t.yaml", data)
     with pytest.raises(ConfigError) as exc:
@@ -52,20 +64,23 @@ def test_a_typo_names_the_key_and_the_accepted_ones(tmp_path, data, named, accep
     assert named in str(exc.value) and accepted in str(exc.value)
 
 
-@pytest.mark.parametrize("data, field", [
-    ({"hyperparameters": {"seed": 3}}, "train.hyperparameters.seed"),
-    ({"policy": "CnnPolicyy"}, "train.policy"),
-    ({"hyperparameters": {"learning_rate": "cos_3e-4"}}, "train.hyperparameters.learning_rate"),
-    ({"algo": "TD3", "hyperparameters": {"noise_type": "pink"}}, "train.hyperparameters.noise_type"),
-    ({"hyperparameters": {"policy_kwargs": {"activation_fn": "swish"}}}, "activation_fn"),
-    ({"env_config": {"n_static": [5, 2]}}, "train.env_config.n_static"),
-    ({"env_config": {"n_obs_obstacles": 3}}, "train.env_config.n_obs_obstacles"),
-    ({"total_timesteps": 0}, "train.total_timesteps"),
-    ({"n_envs": 1.5}, "train.n_envs"),
-    ({"tensorboard": "yes"}, "train.tensorboard"),
-    ({"zoo": "zoo/ppo.yml", "env_id": "wpg_gym/SafeWalk9-v0"}, "SafeWalk9"),
-    ({"zoo": "zoo/nope.yml"}, "zoo/nope.yml"),
-])
+@pytest.mark.parametrize(
+    "data, field",
+    [
+        ({"hyperparameters": {"seed": 3}}, "train.hyperparameters.seed"),
+        ({"policy": "CnnPolicyy"}, "train.policy"),
+        ({"hyperparameters": {"learning_rate": "cos_3e-4"}}, "train.hyperparameters.learning_rate"),
+        ({"algo": "TD3", "hyperparameters": {"noise_type": "pink"}}, "train.hyperparameters.noise_type"),
+        ({"hyperparameters": {"policy_kwargs": {"activation_fn": "swish"}}}, "activation_fn"),
+        ({"env_config": {"n_static": [5, 2]}}, "train.env_config.n_static"),
+        ({"env_config": {"n_obs_obstacles": 3}}, "train.env_config.n_obs_obstacles"),
+        ({"total_timesteps": 0}, "train.total_timesteps"),
+        ({"n_envs": 1.5}, "train.n_envs"),
+        ({"tensorboard": "yes"}, "train.tensorboard"),
+        ({"zoo": "zoo/ppo.yml", "env_id": "wpg_gym/SafeWalk9-v0"}, "SafeWalk9"),
+        ({"zoo": "zoo/nope.yml"}, "zoo/nope.yml"),
+    ],
+)
 def test_bad_values_name_the_field(tmp_path, data, field):
     with pytest.raises(ConfigError, match=field.replace(".", r"\.")):
         load_train_config(str(_write(tmp_path / "t.yaml", data)))
@@ -92,8 +107,9 @@ def test_every_shipped_training_config_is_valid(name):
     assert Path(cfg.out).name == Path(name).name  # runs/<config name>
 
 
-@pytest.mark.parametrize("path", sorted((Path(__file__).parents[1] / "experiments").glob("*.yaml")),
-                         ids=lambda p: p.stem)
+@pytest.mark.parametrize(
+    "path", sorted((Path(__file__).parents[1] / "experiments").glob("*.yaml")), ids=lambda p: p.stem
+)
 def test_every_experiment_config_is_valid(path):
     assert Path(load_train_config(str(path)).out).name == path.stem
 
@@ -126,15 +142,31 @@ def test_train_checkpoint_resume_eval_render(tmp_path, capsys):
     summary = json.loads((run / "summary.json").read_text())
     assert summary["timesteps"] == 256 and summary["final"]["episodes"] == 2
     assert summary["tally"]["steps"] == 256 and summary["tally"]["collisions_moving"] == 0
-    for name in ("config.yaml", "model.zip", "vecnormalize.pkl", "best_model.zip", "best_vecnormalize.pkl",
-                 "checkpoints/model_128_steps.zip", "checkpoints/vecnormalize_128_steps.pkl",
-                 "checkpoints/tally_128_steps.json", "checkpoints/model_256_steps.zip"):
+    for name in (
+        "config.yaml",
+        "model.zip",
+        "vecnormalize.pkl",
+        "best_model.zip",
+        "best_vecnormalize.pkl",
+        "checkpoints/model_128_steps.zip",
+        "checkpoints/vecnormalize_128_steps.pkl",
+        "checkpoints/tally_128_steps.json",
+        "checkpoints/model_256_steps.zip",
+    ):
         assert (run / name).is_file(), name
     assert [r["timesteps"] for r in _rows(run / "evals.csv")] == ["0", "128", "256"]
     logged = _rows(run / "logs" / "run" / "progress.csv")
-    for key in ("safewalk/success_rate", "safewalk/collisions_moving", "safewalk/collisions_at_rest",
-                "safewalk/interventions_per_step", "safewalk/correction_m", "safewalk/fallbacks_per_step",
-                "eval/success_rate", "rollout/ep_rew_mean", "train/value_loss"):
+    for key in (
+        "safewalk/success_rate",
+        "safewalk/collisions_moving",
+        "safewalk/collisions_at_rest",
+        "safewalk/interventions_per_step",
+        "safewalk/correction_m",
+        "safewalk/fallbacks_per_step",
+        "eval/success_rate",
+        "rollout/ep_rew_mean",
+        "train/value_loss",
+    ):
         assert key in logged[0], key
     assert list((run / "logs" / "run").glob("events.out.tfevents.*"))  # TensorBoard
 
@@ -149,15 +181,31 @@ def test_train_checkpoint_resume_eval_render(tmp_path, capsys):
     capsys.readouterr()
 
     out = tmp_path / "eval.json"
-    assert main(["eval", str(run), "--filter", "both", "--episodes", "2", "--max-steps", "10",
-                 "--json", str(out)]) == 0
+    assert main(["eval", str(run), "--filter", "both", "--episodes", "2", "--max-steps", "10", "--json", str(out)]) == 0
     res = json.loads(out.read_text())
     assert [r["filter"] for r in res] == ["mpc", "none"] and all(r["episodes"] == 2 for r in res)
     assert res[0]["env"] == "wpg_gym/SafeWalk1-v0" and res[0]["collisions_moving"] == 0
 
     gif = tmp_path / "ep.gif"
-    assert main(["render", str(run), "--which", "best", "--out", str(gif), "--max-steps", "4", "--width", "160",
-                 "--strip-frames", "3"]) == 0
+    assert (
+        main(
+            [
+                "render",
+                str(run),
+                "--which",
+                "best",
+                "--out",
+                str(gif),
+                "--max-steps",
+                "4",
+                "--width",
+                "160",
+                "--strip-frames",
+                "3",
+            ]
+        )
+        == 0
+    )
     from PIL import Image
 
     with Image.open(gif) as im:
@@ -170,10 +218,20 @@ def test_train_checkpoint_resume_eval_render(tmp_path, capsys):
 def test_off_policy_checkpoints_keep_the_replay_buffer(tmp_path):
     from agents.train import train
 
-    cfg = TrainConfig(algo="TD3", n_envs=1, vec_env="dummy", total_timesteps=96, max_episode_steps=10,
-                      eval_freq=0, eval_episodes=0, checkpoint_freq=48, progress_bar=False, tensorboard=False,
-                      out=str(tmp_path / "td3"), hyperparameters={"buffer_size": 500, "learning_starts": 32,
-                                                                     "batch_size": 16, "noise_type": "normal"})
+    cfg = TrainConfig(
+        algo="TD3",
+        n_envs=1,
+        vec_env="dummy",
+        total_timesteps=96,
+        max_episode_steps=10,
+        eval_freq=0,
+        eval_episodes=0,
+        checkpoint_freq=48,
+        progress_bar=False,
+        tensorboard=False,
+        out=str(tmp_path / "td3"),
+        hyperparameters={"buffer_size": 500, "learning_starts": 32, "batch_size": 16, "noise_type": "normal"},
+    )
     train(cfg)
     ckpt = tmp_path / "td3" / "checkpoints"
     assert [p.name for p in ckpt.glob("replay_buffer_*")] == ["replay_buffer_96_steps.pkl"]  # the latest only
@@ -185,8 +243,7 @@ def test_results_table_and_learning_curve(tmp_path):
     from agents.results import run_results
 
     cfg = _write(tmp_path / "tiny.yaml", {**TINY, "total_timesteps": 128, "eval_freq": 64})
-    rows, runs = run_results([str(cfg)], [0, 1], tmp_path / "res", episodes=2, baselines=["forward"],
-                             models=["final"])
+    rows, runs = run_results([str(cfg)], [0, 1], tmp_path / "res", episodes=2, baselines=["forward"], models=["final"])
     assert len(runs) == 2 and {r.files.root.name for r in runs} == {"seed0", "seed1"}
     trained = [r for r in rows if r.policy == "tiny"]
     assert [(r.filter, r.seeds) for r in trained] == [("mpc", 2), ("none", 2)]
@@ -205,8 +262,17 @@ def test_the_same_seed_gives_the_same_run(tmp_path):
     from agents.train import train
 
     def curve(name: str, seed: int) -> list[list[str]]:
-        cfg = TrainConfig(**{**TINY, "total_timesteps": 128, "eval_freq": 64, "checkpoint_freq": 0,
-                             "tensorboard": False, "seed": seed, "out": str(tmp_path / name)})
+        cfg = TrainConfig(
+            **{
+                **TINY,
+                "total_timesteps": 128,
+                "eval_freq": 64,
+                "checkpoint_freq": 0,
+                "tensorboard": False,
+                "seed": seed,
+                "out": str(tmp_path / name),
+            }
+        )
         train(cfg)
         return [[v for k, v in row.items() if k != "wall_seconds"] for row in _rows(tmp_path / name / "evals.csv")]
 
@@ -219,8 +285,9 @@ def test_ctrl_c_saves_a_checkpoint_to_resume_from(tmp_path, monkeypatch, capsys)
     from agents import callbacks
     from agents.train import train
 
-    cfg = TrainConfig(**{**TINY, "checkpoint_freq": 0, "eval_freq": 0, "tensorboard": False,
-                         "out": str(tmp_path / "run")})
+    cfg = TrainConfig(
+        **{**TINY, "checkpoint_freq": 0, "eval_freq": 0, "tensorboard": False, "out": str(tmp_path / "run")}
+    )
     step = callbacks.SafeWalkMetrics._on_step
 
     def interrupted(self):
@@ -258,8 +325,26 @@ def test_eval_and_render_usage_errors_name_the_option(tmp_path, capsys):
 
 def test_a_baseline_renders_to_a_gif_and_a_strip(tmp_path, capsys):
     gif = tmp_path / "goal.gif"
-    assert main(["render", "--policy", "goal", "--env", "wpg_gym/SafeWalk2-v0", "--episodes", "2", "--max-steps", "3",
-                 "--width", "200", "--out", str(gif)]) == 0
+    assert (
+        main(
+            [
+                "render",
+                "--policy",
+                "goal",
+                "--env",
+                "wpg_gym/SafeWalk2-v0",
+                "--episodes",
+                "2",
+                "--max-steps",
+                "3",
+                "--width",
+                "200",
+                "--out",
+                str(gif),
+            ]
+        )
+        == 0
+    )
     from PIL import Image
 
     with Image.open(gif) as im:

@@ -26,6 +26,7 @@ MAX_CYCLES = 300
 def run_walk(cfg):
     return WalkingMPC(cfg).run(max_cycles=MAX_CYCLES)
 
+
 TOL = 1e-9
 
 WALKS = {

@@ -56,6 +56,7 @@ _SUBSTEPS = memo("audit.substeps", 32)
 
 def substep_matrices(T: float, w: float, substeps: int = 10) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Times inside an interval and the (A(t), B(t)) stacks that map (ĉ_k, z_{k+1}) to ĉ(t)."""
+
     def build() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         ts = np.linspace(0.0, T, substeps + 1)
         mats = [intra_interval_matrices(t, T, w) for t in ts]
@@ -64,8 +65,9 @@ def substep_matrices(T: float, w: float, substeps: int = 10) -> tuple[np.ndarray
     return _SUBSTEPS.get((T, w, substeps), build)
 
 
-def substep_path(times: np.ndarray, com: np.ndarray, cop_next: np.ndarray, T: float, w: float,
-                 substeps: int = 10) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def substep_path(
+    times: np.ndarray, com: np.ndarray, cop_next: np.ndarray, T: float, w: float, substeps: int = 10
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The executed CoM path inside every interval: (times (n, S), positions (n, S, 2), velocities (n, S, 2)).
 
     times (n,), com (n, 6): the state at the start of each cycle; cop_next
@@ -81,15 +83,23 @@ def substep_path(times: np.ndarray, com: np.ndarray, cop_next: np.ndarray, T: fl
     return np.asarray(times, dtype=float)[:, None] + ts[None, :], pos, vel
 
 
-def _clearances(obstacles: Sequence[Obstacle], required: Sequence[float], tt: np.ndarray,
-                pos: np.ndarray) -> np.ndarray:
+def _clearances(
+    obstacles: Sequence[Obstacle], required: Sequence[float], tt: np.ndarray, pos: np.ndarray
+) -> np.ndarray:
     """(K, n, S): every obstacle against every point of the path."""
     return np.stack([clearance(ob, pos, tt, d) for ob, d in zip(obstacles, required)])
 
 
-def trajectory_clearance(obstacles: Sequence[Obstacle], required: Sequence[float], times: np.ndarray,
-                         com: np.ndarray, cop_next: np.ndarray, T: float, w: float,
-                         substeps: int = 10) -> tuple[np.ndarray, np.ndarray]:
+def trajectory_clearance(
+    obstacles: Sequence[Obstacle],
+    required: Sequence[float],
+    times: np.ndarray,
+    com: np.ndarray,
+    cop_next: np.ndarray,
+    T: float,
+    w: float,
+    substeps: int = 10,
+) -> tuple[np.ndarray, np.ndarray]:
     """Clearance of an executed trajectory, at the samples and between them.
 
     Returns (at_samples, between), each (n, n_obstacles): the clearance of

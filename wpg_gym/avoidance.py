@@ -48,6 +48,7 @@ if TYPE_CHECKING:
 
 __all__ = ["CollisionAvoidance", "reference_positions", "DEGENERATE_NORMAL"]
 
+
 def reference_positions(ctx: FormContext, shift: bool) -> tuple[np.ndarray, np.ndarray] | None:
     """CoM positions (N, 2) at samples 1..N and the capture point ξ_N of the reference plan.
 
@@ -102,9 +103,14 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
         super().__init__(gain)
         if terminal_normal not in ("segment", "com"):
             raise ValueError(f"CollisionAvoidance.terminal_normal: must be 'segment' or 'com', got {terminal_normal!r}")
-        for name, v in (("delta", delta), ("stop_margin", stop_margin), ("robot_radius", robot_radius),
-                        ("safety_margin", safety_margin), ("screen_distance", screen_distance),
-                        ("robot_speed", robot_speed)):
+        for name, v in (
+            ("delta", delta),
+            ("stop_margin", stop_margin),
+            ("robot_radius", robot_radius),
+            ("safety_margin", safety_margin),
+            ("screen_distance", screen_distance),
+            ("robot_speed", robot_speed),
+        ):
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"CollisionAvoidance.{name}: must be finite and >= 0, got {v}")
         self.shift = bool(shift)
@@ -124,9 +130,17 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
         """The task with the settings of an AvoidanceConfig and a RobotConfig (options override them)."""
         a = avoidance
         kwargs: dict[str, Any] = dict(
-            shift=a.shift, first_cycle_rows=a.first_cycle_rows, delta=a.delta, stop_margin=a.stop_margin,
-            terminal_normal=a.terminal_normal, capture_point_row=a.capture_point_row, path_rows=a.path_rows,
-            robot_speed=a.robot_speed, robot_radius=robot.robot_radius, safety_margin=robot.safety_margin)
+            shift=a.shift,
+            first_cycle_rows=a.first_cycle_rows,
+            delta=a.delta,
+            stop_margin=a.stop_margin,
+            terminal_normal=a.terminal_normal,
+            capture_point_row=a.capture_point_row,
+            path_rows=a.path_rows,
+            robot_speed=a.robot_speed,
+            robot_radius=robot.robot_radius,
+            safety_margin=robot.safety_margin,
+        )
         kwargs.update(options)
         return cls(**kwargs)
 
@@ -184,15 +198,23 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
         # the segment [c_N, ξ_N] of the reference plan carries no guarantee
         segment = self.terminal_normal == "segment" and self.capture_point_row
         stop_required = d + delta + self.stop_margin  # the terminal rows' margin, for the path rows
-        parts = [(idx, cls.half_planes([obstacles[i] for i in idx], ref, xi_ref, times, ctx.time,
-                                       stop_required[idx], segment)) for cls, idx in groups]
+        parts = [
+            (
+                idx,
+                cls.half_planes([obstacles[i] for i in idx], ref, xi_ref, times, ctx.time, stop_required[idx], segment),
+            )
+            for cls, idx in groups
+        ]
         if len(parts) == 1:
             idx, hp = parts[0]
             order = idx
         else:
             order = np.concatenate([idx for idx, _ in parts])
-            hp = HalfPlanes(np.concatenate([p.n for _, p in parts]), np.concatenate([p.m for _, p in parts]),
-                            np.concatenate([p.clear for _, p in parts]))
+            hp = HalfPlanes(
+                np.concatenate([p.n for _, p in parts]),
+                np.concatenate([p.m for _, p in parts]),
+                np.concatenate([p.clear for _, p in parts]),
+            )
             stops = [p.stop_rows for _, p in parts if p.stop_rows is not None]
             if stops:
                 hp.stop_rows = tuple(np.concatenate(a) for a in zip(*stops))
@@ -221,8 +243,9 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
             for mask, lazy in ((near, False), (~near, True)):
                 if mask.any():
                     lbb = lb[mask].ravel()
-                    out.append(Rows(A[mask].reshape(-1, nv), lbb, np.full(lbb.shape[0], np.inf), lazy=lazy,
-                                    label=self.name))
+                    out.append(
+                        Rows(A[mask].reshape(-1, nv), lbb, np.full(lbb.shape[0], np.inf), lazy=lazy, label=self.name)
+                    )
         if self.path_rows and hp.stop_rows is not None:
             sn, q, b = hp.stop_rows
             S_pN, s_pN = cond.S_p[-2:], ctx.s_p[-2:]

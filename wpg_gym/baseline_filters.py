@@ -66,8 +66,16 @@ __all__ = ["FootstepFilter", "HumotoFilter", "HUMOTO_AVOIDANCE", "HUMOTO_FILTER"
 _OTHER = {"left": "right", "right": "left"}
 
 #: HuMoTo's obstacle module: unshifted normals, no first-cycle rows, no δ, no stop margin, no capture-point row
-HUMOTO_AVOIDANCE = AvoidanceConfig(shift=False, first_cycle_rows=False, delta=0.0, stop_margin=0.0,
-                                   terminal_normal="com", capture_point_row=False, path_rows=False, robot_speed=0.0)
+HUMOTO_AVOIDANCE = AvoidanceConfig(
+    shift=False,
+    first_cycle_rows=False,
+    delta=0.0,
+    stop_margin=0.0,
+    terminal_normal="com",
+    capture_point_row=False,
+    path_rows=False,
+    robot_speed=0.0,
+)
 #: plans that end capturable, not at rest: the 16 samples of HuMoTo's walks suffice
 HUMOTO_FILTER = FilterConfig(rest=False, stop_cycles=1)
 
@@ -81,8 +89,13 @@ class HumotoFilter(MPCFilter):
 
     name = "humoto"
 
-    def __init__(self, robot: RobotConfig | None = None, mpc: MPCConfig | None = None,
-                 avoidance: AvoidanceConfig | None = None, config: FilterConfig | None = None) -> None:
+    def __init__(
+        self,
+        robot: RobotConfig | None = None,
+        mpc: MPCConfig | None = None,
+        avoidance: AvoidanceConfig | None = None,
+        config: FilterConfig | None = None,
+    ) -> None:
         config = config or HUMOTO_FILTER
         super().__init__(robot, mpc or MPCConfig(N=config.horizon), avoidance or HUMOTO_AVOIDANCE, config)
 
@@ -149,8 +162,14 @@ class FootstepFilter(SafetyFilter):
                 report.intervened = report.correction > self.config.intervention_tolerance
             return pending, report, chosen
         # no clear footstep: stand for the step (follow the committed plan, which ends standing); not a fall
-        report = FilterReport(proposal=prop.copy(), certified=np.full(3, np.nan), status="no clear footstep",
-                              fallback=True, intervened=True, started_from_standing=self.standing)
+        report = FilterReport(
+            proposal=prop.copy(),
+            certified=np.full(3, np.nan),
+            status="no clear footstep",
+            fallback=True,
+            intervened=True,
+            started_from_standing=self.standing,
+        )
         return None, report, None
 
 

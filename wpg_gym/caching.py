@@ -20,8 +20,18 @@ import dataclasses
 from collections.abc import Callable, Hashable, Iterator
 from typing import Any
 
-__all__ = ["Memo", "memo", "set_enabled", "enabled", "disabled", "clear_all", "stats", "hash_once",
-           "state_without_hash", "DEFAULT_SIZE"]
+__all__ = [
+    "Memo",
+    "memo",
+    "set_enabled",
+    "enabled",
+    "disabled",
+    "clear_all",
+    "stats",
+    "hash_once",
+    "state_without_hash",
+    "DEFAULT_SIZE",
+]
 
 #: entries per memo: steady walking needs a few dozen; the bound keeps a long training run with
 #: ever-new yaws at a few tens of MB per process

@@ -43,8 +43,16 @@ def _interval(lo: float, hi: float, lo_open: bool) -> str:
     return f"in {'(' if lo_open else '['}{lo:g}, {hi:g}]"
 
 
-def number(field: str, v: Any, lo: float = -math.inf, hi: float = math.inf, *, lo_open: bool = False,
-           err: type = ValueError, why: str = "") -> float:
+def number(
+    field: str,
+    v: Any,
+    lo: float = -math.inf,
+    hi: float = math.inf,
+    *,
+    lo_open: bool = False,
+    err: type = ValueError,
+    why: str = "",
+) -> float:
     """A finite real number in [lo, hi] ((lo, hi] if ``lo_open``); ``why``, the reason for the bounds,
     is added to the message."""
     if not is_real(v):
@@ -107,8 +115,9 @@ def pair(field: str, v: Any, *, err: type = ValueError) -> tuple[float, float]:
     return float(a[0]), float(a[1])
 
 
-def bounds(field: str, v: Any, lo: float, hi: float, *, whole: bool = False, err: type = ValueError,
-           why: str = "") -> tuple[float, float] | tuple[int, int]:
+def bounds(
+    field: str, v: Any, lo: float, hi: float, *, whole: bool = False, err: type = ValueError, why: str = ""
+) -> tuple[float, float] | tuple[int, int]:
     """A range [min, max] with lo <= min <= max <= hi; whole numbers if ``whole``."""
     what = f"[min, max] with {lo:g} <= min <= max <= {hi:g}{' (whole numbers)' if whole else ''}{why}"
     if not is_flat(v) or len(v) != 2:

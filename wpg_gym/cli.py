@@ -99,8 +99,14 @@ def cmd_walk(args: argparse.Namespace) -> int:
     if args.plot:
         from .plotting import plot_walk
 
-        plot_walk(result, args.plot, title=cfg.name, obstacles=cfg.obstacles, robot=cfg.robot,
-                  required=_required_distances(cfg))
+        plot_walk(
+            result,
+            args.plot,
+            title=cfg.name,
+            obstacles=cfg.obstacles,
+            robot=cfg.robot,
+            required=_required_distances(cfg),
+        )
     if not args.quiet:
         print(_format_summary(cfg, result.summary(), wall))
         if args.csv:
@@ -118,11 +124,16 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
-    w = sub.add_parser("walk", help="run one walk from a YAML config or a preset",
-                       description="Run one walk of the MPC and print a summary.")
-    w.add_argument("config", metavar="CONFIG",
-                   help=f"a YAML config file, a shipped config's name (humoto_default, ...), or a preset: "
-                        f"{', '.join(PRESETS)}")
+    w = sub.add_parser(
+        "walk",
+        help="run one walk from a YAML config or a preset",
+        description="Run one walk of the MPC and print a summary.",
+    )
+    w.add_argument(
+        "config",
+        metavar="CONFIG",
+        help=f"a YAML config file, a shipped config's name (humoto_default, ...), or a preset: {', '.join(PRESETS)}",
+    )
     w.add_argument("--csv", metavar="OUT.csv", help="write one row per MPC cycle (the reference CSV's columns)")
     w.add_argument("--plot", metavar="OUT.png", help="draw the walk from above")
     w.add_argument("--solver", choices=("daqp", "osqp"), help="override mpc.solver")

@@ -45,6 +45,7 @@ __all__ = [
     "shipped_configs",
 ]
 
+
 class ConfigError(ValueError):
     """A configuration value is out of range, of the wrong type, or unknown."""
 
@@ -208,8 +209,9 @@ class TaskSpec:
         if self.gain is not None:
             _positive(f"hierarchy.{self.task}.gain", self.gain)
         if not isinstance(self.options, Mapping) or not all(isinstance(k, str) for k in self.options):
-            raise ConfigError(f"hierarchy.{self.task}.options: expected a mapping of option names, got "
-                              f"{checks.got(self.options)}")
+            raise ConfigError(
+                f"hierarchy.{self.task}.options: expected a mapping of option names, got {checks.got(self.options)}"
+            )
 
     @property
     def hard(self) -> bool:
@@ -375,14 +377,10 @@ class WalkRunConfig:
         for i, level in enumerate(self.hierarchy[1:], start=1):
             for t in level:
                 if t.hard:
-                    raise ConfigError(
-                        f"hierarchy[{i}]: {t.task} is a hard constraint and must be on level 0"
-                    )
+                    raise ConfigError(f"hierarchy[{i}]: {t.task} is a hard constraint and must be on level 0")
         for t in self.hierarchy[0]:
             if not t.hard:
-                raise ConfigError(
-                    f"hierarchy[0]: {t.task} is an objective; level 0 holds hard tasks only"
-                )
+                raise ConfigError(f"hierarchy[0]: {t.task} is an objective; level 0 holds hard tasks only")
         T = self.mpc.T
         for name in ("ss_duration", "tds_duration", "first_ds_duration", "last_ds_duration"):
             d = getattr(self.walk, name)

@@ -243,8 +243,13 @@ class SafetyFilter:
         self.reset()
 
     # ------------------------------------------------------------------ state
-    def reset(self, com: np.ndarray | None = None, feet: Feet | None = None,
-              obstacles: Sequence[Obstacle] = (), support: str = "right") -> None:
+    def reset(
+        self,
+        com: np.ndarray | None = None,
+        feet: Feet | None = None,
+        obstacles: Sequence[Obstacle] = (),
+        support: str = "right",
+    ) -> None:
         """A standing robot (CoM at rest over the feet midpoint by default)."""
         if support not in ("left", "right"):
             raise ValueError(f"support: must be 'left' or 'right', got {support!r}")
@@ -278,8 +283,20 @@ class SafetyFilter:
 
     def state(self) -> RobotState:
         m = self.mpc
-        return RobotState(m.com.copy(), m.feet.copy(), self.support, self.standing, m.plan, m.cycle, m.time,
-                          m.fallback.snapshot(), tuple(m.stances), m.index, m.elapsed, m.targets.copy())
+        return RobotState(
+            m.com.copy(),
+            m.feet.copy(),
+            self.support,
+            self.standing,
+            m.plan,
+            m.cycle,
+            m.time,
+            m.fallback.snapshot(),
+            tuple(m.stances),
+            m.index,
+            m.elapsed,
+            m.targets.copy(),
+        )
 
     def load(self, state: RobotState) -> None:
         m = self.mpc
@@ -331,11 +348,13 @@ class SafetyFilter:
         if not np.all(np.isfinite(p)):
             raise ValueError(f"proposal: must be finite, got {p.tolist()}")
         y_lo, y_hi = (r.step_y_min, r.step_y_max) if swing == "left" else (-r.step_y_max, -r.step_y_min)
-        return np.array([
-            min(max(p[0], r.step_x_min), r.step_x_max),
-            min(max(p[1], y_lo), y_hi),
-            min(max(p[2], -r.step_yaw_max), r.step_yaw_max),
-        ])
+        return np.array(
+            [
+                min(max(p[0], r.step_x_min), r.step_x_max),
+                min(max(p[1], y_lo), y_hi),
+                min(max(p[2], -r.step_yaw_max), r.step_yaw_max),
+            ]
+        )
 
     def _options(self, proposal: np.ndarray) -> list[tuple[str, np.ndarray]]:
         """(support, proposal for it) to try, in order."""

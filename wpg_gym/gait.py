@@ -193,8 +193,12 @@ class Horizon:
                 y = self.key[1]
                 v = (self.key[0], tuple(round(a - y[0], 12) for a in y))
             else:  # a horizon built by hand: rotate its arrays
-                v = (self.N, tuple(self.step_of.tolist()), tuple(np.round(self.yaw - self.yaw[0], 12).tolist()),
-                     tuple(np.round(self.step_frame_yaw - self.yaw[0], 12).tolist()))
+                v = (
+                    self.N,
+                    tuple(self.step_of.tolist()),
+                    tuple(np.round(self.yaw - self.yaw[0], 12).tolist()),
+                    tuple(np.round(self.step_frame_yaw - self.yaw[0], 12).tolist()),
+                )
             self.cache["relsig"] = v
         return v
 
@@ -207,6 +211,7 @@ class Horizon:
     @property
     def vref(self) -> np.ndarray:
         """(N, 2) the reference CoM velocity in the world frame: R(θ_k)·vref_local[k]."""
+
         def build() -> np.ndarray:
             c, s, v = self.cos_yaw, self.sin_yaw, self.vref_local
             out = np.empty((self.N, 2))
@@ -279,8 +284,7 @@ class Schedule:
         return min(j + 2, n)
 
 
-def preview(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int,
-            robot: RobotConfig) -> Horizon | None:
+def preview(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int, robot: RobotConfig) -> Horizon | None:
     """The preview horizon from stance ``index``, ``elapsed`` samples into it.
 
     Returns None when the stance sequence can no longer fill N intervals
@@ -319,8 +323,10 @@ def preview(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int,
 
 def _skeleton(covered: list[Stance], elapsed: int, N: int, robot: RobotConfig) -> Horizon:
     """The structure of a preview over these stances (their yaws, velocities and offsets zeroed)."""
-    blank = [Stance(st.type, st.duration, (0.0, 0.0), 0.0, None if st.fixed is None else (0.0, 0.0),
-                    st.final, st.hull) for st in covered]
+    blank = [
+        Stance(st.type, st.duration, (0.0, 0.0), 0.0, None if st.fixed is None else (0.0, 0.0), st.final, st.hull)
+        for st in covered
+    ]
     sk = _build_preview(blank, 0, elapsed, N, robot)
     _SERIAL[0] += 1
     sk.cache["serial"] = _SERIAL[0]

@@ -228,8 +228,11 @@ def stack_constraints(hard, n: int):
     if len(blocks) == 1:
         b = blocks[0]
         return b.A, np.array(b.lb), np.array(b.ub)
-    return (np.vstack([b.A for b in blocks]), np.concatenate([b.lb for b in blocks]),
-            np.concatenate([b.ub for b in blocks]))
+    return (
+        np.vstack([b.A for b in blocks]),
+        np.concatenate([b.lb for b in blocks]),
+        np.concatenate([b.ub for b in blocks]),
+    )
 
 
 def condition_hessian(H: np.ndarray, g: np.ndarray, regularization: float = 0.0):
@@ -315,8 +318,15 @@ def _extend_held_rows(E: np.ndarray, WA: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------- #
 # Cascade
 # --------------------------------------------------------------------------- #
-def solve_hierarchy(n: int, hard, lb_x, ub_x, soft_levels: Sequence[Sequence[Objective]],
-                    backend: str | Backend, regularization: float = 0.0) -> HierarchyResult:
+def solve_hierarchy(
+    n: int,
+    hard,
+    lb_x,
+    ub_x,
+    soft_levels: Sequence[Sequence[Objective]],
+    backend: str | Backend,
+    regularization: float = 0.0,
+) -> HierarchyResult:
     """Solve hard rows + lexicographic soft levels (see module docstring).
 
     Parameters
@@ -357,8 +367,9 @@ def solve_hierarchy(n: int, hard, lb_x, ub_x, soft_levels: Sequence[Sequence[Obj
     last = len(levels) - 1
     for j, (k, objs, (H, g, WA, _)) in enumerate(levels):
         if E.shape[0] >= n and x is not None:
-            results.append(LevelResult(k, "solved", True, 0, 0.0, _level_value(objs, x),
-                                       note="x fixed by higher levels"))
+            results.append(
+                LevelResult(k, "solved", True, 0, 0.0, _level_value(objs, x), note="x fixed by higher levels")
+            )
             continue
         Hn, gn, _, added, singular = _condition(H, g, regularization if j == last else 0.0)
         if E.shape[0]:
@@ -393,20 +404,40 @@ def solve_hierarchy(n: int, hard, lb_x, ub_x, soft_levels: Sequence[Sequence[Obj
         note = ""
         if not res.ok and j > 0 and status == "infeasible":
             status, note = "numerical_error", "held higher levels + hard rows reported infeasible"
-        results.append(LevelResult(k, status, res.ok, res.iterations, res.solve_time,
-                                   _level_value(objs, res.x), added, res, note))
+        results.append(
+            LevelResult(k, status, res.ok, res.iterations, res.solve_time, _level_value(objs, res.x), added, res, note)
+        )
         if not res.ok:
             slack, per_row = 0.0, None
             if j == 0 and status == "infeasible":
                 slack, per_row = phase1_slack(A_h, lb_h, ub_h, lb_x, ub_x, be)
-            return HierarchyResult(x, status, False, iterations, time.perf_counter() - t_start,
-                                   max_violation(first_qp, x), be.name, raw, float(slack),
-                                   level_results=results, phase1_per_row=per_row)
+            return HierarchyResult(
+                x,
+                status,
+                False,
+                iterations,
+                time.perf_counter() - t_start,
+                max_violation(first_qp, x),
+                be.name,
+                raw,
+                float(slack),
+                level_results=results,
+                phase1_per_row=per_row,
+            )
         x = res.x
         if j < last:
             E = _extend_held_rows(E, WA)
-    return HierarchyResult(x, "solved", True, iterations, time.perf_counter() - t_start,
-                           max_violation(first_qp, x), be.name, raw, level_results=results)
+    return HierarchyResult(
+        x,
+        "solved",
+        True,
+        iterations,
+        time.perf_counter() - t_start,
+        max_violation(first_qp, x),
+        be.name,
+        raw,
+        level_results=results,
+    )
 
 
 def _level_value(objs: Sequence[Objective], x: np.ndarray | None) -> float:

@@ -186,7 +186,8 @@ class WalkingMPC:
         if key is None:
             return None
         return self._horizons.get(
-            key, lambda: preview(self.schedule, self.index, self.elapsed, self.N, self.config.robot))
+            key, lambda: preview(self.schedule, self.index, self.elapsed, self.N, self.config.robot)
+        )
 
     def support_position(self, owner: int | None = None) -> np.ndarray:
         """p0: SS → the support foot; DS → the feet midpoint; TDS → its owner's support."""
@@ -204,8 +205,9 @@ class WalkingMPC:
         """The structural condensed matrices of a horizon (shared by equal structures)."""
         cond = h.cache.get("cond")
         if cond is None:
-            cond = h.cache["cond"] = _CONDENSED.get((self.T, self.omega, h.signature()),
-                                                    lambda: condense_structure(self.pred, h))
+            cond = h.cache["cond"] = _CONDENSED.get(
+                (self.T, self.omega, h.signature()), lambda: condense_structure(self.pred, h)
+            )
         return cond
 
     def context(self, h: Horizon, p0: np.ndarray | None = None) -> FormContext:
@@ -214,8 +216,21 @@ class WalkingMPC:
         if p0 is None:
             p0 = self.support_position(self.index + h.owner0)
         s = offsets(self.pred, self.com, p0)
-        return FormContext(h, cond, s, self.com, p0, self.omega, self.time, T=self.T, cycle=self.cycle,
-                           plan=self.plan, obstacles=self.obstacles, feet=self.feet, targets=self.targets)
+        return FormContext(
+            h,
+            cond,
+            s,
+            self.com,
+            p0,
+            self.omega,
+            self.time,
+            T=self.T,
+            cycle=self.cycle,
+            plan=self.plan,
+            obstacles=self.obstacles,
+            feet=self.feet,
+            targets=self.targets,
+        )
 
     def form(self, ctx: FormContext) -> QPProblem:
         """The hard rows and the soft levels of this cycle, ready for the solver."""
@@ -268,13 +283,28 @@ class WalkingMPC:
     def _record(self, pending: PendingCycle) -> CycleRecord:
         h, res, st = pending.horizon, pending.result, self.stance
         return CycleRecord(
-            iteration=self.cycle, time=self.time, stance=st.type.value,
+            iteration=self.cycle,
+            time=self.time,
+            stance=st.type.value,
             stance_elapsed_ms=int(round(self.elapsed * self.T * 1000)),
             stance_duration_ms=int(round(st.duration * self.T * 1000)),
-            nvar=h.nvar, n_var_steps=h.M, var_step_intervals=h.step_start_list, com=self.com.copy(),
-            cop=_NAN2, cop_local=_NAN2, step1=_NAN2, step1_rel=_NAN2, step2=_NAN2, p0=pending.p0,
-            lfoot=self.feet.left, rfoot=self.feet.right, status=res.status, ok=bool(res.ok),
-            iterations=int(res.iterations), form_time=pending.form_time, solve_time=res.solve_time,
+            nvar=h.nvar,
+            n_var_steps=h.M,
+            var_step_intervals=h.step_start_list,
+            com=self.com.copy(),
+            cop=_NAN2,
+            cop_local=_NAN2,
+            step1=_NAN2,
+            step1_rel=_NAN2,
+            step2=_NAN2,
+            p0=pending.p0,
+            lfoot=self.feet.left,
+            rfoot=self.feet.right,
+            status=res.status,
+            ok=bool(res.ok),
+            iterations=int(res.iterations),
+            form_time=pending.form_time,
+            solve_time=res.solve_time,
             phase1_slack=float(res.phase1_slack),
         )
 
@@ -419,9 +449,15 @@ class WalkingMPC:
             if rec.fallen:  # the walk is over: the robot can no longer stop without stepping
                 break
         return WalkResult.from_records(
-            records, T=self.T, omega=self.omega, obstacles=self.obstacles, required=self.required_distances(),
-            final_com=self.com.copy(), final_feet=self.feet.copy(),
-            final_stance=self.stance.type.value if self.index < len(self.stances) else "")
+            records,
+            T=self.T,
+            omega=self.omega,
+            obstacles=self.obstacles,
+            required=self.required_distances(),
+            final_com=self.com.copy(),
+            final_feet=self.feet.copy(),
+            final_stance=self.stance.type.value if self.index < len(self.stances) else "",
+        )
 
 
 def _engine(mpc: WalkingMPC, choice: str):

@@ -41,8 +41,7 @@ import numpy as np
 from . import checks
 from .geometry import required_distance
 
-__all__ = ["Circle", "Wall", "Obstacle", "Shape", "HalfPlanes", "KINDS", "from_spec", "clearance",
-           "DEGENERATE_NORMAL"]
+__all__ = ["Circle", "Wall", "Obstacle", "Shape", "HalfPlanes", "KINDS", "from_spec", "clearance", "DEGENERATE_NORMAL"]
 
 #: normal used where the reference CoM coincides with a circle's centre (pointing backwards along x)
 DEGENERATE_NORMAL = np.array([-1.0, 0.0])
@@ -153,8 +152,16 @@ class Circle:
         return np.linalg.norm(np.asarray(c, dtype=float) - self.position(t), axis=-1) - required
 
     @classmethod
-    def half_planes(cls, group: Sequence[Circle], ref: np.ndarray, xi_ref: np.ndarray, times: np.ndarray,
-                    now: float, required: np.ndarray, segment: bool) -> HalfPlanes:
+    def half_planes(
+        cls,
+        group: Sequence[Circle],
+        ref: np.ndarray,
+        xi_ref: np.ndarray,
+        times: np.ndarray,
+        now: float,
+        required: np.ndarray,
+        segment: bool,
+    ) -> HalfPlanes:
         """Tangent half-planes at the reference CoM ref (N, 2), the obstacles at the sample times.
 
         The terminal normal (sample N and the capture-point row) is taken at
@@ -262,8 +269,16 @@ class Wall:
         return (np.asarray(c, dtype=float) - np.asarray(self.point)) @ np.asarray(self.normal) - required
 
     @classmethod
-    def half_planes(cls, group: Sequence[Wall], ref: np.ndarray, xi_ref: np.ndarray, times: np.ndarray,
-                    now: float, required: np.ndarray, segment: bool) -> HalfPlanes:
+    def half_planes(
+        cls,
+        group: Sequence[Wall],
+        ref: np.ndarray,
+        xi_ref: np.ndarray,
+        times: np.ndarray,
+        now: float,
+        required: np.ndarray,
+        segment: bool,
+    ) -> HalfPlanes:
         """A wall is its own half-plane: the same normal at every sample (clear: the reference's offset)."""
         p = np.array([w.point for w in group], dtype=float)
         normals = np.array([w.normal for w in group], dtype=float)

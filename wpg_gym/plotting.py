@@ -61,8 +61,17 @@ def _label_landings(ax: Any, landings: Sequence[tuple[str, np.ndarray]], colour:
             e[2].append(k)
     for p, side, ks in placed:
         text = ",".join(map(str, ks[:3])) + (",…" if len(ks) > 3 else "")
-        ax.text(p[0], p[1], text, color=colour[side], fontsize=7, ha="center", va="center", zorder=6,
-                bbox=dict(boxstyle="round,pad=0.15", facecolor="white", edgecolor="none", alpha=0.7))
+        ax.text(
+            p[0],
+            p[1],
+            text,
+            color=colour[side],
+            fontsize=7,
+            ha="center",
+            va="center",
+            zorder=6,
+            bbox=dict(boxstyle="round,pad=0.15", facecolor="white", edgecolor="none", alpha=0.7),
+        )
 
 
 def plot_walk(
@@ -114,17 +123,20 @@ def plot_walk(
     if len(lfoot):
         for side, pose in (("left", lfoot[0]), ("right", rfoot[0])):
             corners = foot_polygon(pose, L, W)
-            ax.add_patch(Polygon(corners, closed=True, fill=False, edgecolor=colour[side],
-                                 linestyle="--", linewidth=1.0, zorder=2))
+            ax.add_patch(
+                Polygon(
+                    corners, closed=True, fill=False, edgecolor=colour[side], linestyle="--", linewidth=1.0, zorder=2
+                )
+            )
             pts.append(corners)
     counts = {"left": 0, "right": 0}
     landings = list(getattr(result, "landings", ()) or ())
     for side, pose in landings:
         corners = foot_polygon(pose, L, W)
-        ax.add_patch(Polygon(corners, closed=True, facecolor=colour[side], edgecolor="none",
-                             alpha=0.18, zorder=2))
-        ax.add_patch(Polygon(corners, closed=True, fill=False, edgecolor=colour[side],
-                             alpha=0.9, linewidth=1.0, zorder=2))
+        ax.add_patch(Polygon(corners, closed=True, facecolor=colour[side], edgecolor="none", alpha=0.18, zorder=2))
+        ax.add_patch(
+            Polygon(corners, closed=True, fill=False, edgecolor=colour[side], alpha=0.9, linewidth=1.0, zorder=2)
+        )
         # the landing order at the foot centre, and a tick behind the toe for the heading
         heading = np.array([math.cos(pose[2]), math.sin(pose[2])])
         a = np.asarray(pose[:2]) + 0.3 * L * heading
@@ -136,8 +148,7 @@ def plot_walk(
     # -- planned footsteps, faint
     planned = _planned_steps(result)
     if len(planned):
-        ax.scatter(planned[:, 0], planned[:, 1], s=6, color=PLAN_COLOUR, alpha=0.5,
-                   marker="o", linewidths=0, zorder=1)
+        ax.scatter(planned[:, 0], planned[:, 1], s=6, color=PLAN_COLOUR, alpha=0.5, marker="o", linewidths=0, zorder=1)
         pts.append(planned)
 
     # -- CoM and CoP paths
@@ -150,8 +161,9 @@ def plot_walk(
         pts.append(np.column_stack([cx, cy]))
     good = np.all(np.isfinite(cop), axis=1) if len(cop) else np.zeros(0, bool)
     if good.any():
-        ax.plot(cop[good, 0], cop[good, 1], color=COP_COLOUR, linewidth=0.9, marker=".",
-                markersize=3, alpha=0.9, zorder=4)
+        ax.plot(
+            cop[good, 0], cop[good, 1], color=COP_COLOUR, linewidth=0.9, marker=".", markersize=3, alpha=0.9, zorder=4
+        )
         pts.append(cop[good])
 
     # -- obstacles: what each kind draws of itself (obstacles.Shape), now and, when moving, at the end
@@ -177,19 +189,29 @@ def plot_walk(
     now, end = shapes(0.0, centre, span), shapes(t_end, centre, span)
     for sh in now:
         for body in sh.body:
-            ax.add_patch(Polygon(body, closed=True, facecolor=OBSTACLE_COLOUR, edgecolor=OBSTACLE_COLOUR,
-                                 alpha=0.35, zorder=3))
+            ax.add_patch(
+                Polygon(body, closed=True, facecolor=OBSTACLE_COLOUR, edgecolor=OBSTACLE_COLOUR, alpha=0.35, zorder=3)
+            )
         for xy in sh.lines:
             ax.plot(xy[:, 0], xy[:, 1], color=OBSTACLE_COLOUR, linewidth=2.0, zorder=3)
         for xy in sh.required:
             ax.plot(xy[:, 0], xy[:, 1], color=OBSTACLE_COLOUR, linestyle="--", linewidth=1.0, zorder=3)
         ax.plot(*sh.position, marker="+", color=OBSTACLE_COLOUR, zorder=3)
     for a, b in (pair for pair, m in zip(zip(now, end), moving) if m):
-        ax.plot([a.position[0], b.position[0]], [a.position[1], b.position[1]], color=OBSTACLE_COLOUR,
-                linestyle=":", linewidth=1.0, zorder=3)
+        ax.plot(
+            [a.position[0], b.position[0]],
+            [a.position[1], b.position[1]],
+            color=OBSTACLE_COLOUR,
+            linestyle=":",
+            linewidth=1.0,
+            zorder=3,
+        )
         for body in b.body:
-            ax.add_patch(Polygon(body, closed=True, fill=False, edgecolor=OBSTACLE_COLOUR, linestyle=":",
-                                 linewidth=1.0, zorder=3))
+            ax.add_patch(
+                Polygon(
+                    body, closed=True, fill=False, edgecolor=OBSTACLE_COLOUR, linestyle=":", linewidth=1.0, zorder=3
+                )
+            )
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     _label_landings(ax, landings, colour, min_sep=0.025 * float(np.max(hi - lo)))
@@ -203,17 +225,25 @@ def plot_walk(
 
     # -- legend
     handles = [
-        Patch(facecolor=LEFT_COLOUR, edgecolor=LEFT_COLOUR, alpha=0.4,
-              label=f"left foot ({counts['left']} landed; n = landing order, tick = toe)"),
-        Patch(facecolor=RIGHT_COLOUR, edgecolor=RIGHT_COLOUR, alpha=0.4,
-              label=f"right foot ({counts['right']} landed)"),
+        Patch(
+            facecolor=LEFT_COLOUR,
+            edgecolor=LEFT_COLOUR,
+            alpha=0.4,
+            label=f"left foot ({counts['left']} landed; n = landing order, tick = toe)",
+        ),
+        Patch(
+            facecolor=RIGHT_COLOUR, edgecolor=RIGHT_COLOUR, alpha=0.4, label=f"right foot ({counts['right']} landed)"
+        ),
         Patch(fill=False, edgecolor="0.3", linestyle="--", label="initial feet"),
         Line2D([], [], color=COM_COLOUR, linewidth=1.6, label="CoM (○ start, □ end)"),
         Line2D([], [], color=COP_COLOUR, linewidth=0.9, marker=".", markersize=3, label="CoP"),
     ]
     if len(planned):
-        handles.append(Line2D([], [], color=PLAN_COLOUR, marker="o", linestyle="", markersize=3,
-                              alpha=0.6, label="planned footsteps"))
+        handles.append(
+            Line2D(
+                [], [], color=PLAN_COLOUR, marker="o", linestyle="", markersize=3, alpha=0.6, label="planned footsteps"
+            )
+        )
     if any(sh.body for sh in now):
         handles.append(Patch(facecolor=OBSTACLE_COLOUR, alpha=0.35, label="obstacle"))
     if any(sh.required for sh in now):

@@ -71,14 +71,60 @@ class CycleRecord:
 
 
 CSV_COLUMNS = [
-    "iteration", "time_s", "stance", "stance_elapsed_ms", "stance_duration_ms", "nvar", "n_var_steps",
-    "var_step_intervals", "com_x", "com_dx", "com_ddx", "com_y", "com_dy", "com_ddy", "cop_x", "cop_y",
-    "cop_local_x", "cop_local_y", "step1_x", "step1_y", "step1_rel_x", "step1_rel_y", "step2_x", "step2_y",
-    "p0_x", "p0_y", "lfoot_x", "lfoot_y", "lfoot_yaw", "rfoot_x", "rfoot_y", "rfoot_yaw",
-    "com_next_x", "com_next_dx", "com_next_ddx", "com_next_y", "com_next_dy", "com_next_ddy",
-    "stance_next", "p0_next_x", "p0_next_y", "lfoot_next_x", "lfoot_next_y", "lfoot_next_yaw",
-    "rfoot_next_x", "rfoot_next_y", "rfoot_next_yaw", "qp_status", "qp_iterations", "max_bound_violation",
-    "solver_status", "fallback", "form_time_us", "solve_time_us",
+    "iteration",
+    "time_s",
+    "stance",
+    "stance_elapsed_ms",
+    "stance_duration_ms",
+    "nvar",
+    "n_var_steps",
+    "var_step_intervals",
+    "com_x",
+    "com_dx",
+    "com_ddx",
+    "com_y",
+    "com_dy",
+    "com_ddy",
+    "cop_x",
+    "cop_y",
+    "cop_local_x",
+    "cop_local_y",
+    "step1_x",
+    "step1_y",
+    "step1_rel_x",
+    "step1_rel_y",
+    "step2_x",
+    "step2_y",
+    "p0_x",
+    "p0_y",
+    "lfoot_x",
+    "lfoot_y",
+    "lfoot_yaw",
+    "rfoot_x",
+    "rfoot_y",
+    "rfoot_yaw",
+    "com_next_x",
+    "com_next_dx",
+    "com_next_ddx",
+    "com_next_y",
+    "com_next_dy",
+    "com_next_ddy",
+    "stance_next",
+    "p0_next_x",
+    "p0_next_y",
+    "lfoot_next_x",
+    "lfoot_next_y",
+    "lfoot_next_yaw",
+    "rfoot_next_x",
+    "rfoot_next_y",
+    "rfoot_next_yaw",
+    "qp_status",
+    "qp_iterations",
+    "max_bound_violation",
+    "solver_status",
+    "fallback",
+    "form_time_us",
+    "solve_time_us",
 ]
 
 
@@ -131,14 +177,23 @@ class WalkResult:
         return len(self.time)
 
     @classmethod
-    def from_records(cls, records: list[CycleRecord], *, T: float, omega: float,
-                     obstacles: Sequence[Obstacle] = (), required: Sequence[float] = (),
-                     final_com: np.ndarray | None = None, final_feet: Feet | None = None,
-                     final_stance: str = "") -> WalkResult:
+    def from_records(
+        cls,
+        records: list[CycleRecord],
+        *,
+        T: float,
+        omega: float,
+        obstacles: Sequence[Obstacle] = (),
+        required: Sequence[float] = (),
+        final_com: np.ndarray | None = None,
+        final_feet: Feet | None = None,
+        final_stance: str = "",
+    ) -> WalkResult:
         """A walk from its cycle records; T and ω rebuild the path between samples for the clearance.
 
         The final state defaults to the last record's next state.
         """
+
         def arr(name: str, width: int | None = None) -> np.ndarray:
             if not records:
                 return np.zeros((0,) if width is None else (0, width))
@@ -160,35 +215,72 @@ class WalkResult:
         times, com, cop = arr("time"), arr("com", 6), arr("cop", 2)
         at, between = trajectory_clearance(obstacles, required, times, com, cop, T, omega)
         return cls(
-            obstacles=obstacles, required=required, clearance=at, clearance_between=between,
-            time=arr("time"), stance=arr("stance"), stance_next=arr("stance_next"), com=arr("com", 6),
-            com_next=arr("com_next", 6), cop=arr("cop", 2), cop_local=arr("cop_local", 2), p0=arr("p0", 2),
-            lfoot=arr("lfoot", 3), rfoot=arr("rfoot", 3), lfoot_next=arr("lfoot_next", 3),
-            rfoot_next=arr("rfoot_next", 3), step1=arr("step1", 2), step1_rel=arr("step1_rel", 2),
-            step2=arr("step2", 2), nvar=arr("nvar"), status=arr("status"), ok=arr("ok"),
-            fallback=arr("fallback"), iterations=arr("iterations"),
-            max_bound_violation=arr("max_bound_violation"), form_time=arr("form_time"),
-            solve_time=arr("solve_time"), records=records, final_com=final_com,
-            final_feet=final_feet, final_stance=final_stance, landings=landings,
+            obstacles=obstacles,
+            required=required,
+            clearance=at,
+            clearance_between=between,
+            time=arr("time"),
+            stance=arr("stance"),
+            stance_next=arr("stance_next"),
+            com=arr("com", 6),
+            com_next=arr("com_next", 6),
+            cop=arr("cop", 2),
+            cop_local=arr("cop_local", 2),
+            p0=arr("p0", 2),
+            lfoot=arr("lfoot", 3),
+            rfoot=arr("rfoot", 3),
+            lfoot_next=arr("lfoot_next", 3),
+            rfoot_next=arr("rfoot_next", 3),
+            step1=arr("step1", 2),
+            step1_rel=arr("step1_rel", 2),
+            step2=arr("step2", 2),
+            nvar=arr("nvar"),
+            status=arr("status"),
+            ok=arr("ok"),
+            fallback=arr("fallback"),
+            iterations=arr("iterations"),
+            max_bound_violation=arr("max_bound_violation"),
+            form_time=arr("form_time"),
+            solve_time=arr("solve_time"),
+            records=records,
+            final_com=final_com,
+            final_feet=final_feet,
+            final_stance=final_stance,
+            landings=landings,
         )
 
     def rows(self) -> list[dict[str, Any]]:
         out = []
         for r in self.records:
             d: dict[str, Any] = {
-                "iteration": r.iteration, "time_s": round(r.time, 10), "stance": r.stance,
-                "stance_elapsed_ms": r.stance_elapsed_ms, "stance_duration_ms": r.stance_duration_ms,
-                "nvar": r.nvar, "n_var_steps": r.n_var_steps,
+                "iteration": r.iteration,
+                "time_s": round(r.time, 10),
+                "stance": r.stance,
+                "stance_elapsed_ms": r.stance_elapsed_ms,
+                "stance_duration_ms": r.stance_duration_ms,
+                "nvar": r.nvar,
+                "n_var_steps": r.n_var_steps,
                 "var_step_intervals": " ".join(str(k) for k in r.var_step_intervals),
             }
             for pre, v in (("com", r.com), ("com_next", r.com_next)):
                 for i, s in enumerate(("x", "dx", "ddx", "y", "dy", "ddy")):
                     d[f"{pre}_{s}"] = v[i]
-            for pre, v in (("cop", r.cop), ("cop_local", r.cop_local), ("step1", r.step1),
-                           ("step1_rel", r.step1_rel), ("step2", r.step2), ("p0", r.p0), ("p0_next", r.p0_next)):
+            for pre, v in (
+                ("cop", r.cop),
+                ("cop_local", r.cop_local),
+                ("step1", r.step1),
+                ("step1_rel", r.step1_rel),
+                ("step2", r.step2),
+                ("p0", r.p0),
+                ("p0_next", r.p0_next),
+            ):
                 d[f"{pre}_x"], d[f"{pre}_y"] = v[0], v[1]
-            for pre, v in (("lfoot", r.lfoot), ("rfoot", r.rfoot), ("lfoot_next", r.lfoot_next),
-                           ("rfoot_next", r.rfoot_next)):
+            for pre, v in (
+                ("lfoot", r.lfoot),
+                ("rfoot", r.rfoot),
+                ("lfoot_next", r.lfoot_next),
+                ("rfoot_next", r.rfoot_next),
+            ):
                 d[f"{pre}_x"], d[f"{pre}_y"], d[f"{pre}_yaw"] = v[0], v[1], v[2]
             d["stance_next"] = r.stance_next
             d["qp_status"] = 1 if r.ok else 0
@@ -216,8 +308,16 @@ class WalkResult:
             wr = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
             wr.writeheader()
             for d in self.rows():
-                wr.writerow({k: ("" if isinstance(v, float) and math.isnan(v) else
-                                 (repr(float(v)) if isinstance(v, (float, np.floating)) else v)) for k, v in d.items()})
+                wr.writerow(
+                    {
+                        k: (
+                            ""
+                            if isinstance(v, float) and math.isnan(v)
+                            else (repr(float(v)) if isinstance(v, (float, np.floating)) else v)
+                        )
+                        for k, v in d.items()
+                    }
+                )
 
     def summary(self) -> dict[str, Any]:
         ok = self.ok.astype(bool)

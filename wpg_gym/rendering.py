@@ -219,8 +219,9 @@ class Renderer:
         bottom = legend_px + _BELOW_PX
         ax_w, ax_h = width - _LEFT_PX - _RIGHT_PX, height - bottom - text_px
         if ax_h < 32:
-            raise ValueError(f"Renderer: {width}x{height} pixels leave no room for the view; "
-                             "use a larger frame or legend=False")
+            raise ValueError(
+                f"Renderer: {width}x{height} pixels leave no room for the view; use a larger frame or legend=False"
+            )
         ax = self._fig.add_axes([_LEFT_PX / width, bottom / height, ax_w / width, ax_h / height])
         ax.set_autoscale_on(False)
         ax.set_axisbelow(True)
@@ -239,19 +240,41 @@ class Renderer:
         self._set_limits(self.center)
         self._artists = _make_artists(ax)
         self._artists["text"] = self._fig.text(
-            _PAD_PX / width, 1.0 - _PAD_PX / height, "", ha="left", va="top", family="monospace", fontsize=8,
-            linespacing=1.15)
+            _PAD_PX / width,
+            1.0 - _PAD_PX / height,
+            "",
+            ha="left",
+            va="top",
+            family="monospace",
+            fontsize=8,
+            linespacing=1.15,
+        )
         self._legend: Any = None
         if entries:
             from matplotlib.legend_handler import HandlerTuple
 
             self._legend = self._fig.legend(
-                [h for h, _ in entries], [label for _, label in entries], ncols=columns,
-                loc="center", bbox_to_anchor=(_PAD_PX / width, _PAD_PX / height, 1.0 - 2 * _PAD_PX / width,
-                                              (legend_px - 2 * _PAD_PX) / height),
-                fontsize=7, frameon=False, borderpad=0.0, borderaxespad=0.0, labelspacing=0.3,
-                handlelength=2.2, handleheight=0.9, handletextpad=0.5, columnspacing=1.6,
-                handler_map={tuple: HandlerTuple(ndivide=None, pad=0.3)})
+                [h for h, _ in entries],
+                [label for _, label in entries],
+                ncols=columns,
+                loc="center",
+                bbox_to_anchor=(
+                    _PAD_PX / width,
+                    _PAD_PX / height,
+                    1.0 - 2 * _PAD_PX / width,
+                    (legend_px - 2 * _PAD_PX) / height,
+                ),
+                fontsize=7,
+                frameon=False,
+                borderpad=0.0,
+                borderaxespad=0.0,
+                labelspacing=0.3,
+                handlelength=2.2,
+                handleheight=0.9,
+                handletextpad=0.5,
+                columnspacing=1.6,
+                handler_map={tuple: HandlerTuple(ndivide=None, pad=0.3)},
+            )
             # the legend never changes: draw it once, keep its strip's pixels and paste them into every frame
             # (half the cost of a frame otherwise)
             self._canvas.draw()
@@ -270,7 +293,8 @@ class Renderer:
             buf[self._legend_rows] = self._legend_pixels
         if buf.shape[:2] != (self.height, self.width):  # pragma: no cover - guarded by the figsize nudge
             raise RuntimeError(
-                f"Renderer: canvas is {buf.shape[1]}x{buf.shape[0]}, expected {self.width}x{self.height}")
+                f"Renderer: canvas is {buf.shape[1]}x{buf.shape[0]}, expected {self.width}x{self.height}"
+            )
         return np.ascontiguousarray(buf[:, :, :3])
 
     def world_to_pixel(self, x: float, y: float) -> tuple[int, int]:
@@ -297,8 +321,10 @@ class Renderer:
         if self._artists["text"].get_visible():
             boxes["text"] = self._artists["text"].get_window_extent(r)
         h = self.height
-        return {k: (int(math.floor(h - b.y1)), int(math.floor(b.x0)), int(math.ceil(h - b.y0)), int(math.ceil(b.x1)))
-                for k, b in boxes.items()}
+        return {
+            k: (int(math.floor(h - b.y1)), int(math.floor(b.x0)), int(math.ceil(h - b.y0)), int(math.ceil(b.x1)))
+            for k, b in boxes.items()
+        }
 
     def human(self, scene: Scene) -> None:
         """Show the frame in one interactive pyplot window (created on first use, reused after).
@@ -424,8 +450,9 @@ class Renderer:
         _set_points(a["plan_cop"], _path(scene.plan_cop, "plan_cop"))
         _set_points(a["plan_com"], _path(scene.plan_com, "plan_com"))
 
-        self._draw_feet(scene.support, feet, _pose(scene.proposal, "proposal"), _pose(scene.certified, "certified"),
-                        length, width)
+        self._draw_feet(
+            scene.support, feet, _pose(scene.proposal, "proposal"), _pose(scene.certified, "certified"), length, width
+        )
 
         # ---- CoM
         _set_points(a["com"], com)
@@ -434,7 +461,7 @@ class Renderer:
         # ---- status text, in the strip above the axes
         lines = [str(s) for s in scene.text if str(s)]
         if len(lines) > TEXT_ROWS:
-            lines = lines[:TEXT_ROWS - 1] + ["   ".join(lines[TEXT_ROWS - 1:])]
+            lines = lines[: TEXT_ROWS - 1] + ["   ".join(lines[TEXT_ROWS - 1 :])]
         a["text"].set_text("\n".join(lines))
         a["text"].set_visible(bool(lines))
 
@@ -444,8 +471,10 @@ class Renderer:
         hx, hy = self._half
         reach = 2.0 * math.hypot(hx, hy)  # longer than any line across the window
         head = 0.04 * self.view  # arrow head length (m)
-        parts: dict[str, list] = {k: [] for k in ("static", "people", "boundaries", "rings", "points",
-                                                  "people_points", "paths", "arrows", "heads")}
+        parts: dict[str, list] = {
+            k: []
+            for k in ("static", "people", "boundaries", "rings", "points", "people_points", "paths", "arrows", "heads")
+        }
         for i, ob in enumerate(obstacles):
             sh = ob.shape(t, required[i] if required else None, self.center, reach)
             moving = sh.moving
@@ -489,9 +518,19 @@ class Renderer:
         size = 0.22 * self.view
         nrm = np.array([-u[1], u[0]])
         back, neck = tip - size * u, tip - 0.45 * size * u
-        a["goal_arrow"].set_xy(np.array([tip, neck + 0.3 * size * nrm, neck + 0.12 * size * nrm,
-                                         back + 0.12 * size * nrm, back - 0.12 * size * nrm,
-                                         neck - 0.12 * size * nrm, neck - 0.3 * size * nrm]))
+        a["goal_arrow"].set_xy(
+            np.array(
+                [
+                    tip,
+                    neck + 0.3 * size * nrm,
+                    neck + 0.12 * size * nrm,
+                    back + 0.12 * size * nrm,
+                    back - 0.12 * size * nrm,
+                    neck - 0.12 * size * nrm,
+                    neck - 0.3 * size * nrm,
+                ]
+            )
+        )
         a["goal_arrow"].set_visible(True)
         label = a["goal_label"]
         label.set_position(back - 0.05 * self.view * u)
@@ -500,8 +539,15 @@ class Renderer:
         label.set_text(f"goal {float(np.hypot(*(goal - robot))):.1f} m")
         label.set_visible(True)
 
-    def _draw_feet(self, support: str, feet: list, proposal: np.ndarray | None, certified: np.ndarray | None,
-                   length: float, width: float) -> None:
+    def _draw_feet(
+        self,
+        support: str,
+        feet: list,
+        proposal: np.ndarray | None,
+        certified: np.ndarray | None,
+        length: float,
+        width: float,
+    ) -> None:
         """Both feet (the support one filled, a toe line for the heading), the proposal and its certificate."""
         a = self._artists
         for side, pose, colour in (("left", feet[0], LEFT_COLOUR), ("right", feet[1], RIGHT_COLOUR)):
@@ -550,8 +596,9 @@ def _make_artists(ax: Any) -> dict[str, Any]:
 
     a: dict[str, Any] = {}
     a["static"] = polys(facecolors=to_rgba(STATIC_FACE, 0.8), edgecolors=STATIC_EDGE, linewidths=1.0, zorder=2)
-    a["people"] = polys(facecolors=to_rgba(PERSON_FACE, 0.55), edgecolors=PERSON_EDGE, linewidths=1.2, hatch="///",
-                        zorder=2.1)
+    a["people"] = polys(
+        facecolors=to_rgba(PERSON_FACE, 0.55), edgecolors=PERSON_EDGE, linewidths=1.2, hatch="///", zorder=2.1
+    )
     a["boundaries"] = lines(colors=STATIC_EDGE, linewidths=2.0, zorder=2.2)
     a["points"] = line(marker="x", color=STATIC_EDGE, markersize=6, linestyle="none", zorder=2.5)
     a["people_points"] = line(marker="x", color=PERSON_EDGE, markersize=6, linestyle="none", zorder=2.5)
@@ -560,8 +607,15 @@ def _make_artists(ax: Any) -> dict[str, Any]:
     a["heads"] = polys(facecolors=PERSON_EDGE, edgecolors="none", zorder=2.6)
     a["rings"] = lines(colors=REQUIRED_COLOUR, linewidths=1.1, linestyles=(0, (5, 3)), zorder=3)
     a["goal_disc"] = poly(facecolor=to_rgba(GOAL_COLOUR, 0.25), edgecolor=GOAL_EDGE, linewidth=1.0, zorder=3.4)
-    a["goal"] = line(marker="*", markersize=16, color=GOAL_COLOUR, markeredgecolor=GOAL_EDGE,
-                     markeredgewidth=0.8, linestyle="none", zorder=3.6)
+    a["goal"] = line(
+        marker="*",
+        markersize=16,
+        color=GOAL_COLOUR,
+        markeredgecolor=GOAL_EDGE,
+        markeredgewidth=0.8,
+        linestyle="none",
+        zorder=3.6,
+    )
     a["trail"] = line(color=TRAIL_COLOUR, linewidth=1.0, alpha=0.8, zorder=4)
     a["plan_cop"] = line(color=PLAN_COP_COLOUR, linewidth=1.0, zorder=4.1)
     a["plan_com"] = line(color=PLAN_COM_COLOUR, linewidth=1.0, marker="o", markersize=2.2, zorder=4.2)
@@ -569,17 +623,30 @@ def _make_artists(ax: Any) -> dict[str, Any]:
         a[side] = poly(edgecolor=colour, linewidth=1.6, zorder=5)
         a[side + "_toe"] = line(linewidth=1.2, zorder=5.1)
     a["certified"] = poly(facecolor="none", edgecolor=CERTIFIED_COLOUR, linewidth=2.2, zorder=6.0)
-    a["proposal"] = poly(facecolor="none", edgecolor=PROPOSAL_COLOUR, linewidth=1.8, linestyle=(0, (3, 2)),
-                         zorder=6.1)
+    a["proposal"] = poly(facecolor="none", edgecolor=PROPOSAL_COLOUR, linewidth=1.8, linestyle=(0, (3, 2)), zorder=6.1)
     a["correction"] = line(color=PROPOSAL_COLOUR, linewidth=1.2, zorder=6.2)
     a["correction_head"] = poly(facecolor=PROPOSAL_COLOUR, edgecolor="none", zorder=6.2)
-    a["com"] = line(marker="o", markersize=7, markerfacecolor="white", markeredgecolor=COM_COLOUR,
-                    markeredgewidth=1.5, linestyle="none", zorder=7)
-    a["com_cross"] = line(marker="+", markersize=7, color=COM_COLOUR, markeredgewidth=1.2,
-                          linestyle="none", zorder=7.1)
+    a["com"] = line(
+        marker="o",
+        markersize=7,
+        markerfacecolor="white",
+        markeredgecolor=COM_COLOUR,
+        markeredgewidth=1.5,
+        linestyle="none",
+        zorder=7,
+    )
+    a["com_cross"] = line(marker="+", markersize=7, color=COM_COLOUR, markeredgewidth=1.2, linestyle="none", zorder=7.1)
     a["goal_arrow"] = poly(facecolor=GOAL_COLOUR, edgecolor=GOAL_EDGE, linewidth=1.0, zorder=8)
-    a["goal_label"] = ax.text(0.0, 0.0, "", fontsize=8, color="black", zorder=8, clip_on=True,
-                              bbox=dict(boxstyle="round,pad=0.2", facecolor="white", edgecolor=GOAL_EDGE, alpha=0.85))
+    a["goal_label"] = ax.text(
+        0.0,
+        0.0,
+        "",
+        fontsize=8,
+        color="black",
+        zorder=8,
+        clip_on=True,
+        bbox=dict(boxstyle="round,pad=0.2", facecolor="white", edgecolor=GOAL_EDGE, alpha=0.85),
+    )
     return a
 
 
@@ -594,21 +661,44 @@ def _legend_entries() -> list[tuple[Any, str]]:
     return [
         (foot(edgecolor=LEFT_COLOUR), "left foot"),
         (foot(edgecolor=RIGHT_COLOUR), "right foot"),
-        ((foot(facecolor=LEFT_COLOUR, edgecolor=LEFT_COLOUR), foot(facecolor=RIGHT_COLOUR, edgecolor=RIGHT_COLOUR)),
-         "support (filled)"),
+        (
+            (foot(facecolor=LEFT_COLOUR, edgecolor=LEFT_COLOUR), foot(facecolor=RIGHT_COLOUR, edgecolor=RIGHT_COLOUR)),
+            "support (filled)",
+        ),
         (foot(edgecolor=PROPOSAL_COLOUR, linestyle=(0, (3, 2)), linewidth=1.8), "proposed footstep"),
         (foot(edgecolor=CERTIFIED_COLOUR, linewidth=2.2), "certified footstep"),
         (Patch(facecolor=STATIC_FACE, edgecolor=STATIC_EDGE, alpha=0.8), "static obstacle"),
-        ((Patch(facecolor=PERSON_FACE, edgecolor=PERSON_EDGE, hatch="///", alpha=0.7),
-          Line2D([], [], color=PERSON_EDGE, linewidth=1.2, linestyle=(0, (4, 3)))),
-         f"person, path {PATH_TIME:g} s"),
+        (
+            (
+                Patch(facecolor=PERSON_FACE, edgecolor=PERSON_EDGE, hatch="///", alpha=0.7),
+                Line2D([], [], color=PERSON_EDGE, linewidth=1.2, linestyle=(0, (4, 3))),
+            ),
+            f"person, path {PATH_TIME:g} s",
+        ),
         (Line2D([], [], color=REQUIRED_COLOUR, linewidth=1.1, linestyle=(0, (5, 3))), "required distance"),
-        ((Line2D([], [], color=PLAN_COM_COLOUR, linewidth=1.0, marker="o", markersize=2.2),
-          Line2D([], [], color=PLAN_COP_COLOUR, linewidth=1.0)), "planned CoM / CoP"),
-        (Line2D([], [], color=TRAIL_COLOUR, marker="o", markersize=5, markerfacecolor="white",
-                markeredgecolor=COM_COLOUR), "CoM and its trail"),
-        (Line2D([], [], marker="*", markersize=10, color=GOAL_COLOUR, markeredgecolor=GOAL_EDGE,
-                linestyle="none"), "goal"),
+        (
+            (
+                Line2D([], [], color=PLAN_COM_COLOUR, linewidth=1.0, marker="o", markersize=2.2),
+                Line2D([], [], color=PLAN_COP_COLOUR, linewidth=1.0),
+            ),
+            "planned CoM / CoP",
+        ),
+        (
+            Line2D(
+                [],
+                [],
+                color=TRAIL_COLOUR,
+                marker="o",
+                markersize=5,
+                markerfacecolor="white",
+                markeredgecolor=COM_COLOUR,
+            ),
+            "CoM and its trail",
+        ),
+        (
+            Line2D([], [], marker="*", markersize=10, color=GOAL_COLOUR, markeredgecolor=GOAL_EDGE, linestyle="none"),
+            "goal",
+        ),
     ]
 
 
@@ -621,8 +711,9 @@ def _set_foot(patch: Any, pose: np.ndarray | None, length: float, width: float) 
 
 
 #: a closed unit circle as a polygon (fine enough for radii up to the window size)
-_UNIT_CIRCLE = np.column_stack([np.cos(np.linspace(0.0, 2.0 * math.pi, 97)[:-1]),
-                                np.sin(np.linspace(0.0, 2.0 * math.pi, 97)[:-1])])
+_UNIT_CIRCLE = np.column_stack(
+    [np.cos(np.linspace(0.0, 2.0 * math.pi, 97)[:-1]), np.sin(np.linspace(0.0, 2.0 * math.pi, 97)[:-1])]
+)
 
 
 def _arrow(base: np.ndarray, d: np.ndarray, head: float) -> tuple[np.ndarray, np.ndarray]:

@@ -71,8 +71,9 @@ class StepTargets:
     fixed_landing: np.ndarray | None = None
 
     def copy(self) -> StepTargets:
-        return StepTargets(*(None if v is None else np.array(v, dtype=float) for v in (self.proposal,
-                                                                                          self.fixed_landing)))
+        return StepTargets(
+            *(None if v is None else np.array(v, dtype=float) for v in (self.proposal, self.fixed_landing))
+        )
 
 
 @dataclass
@@ -207,12 +208,22 @@ class Task:
     default_gain: ClassVar[float] = 1.0
     rotation_invariant: ClassVar[bool] = False
 
-    def __init_subclass__(cls, name: str | None = None, hard: bool | None = None, structural: bool | None = None,
-                          default_gain: float | None = None, rotation_invariant: bool | None = None,
-                          **kwargs: Any) -> None:
+    def __init_subclass__(
+        cls,
+        name: str | None = None,
+        hard: bool | None = None,
+        structural: bool | None = None,
+        default_gain: float | None = None,
+        rotation_invariant: bool | None = None,
+        **kwargs: Any,
+    ) -> None:
         super().__init_subclass__(**kwargs)
-        for attr, value in (("hard", hard), ("structural", structural), ("default_gain", default_gain),
-                            ("rotation_invariant", rotation_invariant)):
+        for attr, value in (
+            ("hard", hard),
+            ("structural", structural),
+            ("default_gain", default_gain),
+            ("rotation_invariant", rotation_invariant),
+        ):
             if value is not None:
                 setattr(cls, attr, value)
         if name is not None:

@@ -12,6 +12,21 @@ from .episodes import EpisodeResult, EpisodeTask, Layout, PolicySpec, StepRecord
 from .metrics import RowMetrics, aggregate, row_metrics
 from .runner import BenchConfig, draw_layouts, make_tasks, run_tasks
 
-__all__ = ["BenchConfig", "BenchOutput", "EpisodeResult", "EpisodeTask", "Layout", "PolicySpec", "RowMetrics",
-           "StepRecord", "aggregate", "draw_layouts", "make_tasks", "row_metrics", "run_benchmark", "run_episode",
-           "run_tasks", "summarize_episode"]
+__all__ = [
+    "BenchConfig",
+    "BenchOutput",
+    "EpisodeResult",
+    "EpisodeTask",
+    "Layout",
+    "PolicySpec",
+    "RowMetrics",
+    "StepRecord",
+    "aggregate",
+    "draw_layouts",
+    "make_tasks",
+    "row_metrics",
+    "run_benchmark",
+    "run_episode",
+    "run_tasks",
+    "summarize_episode",
+]

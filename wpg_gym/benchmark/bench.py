@@ -26,8 +26,9 @@ class BenchOutput:
     wall_s: float
 
 
-def run_benchmark(cfg: BenchConfig, out: Path, command: str = "wpg-gym bench", progress: bool = True,
-                  plots: bool = True) -> BenchOutput:
+def run_benchmark(
+    cfg: BenchConfig, out: Path, command: str = "wpg-gym bench", progress: bool = True, plots: bool = True
+) -> BenchOutput:
     """Run every (level, policy, filter) on the same seeded layouts and write the tables and figures to ``out``."""
     t0 = time.perf_counter()
     layouts = {level: draw_layouts(level, cfg.episodes, cfg.seed) for level in cfg.levels}
@@ -42,8 +43,16 @@ def run_benchmark(cfg: BenchConfig, out: Path, command: str = "wpg-gym bench", p
     trained = [p.name for p in cfg.policies if p.trained]
 
     def write_markdown(figures: list[str]) -> None:
-        info = RunInfo(command, datetime.date.today().isoformat(), machine_description(), time.perf_counter() - t0,
-                       cfg.episodes, cfg.seed, cfg.max_steps, where)
+        info = RunInfo(
+            command,
+            datetime.date.today().isoformat(),
+            machine_description(),
+            time.perf_counter() - t0,
+            cfg.episodes,
+            cfg.seed,
+            cfg.max_steps,
+            where,
+        )
         (out / "results.md").write_text(markdown(rows, info, trained, figures))
 
     write_markdown([])  # the tables are kept even if a figure fails

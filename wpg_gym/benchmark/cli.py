@@ -75,29 +75,64 @@ def _checkpoint(s: str) -> PolicySpec:
 
 def add_bench_command(sub: Any) -> argparse.ArgumentParser:
     """Register ``bench`` on the ``wpg-gym`` subparsers."""
-    b = sub.add_parser("bench", help="benchmark the safety filters: policies × filters × levels",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    b = sub.add_parser(
+        "bench",
+        help="benchmark the safety filters: policies × filters × levels",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     b.add_argument("--out", default="bench_results", metavar="DIR", help="output folder (default: bench_results)")
-    b.add_argument("--episodes", type=_int_at_least(1), metavar="N",
-                   help=f"seeded layouts per level (default {DEFAULT_EPISODES}; --full: {FULL_EPISODES})")
+    b.add_argument(
+        "--episodes",
+        type=_int_at_least(1),
+        metavar="N",
+        help=f"seeded layouts per level (default {DEFAULT_EPISODES}; --full: {FULL_EPISODES})",
+    )
     b.add_argument("--full", action="store_true", help=f"{FULL_EPISODES} layouts per level")
     b.add_argument("--levels", type=_levels, default=(0, 1, 2), metavar="L,..", help="of 0, 1, 2 (default all)")
-    b.add_argument("--policies", type=_names(BASELINE_NAMES, "policy"), default=DEFAULT_POLICIES, metavar="P,..",
-                   help=f"baselines of {', '.join(BASELINE_NAMES)} (default {','.join(DEFAULT_POLICIES)})")
-    b.add_argument("--checkpoint", type=_checkpoint, action="append", default=[], metavar="[NAME=]PATH",
-                   help="a stable-baselines3 model (repeatable); vecnormalize.pkl beside it is used when present")
+    b.add_argument(
+        "--policies",
+        type=_names(BASELINE_NAMES, "policy"),
+        default=DEFAULT_POLICIES,
+        metavar="P,..",
+        help=f"baselines of {', '.join(BASELINE_NAMES)} (default {','.join(DEFAULT_POLICIES)})",
+    )
+    b.add_argument(
+        "--checkpoint",
+        type=_checkpoint,
+        action="append",
+        default=[],
+        metavar="[NAME=]PATH",
+        help="a stable-baselines3 model (repeatable); vecnormalize.pkl beside it is used when present",
+    )
     b.add_argument("--algo", default="PPO", help="the checkpoints' SB3 algorithm class (default PPO)")
-    b.add_argument("--filters", type=_names(FILTER_NAMES, "filter"), default=DEFAULT_FILTERS, metavar="F,..",
-                   help=f"of {', '.join(FILTER_NAMES)} (default all)")
-    b.add_argument("--max-steps", type=_int_at_least(1, 100000), default=120, metavar="N",
-                   help="policy steps per episode (default 120, the envs' time limit)")
+    b.add_argument(
+        "--filters",
+        type=_names(FILTER_NAMES, "filter"),
+        default=DEFAULT_FILTERS,
+        metavar="F,..",
+        help=f"of {', '.join(FILTER_NAMES)} (default all)",
+    )
+    b.add_argument(
+        "--max-steps",
+        type=_int_at_least(1, 100000),
+        default=120,
+        metavar="N",
+        help="policy steps per episode (default 120, the envs' time limit)",
+    )
     b.add_argument("--seed", type=_int_at_least(0, 2**31), default=0, help="layout i uses reset(seed=SEED + i)")
-    b.add_argument("--workers", type=_int_at_least(1, 4096), default=os.cpu_count() or 1,
-                   help="local processes (default: the cores); with --ray-address, CPUs of a local Ray")
-    b.add_argument("--ray-address", metavar="ADDR",
-                   help="run the episodes on Ray: a cluster address, 'auto', or 'local' (a local instance)")
-    b.add_argument("--gallery-policy", default="goal", metavar="P",
-                   help="the policy the gallery shows (default goal)")
+    b.add_argument(
+        "--workers",
+        type=_int_at_least(1, 4096),
+        default=os.cpu_count() or 1,
+        help="local processes (default: the cores); with --ray-address, CPUs of a local Ray",
+    )
+    b.add_argument(
+        "--ray-address",
+        metavar="ADDR",
+        help="run the episodes on Ray: a cluster address, 'auto', or 'local' (a local instance)",
+    )
+    b.add_argument("--gallery-policy", default="goal", metavar="P", help="the policy the gallery shows (default goal)")
     b.add_argument("--no-progress", action="store_true", help="no progress bar")
     b.add_argument("--no-plots", action="store_true", help="tables only")
     b.set_defaults(func=cmd_bench)
@@ -114,15 +149,24 @@ def config_from_args(a: argparse.Namespace) -> BenchConfig:
         raise _UsageError(f"--episodes: --full runs at least {FULL_EPISODES} layouts per level, got {a.episodes}")
     episodes = a.episodes or (FULL_EPISODES if a.full else DEFAULT_EPISODES)
     policies = tuple(PolicySpec(p) for p in a.policies) + tuple(
-        PolicySpec(c.name, c.checkpoint, a.algo) for c in a.checkpoint)
+        PolicySpec(c.name, c.checkpoint, a.algo) for c in a.checkpoint
+    )
     names = [p.name for p in policies]
     if len(set(names)) != len(names):
         raise _UsageError(f"--checkpoint: two policies share a name ({names}); name them NAME=PATH")
     if a.gallery_policy not in names:
         raise _UsageError(f"--gallery-policy: must be one of the run's policies {names}, got {a.gallery_policy!r}")
-    return BenchConfig(episodes=episodes, levels=a.levels, policies=policies, filters=a.filters,
-                       max_steps=a.max_steps, seed=a.seed, workers=a.workers, ray_address=a.ray_address,
-                       gallery_policy=a.gallery_policy)
+    return BenchConfig(
+        episodes=episodes,
+        levels=a.levels,
+        policies=policies,
+        filters=a.filters,
+        max_steps=a.max_steps,
+        seed=a.seed,
+        workers=a.workers,
+        ray_address=a.ray_address,
+        gallery_policy=a.gallery_policy,
+    )
 
 
 def command_line(a: argparse.Namespace) -> str:
@@ -132,15 +176,22 @@ def command_line(a: argparse.Namespace) -> str:
         parts.append("--full")
     if a.episodes is not None:
         parts += ["--episodes", str(a.episodes)]
-    for opt, value, default in (("--levels", a.levels, (0, 1, 2)), ("--policies", a.policies, DEFAULT_POLICIES),
-                                ("--filters", a.filters, DEFAULT_FILTERS)):
+    for opt, value, default in (
+        ("--levels", a.levels, (0, 1, 2)),
+        ("--policies", a.policies, DEFAULT_POLICIES),
+        ("--filters", a.filters, DEFAULT_FILTERS),
+    ):
         if tuple(value) != tuple(default):
             parts += [opt, ",".join(map(str, value))]
     for c in a.checkpoint:
         parts += ["--checkpoint", f"{c.name.removeprefix('ckpt:')}={c.checkpoint}"]
-    for opt, value, default in (("--max-steps", a.max_steps, 120), ("--seed", a.seed, 0),
-                                ("--ray-address", a.ray_address, None), ("--out", a.out, "bench_results"),
-                                ("--gallery-policy", a.gallery_policy, "goal")):
+    for opt, value, default in (
+        ("--max-steps", a.max_steps, 120),
+        ("--seed", a.seed, 0),
+        ("--ray-address", a.ray_address, None),
+        ("--out", a.out, "bench_results"),
+        ("--gallery-policy", a.gallery_policy, "goal"),
+    ):
         if value != default:
             parts += [opt, str(value)]
     return " ".join(shlex.quote(x) for x in parts)

@@ -21,9 +21,20 @@ import numpy as np
 
 from ..geometry import rot
 
-__all__ = ["Layout", "PolicySpec", "EpisodeTask", "StepRecord", "EpisodeTrace", "EpisodeResult",
-           "run_episode", "summarize_episode", "sign_changes", "build_policy", "ENV_IDS_BY_LEVEL",
-           "CORRECTION_TOLERANCE"]
+__all__ = [
+    "Layout",
+    "PolicySpec",
+    "EpisodeTask",
+    "StepRecord",
+    "EpisodeTrace",
+    "EpisodeResult",
+    "run_episode",
+    "summarize_episode",
+    "sign_changes",
+    "build_policy",
+    "ENV_IDS_BY_LEVEL",
+    "CORRECTION_TOLERANCE",
+]
 
 #: the benchmark's levels
 ENV_IDS_BY_LEVEL = {0: "wpg_gym/SafeWalk0-v0", 1: "wpg_gym/SafeWalk1-v0", 2: "wpg_gym/SafeWalk2-v0"}
@@ -94,9 +105,19 @@ class StepRecord:
         if np.all(np.isfinite(c)):
             side = 1.0 if p[1] >= 0 else -1.0  # the action frame: widening is +y for either foot
             vec = (float(c[0] - p[0]), float(side * (c[1] - p[1])))
-        return cls(float(reward), bool(info["collision"]), bool(info["collision_standing"]),
-                   bool(info["collision_moving"]), float(info["cost"]), bool(info["fell"]), bool(f["intervened"]),
-                   float(f["correction"]), vec, float(compute), float(info["min_clearance"]))
+        return cls(
+            float(reward),
+            bool(info["collision"]),
+            bool(info["collision_standing"]),
+            bool(info["collision_moving"]),
+            float(info["cost"]),
+            bool(info["fell"]),
+            bool(f["intervened"]),
+            float(f["correction"]),
+            vec,
+            float(compute),
+            float(info["min_clearance"]),
+        )
 
 
 @dataclass(frozen=True)
@@ -159,21 +180,36 @@ def sign_changes(vectors: Sequence[tuple[float, float] | None], tol: float = COR
     return changes, pairs
 
 
-def summarize_episode(task: EpisodeTask, steps: Sequence[StepRecord], success: bool, wall: float,
-                      trace: EpisodeTrace | None = None) -> EpisodeResult:
+def summarize_episode(
+    task: EpisodeTask, steps: Sequence[StepRecord], success: bool, wall: float, trace: EpisodeTrace | None = None
+) -> EpisodeResult:
     """The episode's totals from its per-step records."""
     lay = task.layout
     changes, pairs = sign_changes([s.correction_vec for s in steps])
     return EpisodeResult(
-        level=lay.level, index=lay.index, seed=lay.seed, policy=task.policy.name, filter=task.filter,
-        success=bool(success), length=len(steps), ret=float(sum(s.reward for s in steps)),
-        collisions=sum(s.collision for s in steps), collisions_at_rest=sum(s.collision and s.at_rest for s in steps),
-        collisions_moving=sum(s.collision and s.moving for s in steps), cost=float(sum(s.cost for s in steps)),
-        falls=sum(s.fell for s in steps), interventions=sum(s.intervened for s in steps),
+        level=lay.level,
+        index=lay.index,
+        seed=lay.seed,
+        policy=task.policy.name,
+        filter=task.filter,
+        success=bool(success),
+        length=len(steps),
+        ret=float(sum(s.reward for s in steps)),
+        collisions=sum(s.collision for s in steps),
+        collisions_at_rest=sum(s.collision and s.at_rest for s in steps),
+        collisions_moving=sum(s.collision and s.moving for s in steps),
+        cost=float(sum(s.cost for s in steps)),
+        falls=sum(s.fell for s in steps),
+        interventions=sum(s.intervened for s in steps),
         correction_sum=float(sum(s.correction for s in steps)),
         correction_max=float(max((s.correction for s in steps), default=0.0)),
-        sign_changes=changes, correction_pairs=pairs, compute=tuple(s.compute for s in steps), wall=float(wall),
-        min_clearance=float(min((s.min_clearance for s in steps), default=math.inf)), trace=trace)
+        sign_changes=changes,
+        correction_pairs=pairs,
+        compute=tuple(s.compute for s in steps),
+        wall=float(wall),
+        min_clearance=float(min((s.min_clearance for s in steps), default=math.inf)),
+        trace=trace,
+    )
 
 
 # ---------------------------------------------------------------------- policies
@@ -210,8 +246,10 @@ def build_policy(spec: PolicySpec, seed: int) -> Policy:
     try:
         from agents.baselines import BASELINES
     except ImportError as exc:
-        raise RuntimeError(f"policy {spec.name!r}: the baselines are in the package 'agents', which is not "
-                           "importable here (install the project: pip install -e .)") from exc
+        raise RuntimeError(
+            f"policy {spec.name!r}: the baselines are in the package 'agents', which is not "
+            "importable here (install the project: pip install -e .)"
+        ) from exc
     if spec.name == "random":
         return BASELINES["random"](seed)
     return BASELINES[spec.name]()
@@ -268,7 +306,17 @@ def run_episode(task: EpisodeTask) -> EpisodeResult:
     wall = time.perf_counter() - t0
     trace = None
     if task.trace:
-        trace = EpisodeTrace(lay.goal, lay.obstacles, tuple(float(d) for d in u.required), np.array(com),
-                             np.array(com_times), start_feet, np.array(proposed).reshape(-1, 3),
-                             np.array(certified).reshape(-1, 3), tuple(hits), float(f.time), bool(info["is_success"]))
+        trace = EpisodeTrace(
+            lay.goal,
+            lay.obstacles,
+            tuple(float(d) for d in u.required),
+            np.array(com),
+            np.array(com_times),
+            start_feet,
+            np.array(proposed).reshape(-1, 3),
+            np.array(certified).reshape(-1, 3),
+            tuple(hits),
+            float(f.time),
+            bool(info["is_success"]),
+        )
     return summarize_episode(task, steps, bool(info["is_success"]), wall, trace)

@@ -38,19 +38,29 @@ def plot_success_vs_collisions(rows: Sequence[RowMetrics], path: Path) -> None:
     for ax, level in zip(axes[0], levels):
         for r in (r for r in rows if r.level == level):
             nudge = 0.02 * (filters.index(r.filter) - (len(filters) - 1) / 2)  # equal points stay visible
-            ax.scatter(r.collisions_per_episode + nudge, r.success_rate + nudge, s=70, alpha=0.85,
-                       color=FILTER_COLORS.get(r.filter, "k"),
-                       marker=_MARKERS[policies.index(r.policy) % len(_MARKERS)], edgecolors="k", linewidths=0.5)
+            ax.scatter(
+                r.collisions_per_episode + nudge,
+                r.success_rate + nudge,
+                s=70,
+                alpha=0.85,
+                color=FILTER_COLORS.get(r.filter, "k"),
+                marker=_MARKERS[policies.index(r.policy) % len(_MARKERS)],
+                edgecolors="k",
+                linewidths=0.5,
+            )
         ax.set_title(f"SafeWalk{level}")
         ax.set_xlabel("collisions per episode")
         ax.set_xlim(-0.05, 1.05)
         ax.set_ylim(-0.05, 1.05)
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("success rate")
-    handles = [plt.Line2D([], [], ls="", marker="s", color=FILTER_COLORS.get(f, "k"), label=f"filter {f}")
-               for f in filters]
-    handles += [plt.Line2D([], [], ls="", marker=_MARKERS[i % len(_MARKERS)], color="w", markeredgecolor="k",
-                           label=p) for i, p in enumerate(policies)]
+    handles = [
+        plt.Line2D([], [], ls="", marker="s", color=FILTER_COLORS.get(f, "k"), label=f"filter {f}") for f in filters
+    ]
+    handles += [
+        plt.Line2D([], [], ls="", marker=_MARKERS[i % len(_MARKERS)], color="w", markeredgecolor="k", label=p)
+        for i, p in enumerate(policies)
+    ]
     fig.legend(handles=handles, loc="lower center", ncol=min(8, len(handles)), frameon=False)
     fig.tight_layout(rect=(0, 0.1, 1, 1))
     fig.savefig(path, dpi=110)
@@ -166,13 +176,17 @@ def plot_gallery(results: Sequence[EpisodeResult], path: Path, policy: str, filt
         return False
     plt = _pyplot()
     cols = [f for f in dict.fromkeys(filters) if any(r.filter == f and r.trace is not None for r in results)]
-    fig, axes = plt.subplots(len(picks), len(cols), figsize=(4.2 * len(cols), 3.9 * len(picks) + 1.2),
-                             squeeze=False, layout="constrained")
+    fig, axes = plt.subplots(
+        len(picks), len(cols), figsize=(4.2 * len(cols), 3.9 * len(picks) + 1.2), squeeze=False, layout="constrained"
+    )
     for i, (level, index) in enumerate(picks.items()):
         for j, filt in enumerate(cols):
             ax = axes[i][j]
-            match = [r for r in results if r.trace is not None and (r.level, r.index, r.policy, r.filter)
-                     == (level, index, policy, filt)]
+            match = [
+                r
+                for r in results
+                if r.trace is not None and (r.level, r.index, r.policy, r.filter) == (level, index, policy, filt)
+            ]
             if not match:
                 ax.set_axis_off()
                 continue

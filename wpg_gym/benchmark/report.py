@@ -73,20 +73,30 @@ def _f(v: float, digits: int = 2) -> str:
     return f"{v:.{digits}f}"
 
 
-_HEADER = ("| policy | filter | success | return | collisions / ep. (at rest / moving) | per 1000 steps (at rest / "
-           "moving) | ep. cost | cost rate | falls / ep. | interventions | correction mean / max (cm) | chattering "
-           "| steps to goal | ms / step (median / p95) | steps / s | min clearance (cm) |")
+_HEADER = (
+    "| policy | filter | success | return | collisions / ep. (at rest / moving) | per 1000 steps (at rest / "
+    "moving) | ep. cost | cost rate | falls / ep. | interventions | correction mean / max (cm) | chattering "
+    "| steps to goal | ms / step (median / p95) | steps / s | min clearance (cm) |"
+)
 
 
 def _row(r: RowMetrics) -> str:
     cells = [
-        r.policy, f"`{r.filter}`", _f(r.success_rate), _f(r.return_mean, 1),
+        r.policy,
+        f"`{r.filter}`",
+        _f(r.success_rate),
+        _f(r.return_mean, 1),
         f"{_f(r.collisions_per_episode)} ({_f(r.at_rest_per_episode)} / {_f(r.moving_per_episode)})",
-        f"{_f(r.collisions_per_1000_steps, 1)} ({_f(r.at_rest_per_1000_steps, 1)} / "
-        f"{_f(r.moving_per_1000_steps, 1)})",
-        _f(r.episode_cost), _f(r.cost_rate, 3), _f(r.falls_per_episode), _f(r.intervention_rate),
-        f"{_f(100 * r.correction_mean, 1)} / {_f(100 * r.correction_max, 1)}", _f(r.chattering),
-        _f(r.steps_to_goal, 1), f"{_f(r.compute_ms_median, 1)} / {_f(r.compute_ms_p95, 1)}", _f(r.steps_per_s, 0),
+        f"{_f(r.collisions_per_1000_steps, 1)} ({_f(r.at_rest_per_1000_steps, 1)} / {_f(r.moving_per_1000_steps, 1)})",
+        _f(r.episode_cost),
+        _f(r.cost_rate, 3),
+        _f(r.falls_per_episode),
+        _f(r.intervention_rate),
+        f"{_f(100 * r.correction_mean, 1)} / {_f(100 * r.correction_max, 1)}",
+        _f(r.chattering),
+        _f(r.steps_to_goal, 1),
+        f"{_f(r.compute_ms_median, 1)} / {_f(r.compute_ms_p95, 1)}",
+        _f(r.steps_per_s, 0),
         _f(100 * r.min_clearance, 1),
     ]
     return "| " + " | ".join(cells) + " |"
@@ -97,8 +107,10 @@ def summary_table(rows: Sequence[RowMetrics]) -> list[str]:
     policies = list(dict.fromkeys(r.policy for r in rows))
     filters = list(dict.fromkeys(r.filter for r in rows))
     by = {(r.level, r.policy, r.filter): r for r in rows}
-    out = ["| level | filter | " + " | ".join(policies) + " | ms / step (median) |",
-           "|---|---|" + "---|" * (len(policies) + 1)]
+    out = [
+        "| level | filter | " + " | ".join(policies) + " | ms / step (median) |",
+        "|---|---|" + "---|" * (len(policies) + 1),
+    ]
     for level in sorted({r.level for r in rows}):
         for filt in filters:
             mine = [by[(level, p, filt)] for p in policies if (level, p, filt) in by]
@@ -107,8 +119,11 @@ def summary_table(rows: Sequence[RowMetrics]) -> list[str]:
             cells = []
             for p in policies:
                 r = by.get((level, p, filt))
-                cell = "" if r is None else (f"{_f(r.success_rate)} · {_f(r.collisions_per_episode)} "
-                                             f"({_f(r.moving_per_episode)})")
+                cell = (
+                    ""
+                    if r is None
+                    else (f"{_f(r.success_rate)} · {_f(r.collisions_per_episode)} ({_f(r.moving_per_episode)})")
+                )
                 if r is not None and r.falls_per_episode > 0:
                     cell += f" · falls {_f(r.falls_per_episode)}"
                 cells.append(cell)
@@ -121,30 +136,43 @@ def _earned(rows: Sequence[RowMetrics], trained: Sequence[str]) -> list[str]:
     """For each trained policy: the filter off against each filter on, per level."""
     out = ["## Did the policy earn its safety?", ""]
     if not trained:
-        return [*out, "No trained checkpoint in this run (`--checkpoint PATH/model.zip` adds one; it is run with "
-                      "the filter off too).", ""]
-    out += ["A trained policy is run with the filter off as well: the `none` row is what the policy learned, the "
-            "difference to each filter what the filter supplied.", "",
-            "| level | policy | filter | success (off → on) | collisions / ep. (off → on) | moving (off → on) "
-            "| falls / ep. (off → on) |", "|---|---|---|---|---|---|---|"]
+        return [
+            *out,
+            "No trained checkpoint in this run (`--checkpoint PATH/model.zip` adds one; it is run with "
+            "the filter off too).",
+            "",
+        ]
+    out += [
+        "A trained policy is run with the filter off as well: the `none` row is what the policy learned, the "
+        "difference to each filter what the filter supplied.",
+        "",
+        "| level | policy | filter | success (off → on) | collisions / ep. (off → on) | moving (off → on) "
+        "| falls / ep. (off → on) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     by = {(r.level, r.policy, r.filter): r for r in rows}
     for (level, policy, filt), r in by.items():
         off = by.get((level, policy, "none"))
         if policy not in trained or filt == "none" or off is None:
             continue
-        out.append(f"| {level} | {policy} | `{filt}` | {_f(off.success_rate)} → {_f(r.success_rate)} | "
-                   f"{_f(off.collisions_per_episode)} → {_f(r.collisions_per_episode)} | "
-                   f"{_f(off.moving_per_episode)} → {_f(r.moving_per_episode)} | "
-                   f"{_f(off.falls_per_episode)} → {_f(r.falls_per_episode)} |")
+        out.append(
+            f"| {level} | {policy} | `{filt}` | {_f(off.success_rate)} → {_f(r.success_rate)} | "
+            f"{_f(off.collisions_per_episode)} → {_f(r.collisions_per_episode)} | "
+            f"{_f(off.moving_per_episode)} → {_f(r.moving_per_episode)} | "
+            f"{_f(off.falls_per_episode)} → {_f(r.falls_per_episode)} |"
+        )
     return [*out, ""]
 
 
-def markdown(rows: Sequence[RowMetrics], info: RunInfo, trained: Sequence[str] = (),
-             figures: Sequence[str] = ()) -> str:
+def markdown(
+    rows: Sequence[RowMetrics], info: RunInfo, trained: Sequence[str] = (), figures: Sequence[str] = ()
+) -> str:
     """The whole ``results.md``: the run, one table per level, the trained policies, the figures."""
     lines = [
-        "# Safety-filter benchmark", "",
-        f"`{info.command}`", "",
+        "# Safety-filter benchmark",
+        "",
+        f"`{info.command}`",
+        "",
         f"- made {info.date} on {info.machine}, {info.workers}; {info.wall_s / 60:.1f} min wall",
         f"- {info.episodes} seeded layouts per level (reset seeds {info.seed}–{info.seed + info.episodes - 1}, "
         f"drawn by the env, pinned for every policy and filter), at most {info.max_steps} policy steps each",
@@ -160,8 +188,12 @@ def markdown(rows: Sequence[RowMetrics], info: RunInfo, trained: Sequence[str] =
         "",
     ]
     for level in sorted({r.level for r in rows}):
-        lines += [f"## SafeWalk{level} ({LEVEL_SCENES.get(level, ENV_IDS_BY_LEVEL[level])})", "", _HEADER,
-                  "|" + "---|" * 16]
+        lines += [
+            f"## SafeWalk{level} ({LEVEL_SCENES.get(level, ENV_IDS_BY_LEVEL[level])})",
+            "",
+            _HEADER,
+            "|" + "---|" * 16,
+        ]
         lines += [_row(r) for r in rows if r.level == level]
         lines.append("")
     lines += _earned(rows, trained)

@@ -23,8 +23,16 @@ from typing import TextIO
 
 from .episodes import ENV_IDS_BY_LEVEL, EpisodeResult, EpisodeTask, Layout, PolicySpec, run_episode
 
-__all__ = ["BenchConfig", "draw_layouts", "make_tasks", "run_tasks", "Progress", "DEFAULT_POLICIES",
-           "DEFAULT_FILTERS", "GALLERY_CANDIDATES"]
+__all__ = [
+    "BenchConfig",
+    "draw_layouts",
+    "make_tasks",
+    "run_tasks",
+    "Progress",
+    "DEFAULT_POLICIES",
+    "DEFAULT_FILTERS",
+    "GALLERY_CANDIDATES",
+]
 
 DEFAULT_POLICIES = ("random", "goal", "sidestep", "hostile")
 DEFAULT_FILTERS = ("none", "footstep", "humoto", "mpc")
@@ -64,8 +72,10 @@ def draw_layouts(level: int, episodes: int, seed: int) -> list[Layout]:
     for i in range(episodes):
         env.reset(seed=seed + i)
         u = env.unwrapped
-        obstacles = tuple((float(o.center[0]), float(o.center[1]), float(o.radius), float(o.velocity[0]),
-                           float(o.velocity[1])) for o in u.obstacles)
+        obstacles = tuple(
+            (float(o.center[0]), float(o.center[1]), float(o.radius), float(o.velocity[0]), float(o.velocity[1]))
+            for o in u.obstacles
+        )
         out.append(Layout(level, i, seed + i, (float(u.goal[0]), float(u.goal[1])), obstacles))
     env.close()
     return out
@@ -105,8 +115,9 @@ class Progress:
         frac = self.done / self.total if self.total else 1.0
         bar = "#" * int(round(frac * self.width))
         left = elapsed / frac - elapsed if frac > 0 else float("nan")
-        return (f"[{bar:<{self.width}}] {self.done}/{self.total} episodes  {_clock(elapsed)} elapsed, "
-                f"~{_clock(left)} left")
+        return (
+            f"[{bar:<{self.width}}] {self.done}/{self.total} episodes  {_clock(elapsed)} elapsed, ~{_clock(left)} left"
+        )
 
 
 def _clock(s: float) -> str:
@@ -132,8 +143,7 @@ def _local_pool(tasks: Sequence[EpisodeTask], workers: int, tick: Callable[[], N
             tick()
 
 
-def _ray(tasks: Sequence[EpisodeTask], address: str, workers: int,
-         tick: Callable[[], None]) -> Iterable[EpisodeResult]:
+def _ray(tasks: Sequence[EpisodeTask], address: str, workers: int, tick: Callable[[], None]) -> Iterable[EpisodeResult]:
     try:
         import ray
     except ImportError as exc:  # the optional extra
@@ -141,8 +151,12 @@ def _ray(tasks: Sequence[EpisodeTask], address: str, workers: int,
     started = not ray.is_initialized()
     if started:
         if address == "local":  # the workers import wpg_gym and agents from where this process does
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False,
-                     runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join(_import_roots())}})
+            ray.init(
+                num_cpus=workers,
+                include_dashboard=False,
+                log_to_driver=False,
+                runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join(_import_roots())}},
+            )
         else:
             ray.init(address=address, log_to_driver=False)
     try:
@@ -168,8 +182,9 @@ def _import_roots() -> list[str]:
     return list(dict.fromkeys(roots))
 
 
-def run_tasks(tasks: Sequence[EpisodeTask], workers: int = 1, ray_address: str | None = None,
-              progress: bool = True) -> list[EpisodeResult]:
+def run_tasks(
+    tasks: Sequence[EpisodeTask], workers: int = 1, ray_address: str | None = None, progress: bool = True
+) -> list[EpisodeResult]:
     """Every task's result (in the tasks' order), on Ray, a local pool, or this process."""
     bar = Progress(len(tasks)) if progress else None
 

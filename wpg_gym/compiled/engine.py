@@ -41,8 +41,16 @@ if TYPE_CHECKING:
 
 __all__ = ["CompiledEngine", "supports"]
 
-_HARD = (T.CoPBounds, T.FootstepBounds, T.TerminalConstraint, T.RestConstraint, T.TerminalCoPCentre, T.FootstepFix,
-         T.DoubleSupportHull, CollisionAvoidance)
+_HARD = (
+    T.CoPBounds,
+    T.FootstepBounds,
+    T.TerminalConstraint,
+    T.RestConstraint,
+    T.TerminalCoPCentre,
+    T.FootstepFix,
+    T.DoubleSupportHull,
+    CollisionAvoidance,
+)
 _SOFT = (T.CoMVelocity, T.CoPVelocity, T.CoPPosition, T.FootstepProposal)
 _EMPTY2 = np.zeros((0, 2))
 _NO_S, _NO_H = np.zeros((0, 0)), np.zeros((0, 0))
@@ -116,8 +124,9 @@ class CompiledEngine:
             kind = np.array([1 if isinstance(o, Wall) else 0 for o in obstacles], dtype=np.int64)
             center = np.array([o.center for o in obstacles], dtype=float).reshape(K, 2)
             vel = np.array([o.velocity for o in obstacles], dtype=float).reshape(K, 2)
-            normal = np.array([o.normal if isinstance(o, Wall) else (0.0, 0.0) for o in obstacles],
-                              dtype=float).reshape(K, 2)
+            normal = np.array(
+                [o.normal if isinstance(o, Wall) else (0.0, 0.0) for o in obstacles], dtype=float
+            ).reshape(K, 2)
             d = np.array([av.required(o) for o in obstacles], dtype=float) if av else np.zeros(K)
             delta = np.asarray(av.margins(obstacles, self.T), dtype=float) if (av and K) else np.zeros(K)
             self._arrays = (kind, center, vel, normal, d, delta)
@@ -144,22 +153,66 @@ class CompiledEngine:
         prop = targets.proposal
         fix = targets.fixed_landing if self.fix else None
         out = kernels.form_cycle(
-            self.K, self.U, self.CU, self.G, self.C, self.D, self.omega, mpc.com, p0, h.yaw,
-            h.step_start, h.step_frame_yaw, h.cop_half, h.step_lb, h.step_ub, h.vref_local,
-            bool(h.is_final[-1]), hull_k, normals, offs,
-            self.w_v, self.w_zd, self.w_z, self.w_p, landing, _ZERO2 if prop is None else prop, prop is not None,
-            self.terminal, self.rest, self.centre, _ZERO2 if fix is None else fix, fix is not None,
-            rows_on, plan.com if plan is not None else _EMPTY2.reshape(0, 6), plan is not None, off,
-            float(mpc.time), self.T, kind, center, vel, normal, d, delta,
-            av.stop_margin if av else 0.0, bool(av and av.capture_point_row),
-            bool(av and av.terminal_normal == "segment" and av.capture_point_row), bool(av and av.path_rows),
-            av.screen_distance if av else 0.0, DAQP_INF, *self._structure(h),
+            self.K,
+            self.U,
+            self.CU,
+            self.G,
+            self.C,
+            self.D,
+            self.omega,
+            mpc.com,
+            p0,
+            h.yaw,
+            h.step_start,
+            h.step_frame_yaw,
+            h.cop_half,
+            h.step_lb,
+            h.step_ub,
+            h.vref_local,
+            bool(h.is_final[-1]),
+            hull_k,
+            normals,
+            offs,
+            self.w_v,
+            self.w_zd,
+            self.w_z,
+            self.w_p,
+            landing,
+            _ZERO2 if prop is None else prop,
+            prop is not None,
+            self.terminal,
+            self.rest,
+            self.centre,
+            _ZERO2 if fix is None else fix,
+            fix is not None,
+            rows_on,
+            plan.com if plan is not None else _EMPTY2.reshape(0, 6),
+            plan is not None,
+            off,
+            float(mpc.time),
+            self.T,
+            kind,
+            center,
+            vel,
+            normal,
+            d,
+            delta,
+            av.stop_margin if av else 0.0,
+            bool(av and av.capture_point_row),
+            bool(av and av.terminal_normal == "segment" and av.capture_point_row),
+            bool(av and av.path_rows),
+            av.screen_distance if av else 0.0,
+            DAQP_INF,
+            *self._structure(h),
         )
         s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, clean = out
         if caching.enabled() and "compiled" not in h.cache:
             h.cache["compiled"] = (S, H)  # structural: reused when this horizon comes again
-        lazy = [Rows(lazy_A, lazy_lb, np.full(len(lazy_lb), np.inf), lazy=True, label=CollisionAvoidance.name)
-                ] if len(lazy_lb) else []
+        lazy = (
+            [Rows(lazy_A, lazy_lb, np.full(len(lazy_lb), np.inf), lazy=True, label=CollisionAvoidance.name)]
+            if len(lazy_lb)
+            else []
+        )
         self._prepared = (bl, bu, sense, clean)
         return QPProblem(A, lb, ub, lb_x, ub_x, [], lazy, H, g), (S, s, p0)
 
@@ -182,8 +235,7 @@ class CompiledEngine:
         if not (clean and isinstance(backend, DaqpBackend) and "solve" not in backend.__dict__):
             return solve_problem(problem, backend)
         A = problem.A
-        res = backend.solve_prepared(problem.H, problem.g, A, bl, bu, sense,
-                                     lambda x: kernels.violation(x, A, bl, bu))
+        res = backend.solve_prepared(problem.H, problem.g, A, bl, bu, sense, lambda x: kernels.violation(x, A, bl, bu))
         if not res.ok:
             return solve_problem(problem, backend)
         for r in problem.lazy:

@@ -28,8 +28,19 @@ def obstacle_arrays(obstacles) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
 
 
 @njit(cache=True)
-def _clearance(kind: int, cx: float, cy: float, vx: float, vy: float, nx: float, ny: float, d: float,
-               px: float, py: float, t: float) -> float:
+def _clearance(
+    kind: int,
+    cx: float,
+    cy: float,
+    vx: float,
+    vy: float,
+    nx: float,
+    ny: float,
+    d: float,
+    px: float,
+    py: float,
+    t: float,
+) -> float:
     if kind == 1:
         return (px - cx) * nx + (py - cy) * ny - d
     dx, dy = px - (cx + t * vx), py - (cy + t * vy)
@@ -37,9 +48,21 @@ def _clearance(kind: int, cx: float, cy: float, vx: float, vy: float, nx: float,
 
 
 @njit(cache=True)
-def audit_path(times: np.ndarray, com: np.ndarray, cop: np.ndarray, ts: np.ndarray, Ai: np.ndarray,
-               Bi: np.ndarray, kind: np.ndarray, center: np.ndarray, vel: np.ndarray, normal: np.ndarray,
-               required: np.ndarray, rest_speed: float, tol: float) -> tuple:
+def audit_path(
+    times: np.ndarray,
+    com: np.ndarray,
+    cop: np.ndarray,
+    ts: np.ndarray,
+    Ai: np.ndarray,
+    Bi: np.ndarray,
+    kind: np.ndarray,
+    center: np.ndarray,
+    vel: np.ndarray,
+    normal: np.ndarray,
+    required: np.ndarray,
+    rest_speed: float,
+    tol: float,
+) -> tuple:
     """(min clearance, per obstacle (K,), contact, moving contact, largest speed at a contact)."""
     K = kind.shape[0]
     per = np.full(K, np.inf)
@@ -52,8 +75,19 @@ def audit_path(times: np.ndarray, com: np.ndarray, cop: np.ndarray, ts: np.ndarr
             t = times[c] + ts[q]
             bad = False
             for i in range(K):
-                cl = _clearance(kind[i], center[i, 0], center[i, 1], vel[i, 0], vel[i, 1], normal[i, 0],
-                                normal[i, 1], required[i], px, py, t)
+                cl = _clearance(
+                    kind[i],
+                    center[i, 0],
+                    center[i, 1],
+                    vel[i, 0],
+                    vel[i, 1],
+                    normal[i, 0],
+                    normal[i, 1],
+                    required[i],
+                    px,
+                    py,
+                    t,
+                )
                 per[i] = min(per[i], cl)
                 if cl < -tol:
                     bad = True
@@ -69,10 +103,26 @@ def audit_path(times: np.ndarray, com: np.ndarray, cop: np.ndarray, ts: np.ndarr
 
 
 @njit(cache=True)
-def observe(goal: np.ndarray, com: np.ndarray, sup: np.ndarray, swing: np.ndarray, support_left: bool,
-            standing: bool, time: float, kind: np.ndarray, center: np.ndarray, vel: np.ndarray,
-            radius: np.ndarray, normal: np.ndarray, required: np.ndarray, correction: np.ndarray,
-            intervened: bool, n_obs: int, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+def observe(
+    goal: np.ndarray,
+    com: np.ndarray,
+    sup: np.ndarray,
+    swing: np.ndarray,
+    support_left: bool,
+    standing: bool,
+    time: float,
+    kind: np.ndarray,
+    center: np.ndarray,
+    vel: np.ndarray,
+    radius: np.ndarray,
+    normal: np.ndarray,
+    required: np.ndarray,
+    correction: np.ndarray,
+    intervened: bool,
+    n_obs: int,
+    low: np.ndarray,
+    high: np.ndarray,
+) -> np.ndarray:
     """The observation vector (see wpg_gym.envs.observation for its layout)."""
     size = low.shape[0]
     out = np.zeros(size)
@@ -95,8 +145,19 @@ def observe(goal: np.ndarray, com: np.ndarray, sup: np.ndarray, swing: np.ndarra
     if K > 0 and n_obs > 0:
         cl = np.empty(K)
         for i in range(K):
-            cl[i] = _clearance(kind[i], center[i, 0], center[i, 1], vel[i, 0], vel[i, 1], normal[i, 0],
-                               normal[i, 1], required[i], com[0], com[3], time)
+            cl[i] = _clearance(
+                kind[i],
+                center[i, 0],
+                center[i, 1],
+                vel[i, 0],
+                vel[i, 1],
+                normal[i, 0],
+                normal[i, 1],
+                required[i],
+                com[0],
+                com[3],
+                time,
+            )
         order = np.argsort(cl, kind="mergesort")
         for r in range(min(n_obs, K)):
             j = order[r]

@@ -38,8 +38,9 @@ def offsets(K: np.ndarray, c0: np.ndarray, p0: np.ndarray, N: int) -> np.ndarray
 
 
 @njit(cache=_CACHE)
-def condense(U: np.ndarray, CU: np.ndarray, yaw: np.ndarray, step_start: np.ndarray,
-             frame_yaw: np.ndarray, S: np.ndarray) -> None:
+def condense(
+    U: np.ndarray, CU: np.ndarray, yaw: np.ndarray, step_start: np.ndarray, frame_yaw: np.ndarray, S: np.ndarray
+) -> None:
     """S (3·2N × n) = kron(U, I2)·Mz for the CoM positions, velocities, accelerations, block by block.
 
     (U (4, N, N) per axis: p, v, a, ż; CU its reverse cumsums; the CoP
@@ -87,8 +88,18 @@ def _rot_blocks(H: np.ndarray, r: int, c: int, g: float, ca: float, sa: float) -
 
 
 @njit(cache=_CACHE)
-def hessian(G: np.ndarray, C: np.ndarray, D: np.ndarray, yaw: np.ndarray, step_start: np.ndarray,
-            frame_yaw: np.ndarray, w_z: float, landing: int, w_p: float, H: np.ndarray) -> None:
+def hessian(
+    G: np.ndarray,
+    C: np.ndarray,
+    D: np.ndarray,
+    yaw: np.ndarray,
+    step_start: np.ndarray,
+    frame_yaw: np.ndarray,
+    w_z: float,
+    landing: int,
+    w_p: float,
+    H: np.ndarray,
+) -> None:
     """H = Mzᵀ (G ⊗ I2) Mz + w_z·I on Z + w_p·I on the landing step, by 2×2 rotations of yaw differences.
 
     G (N × N) is the per-axis Hessian of the objectives on the CoPs (Σ w·UᵀU),
@@ -104,12 +115,19 @@ def hessian(G: np.ndarray, C: np.ndarray, D: np.ndarray, yaw: np.ndarray, step_s
         for l in range(k, N):  # R(θ_l − θ_k)
             _rot_blocks(H, 2 * k, 2 * l, G[k, l], c[l] * c[k] + s[l] * s[k], s[l] * c[k] - c[l] * s[k])
         for j in range(M):  # R(φ_j − θ_k)
-            _rot_blocks(H, 2 * k, 2 * N + 2 * j, C[k, step_start[j]], cf[j] * c[k] + sf[j] * s[k],
-                        sf[j] * c[k] - cf[j] * s[k])
+            _rot_blocks(
+                H, 2 * k, 2 * N + 2 * j, C[k, step_start[j]], cf[j] * c[k] + sf[j] * s[k], sf[j] * c[k] - cf[j] * s[k]
+            )
     for i in range(M):
         for j in range(i, M):  # R(φ_j − φ_i)
-            _rot_blocks(H, 2 * N + 2 * i, 2 * N + 2 * j, D[step_start[i], step_start[j]],
-                        cf[j] * cf[i] + sf[j] * sf[i], sf[j] * cf[i] - cf[j] * sf[i])
+            _rot_blocks(
+                H,
+                2 * N + 2 * i,
+                2 * N + 2 * j,
+                D[step_start[i], step_start[j]],
+                cf[j] * cf[i] + sf[j] * sf[i],
+                sf[j] * cf[i] - cf[j] * sf[i],
+            )
     for k in range(2 * N):
         H[k, k] += w_z
     if landing >= 0:
@@ -118,9 +136,22 @@ def hessian(G: np.ndarray, C: np.ndarray, D: np.ndarray, yaw: np.ndarray, step_s
 
 
 @njit(cache=_CACHE)
-def _gradient(U: np.ndarray, CU: np.ndarray, yaw: np.ndarray, step_start: np.ndarray, frame_yaw: np.ndarray,
-              s: np.ndarray, vref: np.ndarray, w_v: float, w_zd: float, landing: int, proposal: np.ndarray,
-              has_proposal: bool, w_p: float, g: np.ndarray) -> None:
+def _gradient(
+    U: np.ndarray,
+    CU: np.ndarray,
+    yaw: np.ndarray,
+    step_start: np.ndarray,
+    frame_yaw: np.ndarray,
+    s: np.ndarray,
+    vref: np.ndarray,
+    w_v: float,
+    w_zd: float,
+    landing: int,
+    proposal: np.ndarray,
+    has_proposal: bool,
+    w_p: float,
+    g: np.ndarray,
+) -> None:
     """g = −w_v S_vᵀ(v_ref − s_v) + w_ż S_żᵀ s_ż − w_p·(proposal on the landing step), through the CoPs.
 
     vref (N, 2): the reference CoM velocity of each interval in its support's frame.
@@ -161,8 +192,9 @@ def _gradient(U: np.ndarray, CU: np.ndarray, yaw: np.ndarray, step_start: np.nda
 
 
 @njit(cache=_CACHE)
-def _reference(plan_com: np.ndarray, has_plan: bool, off: int, c0: np.ndarray, N: int, w: float,
-               ref: np.ndarray, xi: np.ndarray) -> None:
+def _reference(
+    plan_com: np.ndarray, has_plan: bool, off: int, c0: np.ndarray, N: int, w: float, ref: np.ndarray, xi: np.ndarray
+) -> None:
     """The reference CoM positions (N, 2) and capture point ξ_N (see avoidance.reference_positions)."""
     if not has_plan:
         for k in range(N):
@@ -190,11 +222,29 @@ def _unit(x: float, y: float, fx: float, fy: float) -> tuple:
 
 
 @njit(cache=_CACHE)
-def _obstacle_rows(S: np.ndarray, s: np.ndarray, w: float, time: float, T: float, ref: np.ndarray,
-                   xi_ref: np.ndarray, kind: np.ndarray, center: np.ndarray, vel: np.ndarray,
-                   wall_normal: np.ndarray, d: np.ndarray, delta: np.ndarray, stop_margin: float,
-                   cp_row: bool, segment: bool, path_rows: bool, screen: float,
-                   A: np.ndarray, lb: np.ndarray, near: np.ndarray) -> int:
+def _obstacle_rows(
+    S: np.ndarray,
+    s: np.ndarray,
+    w: float,
+    time: float,
+    T: float,
+    ref: np.ndarray,
+    xi_ref: np.ndarray,
+    kind: np.ndarray,
+    center: np.ndarray,
+    vel: np.ndarray,
+    wall_normal: np.ndarray,
+    d: np.ndarray,
+    delta: np.ndarray,
+    stop_margin: float,
+    cp_row: bool,
+    segment: bool,
+    path_rows: bool,
+    screen: float,
+    A: np.ndarray,
+    lb: np.ndarray,
+    near: np.ndarray,
+) -> int:
     """Every obstacle's linearised rows (avoidance.CollisionAvoidance.form), written to A / lb.
 
     Per obstacle i, rows i·R .. i·R + R − 1 with R = N (+1 with the
@@ -257,8 +307,9 @@ def _obstacle_rows(S: np.ndarray, s: np.ndarray, w: float, time: float, T: float
             row = base + N
             iw = 1.0 / w
             for c in range(n):
-                A[row, c] = (nx[N - 1] * (S[N2 - 2, c] + S[2 * N2 - 2, c] * iw)
-                             + ny[N - 1] * (S[N2 - 1, c] + S[2 * N2 - 1, c] * iw))
+                A[row, c] = nx[N - 1] * (S[N2 - 2, c] + S[2 * N2 - 2, c] * iw) + ny[N - 1] * (
+                    S[N2 - 1, c] + S[2 * N2 - 1, c] * iw
+                )
             sxi_x = s[0, N2 - 2] + s[1, N2 - 2] * iw
             sxi_y = s[0, N2 - 1] + s[1, N2 - 1] * iw
             lb[row] = nx[N - 1] * (mNx - sxi_x) + ny[N - 1] * (mNy - sxi_y) + d[i] + delta[i] + stop_margin
@@ -287,19 +338,62 @@ def _obstacle_rows(S: np.ndarray, s: np.ndarray, w: float, time: float, T: float
 @njit(cache=_CACHE)
 def form_cycle(
     # model and structure
-    Kmat: np.ndarray, U: np.ndarray, CU: np.ndarray, G: np.ndarray, C: np.ndarray, D: np.ndarray,
-    w: float, c0: np.ndarray, p0: np.ndarray, yaw: np.ndarray, step_start: np.ndarray, frame_yaw: np.ndarray,
-    cop_half: np.ndarray, step_lb: np.ndarray, step_ub: np.ndarray, vref: np.ndarray, final_end: bool,
-    hull_k: np.ndarray, hull_normals: np.ndarray, hull_offs: np.ndarray,
+    Kmat: np.ndarray,
+    U: np.ndarray,
+    CU: np.ndarray,
+    G: np.ndarray,
+    C: np.ndarray,
+    D: np.ndarray,
+    w: float,
+    c0: np.ndarray,
+    p0: np.ndarray,
+    yaw: np.ndarray,
+    step_start: np.ndarray,
+    frame_yaw: np.ndarray,
+    cop_half: np.ndarray,
+    step_lb: np.ndarray,
+    step_ub: np.ndarray,
+    vref: np.ndarray,
+    final_end: bool,
+    hull_k: np.ndarray,
+    hull_normals: np.ndarray,
+    hull_offs: np.ndarray,
     # objectives
-    w_v: float, w_zd: float, w_z: float, w_p: float, landing: int, proposal: np.ndarray, has_proposal: bool,
+    w_v: float,
+    w_zd: float,
+    w_z: float,
+    w_p: float,
+    landing: int,
+    proposal: np.ndarray,
+    has_proposal: bool,
     # hard tasks
-    terminal: bool, rest: bool, centre: bool, fix: np.ndarray, has_fix: bool,
+    terminal: bool,
+    rest: bool,
+    centre: bool,
+    fix: np.ndarray,
+    has_fix: bool,
     # obstacles
-    avoid: bool, plan_com: np.ndarray, has_plan: bool, off: int, time: float, T: float,
-    kind: np.ndarray, center: np.ndarray, vel: np.ndarray, wall_normal: np.ndarray, d: np.ndarray,
-    delta: np.ndarray, stop_margin: float, cp_row: bool, segment: bool, path_rows: bool, screen: float,
-    inf: float, S_known: np.ndarray, H_known: np.ndarray, known: bool,
+    avoid: bool,
+    plan_com: np.ndarray,
+    has_plan: bool,
+    off: int,
+    time: float,
+    T: float,
+    kind: np.ndarray,
+    center: np.ndarray,
+    vel: np.ndarray,
+    wall_normal: np.ndarray,
+    d: np.ndarray,
+    delta: np.ndarray,
+    stop_margin: float,
+    cp_row: bool,
+    segment: bool,
+    path_rows: bool,
+    screen: float,
+    inf: float,
+    S_known: np.ndarray,
+    H_known: np.ndarray,
+    known: bool,
 ) -> tuple:
     """One cycle's QP, in the reference path's row order.
 
@@ -393,17 +487,46 @@ def form_cycle(
         ref = np.empty((N, 2))
         xi = np.empty(2)
         _reference(plan_com, has_plan, off, c0, N, w, ref, xi)
-        npath = _obstacle_rows(S, s, w, time, T, ref, xi, kind, center, vel, wall_normal, d, delta,
-                               stop_margin, cp_row, segment, path_rows, screen, OA, olb, near)
+        npath = _obstacle_rows(
+            S,
+            s,
+            w,
+            time,
+            T,
+            ref,
+            xi,
+            kind,
+            center,
+            vel,
+            wall_normal,
+            d,
+            delta,
+            stop_margin,
+            cp_row,
+            segment,
+            path_rows,
+            screen,
+            OA,
+            olb,
+            near,
+        )
     A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, finite = assemble(
-        A, lb, ub, lb_x, ub_x, OA[: K * R + npath], olb[: K * R + npath], near, npath, inf)
+        A, lb, ub, lb_x, ub_x, OA[: K * R + npath], olb[: K * R + npath], near, npath, inf
+    )
     finite = finite and finite_objective(yaw, frame_yaw, g)
     return s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, finite
 
 
 @njit(cache=_CACHE)
-def plan_of(S: np.ndarray, s: np.ndarray, x: np.ndarray, p0: np.ndarray, step_of: np.ndarray,
-            yaw: np.ndarray, frame_yaw: np.ndarray) -> tuple:
+def plan_of(
+    S: np.ndarray,
+    s: np.ndarray,
+    x: np.ndarray,
+    p0: np.ndarray,
+    step_of: np.ndarray,
+    yaw: np.ndarray,
+    frame_yaw: np.ndarray,
+) -> tuple:
     """The plan of solution x (see wpg_gym.plan.plan_from): CoM states (N, 6), CoPs (N, 2), footsteps (M, 2)."""
     N = yaw.shape[0]
     M = frame_yaw.shape[0]
@@ -448,8 +571,18 @@ def integrate(A: np.ndarray, B: np.ndarray, c: np.ndarray, z: np.ndarray) -> Non
 
 
 @njit(cache=_CACHE)
-def assemble(A: np.ndarray, lb: np.ndarray, ub: np.ndarray, lb_x: np.ndarray, ub_x: np.ndarray,
-             OA: np.ndarray, olb: np.ndarray, near: np.ndarray, npath: int, inf: float) -> tuple:
+def assemble(
+    A: np.ndarray,
+    lb: np.ndarray,
+    ub: np.ndarray,
+    lb_x: np.ndarray,
+    ub_x: np.ndarray,
+    OA: np.ndarray,
+    olb: np.ndarray,
+    near: np.ndarray,
+    npath: int,
+    inf: float,
+) -> tuple:
     """The rows a first solve sees, stacked, and the solver's view of the bounds.
 
     Rows: the fixed hard rows, the rows of the near obstacles, the path rows

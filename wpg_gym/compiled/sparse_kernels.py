@@ -103,8 +103,17 @@ def _moved(values: np.ndarray, prev_codes: np.ndarray, codes: np.ndarray, caps: 
 
 
 @njit(cache=_CACHE)
-def shifted(x: np.ndarray, y: np.ndarray, prev_vcodes: np.ndarray, prev_rcodes: np.ndarray, vcodes: np.ndarray,
-            vcaps: np.ndarray, rcodes: np.ndarray, rcaps: np.ndarray, off: int) -> tuple:
+def shifted(
+    x: np.ndarray,
+    y: np.ndarray,
+    prev_vcodes: np.ndarray,
+    prev_rcodes: np.ndarray,
+    vcodes: np.ndarray,
+    vcaps: np.ndarray,
+    rcodes: np.ndarray,
+    rcaps: np.ndarray,
+    off: int,
+) -> tuple:
     """The previous cycle's primal x and dual y moved onto this cycle's variables and rows (0 where none),
     by :func:`shift_index`."""
     return _moved(x, prev_vcodes, vcodes, vcaps, off), _moved(y, prev_rcodes, rcodes, rcaps, off)
@@ -112,14 +121,46 @@ def shifted(x: np.ndarray, y: np.ndarray, prev_vcodes: np.ndarray, prev_rcodes: 
 
 @njit(cache=_CACHE)
 def sparse_cycle(
-    Amat: np.ndarray, Bvec: np.ndarray, w: float, T: float, c0: np.ndarray, p0: np.ndarray,
-    yaw: np.ndarray, step_start: np.ndarray, frame_yaw: np.ndarray, vref: np.ndarray,
-    lb_x: np.ndarray, ub_x: np.ndarray, hull_k: np.ndarray, n_edges: int, cond_A: np.ndarray, cond_ub: np.ndarray,
-    w_v: float, w_zd: float, w_z: float, w_p: float, landing: int, proposal: np.ndarray, has_proposal: bool,
-    terminal: bool, rest: bool,
-    avoid: bool, plan_com: np.ndarray, has_plan: bool, off: int, time: float,
-    kind: np.ndarray, center: np.ndarray, vel: np.ndarray, wall_normal: np.ndarray, d: np.ndarray,
-    delta: np.ndarray, stop_margin: float, cp_row: bool, segment: bool, path_rows: bool,
+    Amat: np.ndarray,
+    Bvec: np.ndarray,
+    w: float,
+    T: float,
+    c0: np.ndarray,
+    p0: np.ndarray,
+    yaw: np.ndarray,
+    step_start: np.ndarray,
+    frame_yaw: np.ndarray,
+    vref: np.ndarray,
+    lb_x: np.ndarray,
+    ub_x: np.ndarray,
+    hull_k: np.ndarray,
+    n_edges: int,
+    cond_A: np.ndarray,
+    cond_ub: np.ndarray,
+    w_v: float,
+    w_zd: float,
+    w_z: float,
+    w_p: float,
+    landing: int,
+    proposal: np.ndarray,
+    has_proposal: bool,
+    terminal: bool,
+    rest: bool,
+    avoid: bool,
+    plan_com: np.ndarray,
+    has_plan: bool,
+    off: int,
+    time: float,
+    kind: np.ndarray,
+    center: np.ndarray,
+    vel: np.ndarray,
+    wall_normal: np.ndarray,
+    d: np.ndarray,
+    delta: np.ndarray,
+    stop_margin: float,
+    cp_row: bool,
+    segment: bool,
+    path_rows: bool,
 ) -> tuple:
     """The sparse QP of a cycle as triplets (see the module docstring).
 
@@ -151,12 +192,43 @@ def sparse_cycle(
         xi = np.empty(2)
         _reference(plan_com, has_plan, off, c0, N, w, ref, xi)
         near = np.zeros(K, dtype=np.bool_)
-        npath = _obstacle_rows(sel, np.zeros((4, 2 * N)), w, time, T, ref, xi, kind, center, vel, wall_normal, d,
-                               delta, stop_margin, cp_row, segment, path_rows, 0.0, OA, olb, near)
+        npath = _obstacle_rows(
+            sel,
+            np.zeros((4, 2 * N)),
+            w,
+            time,
+            T,
+            ref,
+            xi,
+            kind,
+            center,
+            vel,
+            wall_normal,
+            d,
+            delta,
+            stop_margin,
+            cp_row,
+            segment,
+            path_rows,
+            0.0,
+            OA,
+            olb,
+            near,
+        )
     nhull = hull_k.shape[0] * n_edges
     m = nX + 2 * N + 4 * N + nhull + 2 * int(terminal) + 2 * int(rest) + K * R + npath
-    nnz = (nX + 6 * N + 4 * M * (N - 1) + 4 * (5 * N - 3) + 2 * nhull + 6 * int(terminal) + 2 * int(rest)
-           + 2 * K * N + (4 * K if cp_row else 0) + 2 * npath)
+    nnz = (
+        nX
+        + 6 * N
+        + 4 * M * (N - 1)
+        + 4 * (5 * N - 3)
+        + 2 * nhull
+        + 6 * int(terminal)
+        + 2 * int(rest)
+        + 2 * K * N
+        + (4 * K if cp_row else 0)
+        + 2 * npath
+    )
     Ar = np.empty(nnz, dtype=np.int64)
     Ac = np.empty(nnz, dtype=np.int64)
     Av = np.empty(nnz)
@@ -317,9 +389,21 @@ def sparse_cycle(
 
 
 @njit(cache=_CACHE)
-def active_rows(l: np.ndarray, u: np.ndarray, v: np.ndarray, y: np.ndarray, rcode: np.ndarray, nX: int,
-                rowptr: np.ndarray, Ac: np.ndarray, Av: np.ndarray, S: np.ndarray, s: np.ndarray,
-                p0: np.ndarray, N: int) -> tuple:
+def active_rows(
+    l: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    y: np.ndarray,
+    rcode: np.ndarray,
+    nX: int,
+    rowptr: np.ndarray,
+    Ac: np.ndarray,
+    Av: np.ndarray,
+    S: np.ndarray,
+    s: np.ndarray,
+    p0: np.ndarray,
+    N: int,
+) -> tuple:
     """The rows an iterate (v, y) guesses active, written on the condensed variables: (E, b, side).
 
     OSQP's guess (its polish's): with z = A v, lower-active when z − l < −y,

@@ -97,17 +97,22 @@ class EnvConfig:
 
     def __post_init__(self) -> None:
         for name, (lo, hi, whole, why) in _RANGES.items():
-            self._set(name, checks.bounds(f"env.{name}", getattr(self, name), lo, hi, whole=whole,
-                                          err=ConfigError, why=why))
+            self._set(
+                name, checks.bounds(f"env.{name}", getattr(self, name), lo, hi, whole=whole, err=ConfigError, why=why)
+            )
         for name, (lo, hi, why) in _NUMBERS.items():
             self._set(name, checks.number(f"env.{name}", getattr(self, name), lo, hi, err=ConfigError, why=why))
-        self._set("goal_radius", checks.number("env.goal_radius", self.goal_radius, 0.0, MAX_RADIUS, lo_open=True,
-                                               err=ConfigError))
+        self._set(
+            "goal_radius",
+            checks.number("env.goal_radius", self.goal_radius, 0.0, MAX_RADIUS, lo_open=True, err=ConfigError),
+        )
         for name, (lo, hi) in _INTEGERS.items():
             self._set(name, checks.integer(f"env.{name}", getattr(self, name), lo, hi, err=ConfigError))
         if self.goal_distance[0] <= self.goal_radius:
-            raise ConfigError(f"env.goal_distance: the minimum must exceed goal_radius={self.goal_radius}, "
-                              f"got {list(self.goal_distance)}")
+            raise ConfigError(
+                f"env.goal_distance: the minimum must exceed goal_radius={self.goal_radius}, "
+                f"got {list(self.goal_distance)}"
+            )
 
     def _set(self, name: str, value: Any) -> None:
         object.__setattr__(self, name, value)
@@ -115,17 +120,24 @@ class EnvConfig:
 
 #: EnvConfig's [min, max] fields: (lo, hi, whole numbers, reason)
 _RANGES = {
-    "n_static": (0, 50, True, ""), "n_people": (0, 50, True, ""),
-    "radius": (0.0, MAX_RADIUS, False, _WHY_RADIUS), "person_speed": (0.0, MAX_SPEED, False, _WHY_SPEED),
+    "n_static": (0, 50, True, ""),
+    "n_people": (0, 50, True, ""),
+    "radius": (0.0, MAX_RADIUS, False, _WHY_RADIUS),
+    "person_speed": (0.0, MAX_SPEED, False, _WHY_SPEED),
     "goal_distance": (0.0, MAX_GOAL_DISTANCE, False, f" m (the observation holds the goal within ±{MAX_EXTENT:g} m)"),
-    "field_x": (-MAX_EXTENT, MAX_EXTENT, False, _WHY_EXTENT), "field_y": (-MAX_EXTENT, MAX_EXTENT, False, _WHY_EXTENT),
+    "field_x": (-MAX_EXTENT, MAX_EXTENT, False, _WHY_EXTENT),
+    "field_y": (-MAX_EXTENT, MAX_EXTENT, False, _WHY_EXTENT),
 }
 #: EnvConfig's number fields: (lo, hi, reason)
 _NUMBERS = {
-    "person_radius": (0.0, MAX_RADIUS, _WHY_RADIUS), "goal_angle": (0.0, math.pi, " rad"),
-    "start_keep_out": (0.0, MAX_EXTENT, _WHY_EXTENT), "goal_keep_out": (0.0, MAX_EXTENT, _WHY_EXTENT),
-    **{name: (0.0, math.inf, "") for name in ("w_progress", "goal_bonus", "w_correction", "step_cost",
-                                              "collision_penalty", "fall_penalty")},
+    "person_radius": (0.0, MAX_RADIUS, _WHY_RADIUS),
+    "goal_angle": (0.0, math.pi, " rad"),
+    "start_keep_out": (0.0, MAX_EXTENT, _WHY_EXTENT),
+    "goal_keep_out": (0.0, MAX_EXTENT, _WHY_EXTENT),
+    **{
+        name: (0.0, math.inf, "")
+        for name in ("w_progress", "goal_bonus", "w_correction", "step_cost", "collision_penalty", "fall_penalty")
+    },
 }
 #: EnvConfig's integer fields: (lo, hi)
 _INTEGERS = {"n_obs_obstacles": (0, 32), "max_tries": (1, 100000)}
@@ -330,9 +342,13 @@ class SafeWalkEnv(gym.Env):
         fc = section(FilterConfig, "filter_config", filter_config)
         if isinstance(mpc, Mapping) and "N" not in mpc:  # the filter's horizon, not the walks' default
             mpc = {**mpc, "N": (fc or FilterConfig()).horizon}
-        self.filter = make_filter(safety_filter, robot=section(RobotConfig, "robot", robot),
-                                  mpc=section(MPCConfig, "mpc", mpc),
-                                  avoidance=section(AvoidanceConfig, "avoidance", avoidance), config=fc)
+        self.filter = make_filter(
+            safety_filter,
+            robot=section(RobotConfig, "robot", robot),
+            mpc=section(MPCConfig, "mpc", mpc),
+            avoidance=section(AvoidanceConfig, "avoidance", avoidance),
+            config=fc,
+        )
         self.robot = self.filter.robot
         self._compiled = self.filter.mpc.engine is not None  # the per-step work compiled too
         self._kernels = None
@@ -374,8 +390,9 @@ class SafeWalkEnv(gym.Env):
             speed = rng.uniform(*cfg.person_speed)
             start = along * s + side * offset * np.array([-along[1], along[0]])
             vel = -side * speed * np.array([-along[1], along[0]])
-            obs.append(Circle((float(start[0]), float(start[1])), float(cfg.person_radius),
-                              (float(vel[0]), float(vel[1]))))
+            obs.append(
+                Circle((float(start[0]), float(start[1])), float(cfg.person_radius), (float(vel[0]), float(vel[1])))
+            )
         return goal, obs
 
     def _required(self, o: Circle) -> float:
@@ -415,19 +432,34 @@ class SafeWalkEnv(gym.Env):
             if self._layout_ok(goal, obs) and self._first_plan_ok():
                 break
         else:
-            hint = ("pin a goal as well" if pinned_obs is not None
-                    else "relax the keep-out distances or the obstacle counts (env config)")
+            hint = (
+                "pin a goal as well"
+                if pinned_obs is not None
+                else "relax the keep-out distances or the obstacle counts (env config)"
+            )
             raise RuntimeError(f"SafeWalk reset: no valid layout after max_tries={self.cfg.max_tries} draws; {hint}")
         self.goal = goal
         self.obstacles = tuple(obs)
         self.required = np.array([self._required(o) for o in obs])
         self._obstacle_arrays = self._kernels.obstacle_arrays(self.obstacles) if self._compiled else None
         self._dist = self._goal_distance()
-        self._last = {"proposal": None, "report": None, "correction": np.zeros(2), "intervened": False,
-                      "collided": False}
+        self._last = {
+            "proposal": None,
+            "report": None,
+            "correction": np.zeros(2),
+            "intervened": False,
+            "collided": False,
+        }
         self._trail = self._new_trail()
-        self._totals = {"return": 0.0, "length": 0, "collisions": 0, "interventions": 0, "fallbacks": 0,
-                        "standing_steps": 0, "correction": 0.0}
+        self._totals = {
+            "return": 0.0,
+            "length": 0,
+            "collisions": 0,
+            "interventions": 0,
+            "fallbacks": 0,
+            "standing_steps": 0,
+            "correction": 0.0,
+        }
         if self.render_mode == "human":
             self.render()
         return self._obs(), {"goal": self.goal.copy(), "n_obstacles": len(self.obstacles)}
@@ -438,8 +470,10 @@ class SafeWalkEnv(gym.Env):
         if options is None:
             return None, None
         if not isinstance(options, Mapping):
-            raise ValueError(f"reset options: expected a dict with the keys 'goal' and/or 'obstacles', or None, "
-                             f"got {checks.got(options)}")
+            raise ValueError(
+                f"reset options: expected a dict with the keys 'goal' and/or 'obstacles', or None, "
+                f"got {checks.got(options)}"
+            )
         unknown = sorted(map(str, set(options) - {"obstacles", "goal"}))
         if unknown:
             raise ValueError(f"reset options: unknown key(s) {unknown}; allowed: ['goal', 'obstacles']")
@@ -464,7 +498,8 @@ class SafeWalkEnv(gym.Env):
                     f"{field}[{i}]: the start (the CoM at (0, 0)) must lie at least the required distance "
                     f"{req:.3g} m from its centre (radius {o.radius:g} + robot radius {self.robot.robot_radius:g} "
                     f"+ safety margin {self.robot.safety_margin:g}), got {dist:.3g} m (clearance {dist - req:.3g} m): "
-                    f"the episode would start in collision")
+                    f"the episode would start in collision"
+                )
         return circles
 
     def _pinned_goal(self, goal: Any, obs: Sequence[Circle]) -> np.ndarray:
@@ -475,14 +510,16 @@ class SafeWalkEnv(gym.Env):
             raise ValueError(
                 f"{field}: must lie more than goal_radius={self.cfg.goal_radius:g} m and at most "
                 f"{MAX_GOAL_DISTANCE:g} m from the start (0, 0) (the observation holds the goal within "
-                f"±{MAX_EXTENT:g} m), got {g.tolist()} at {dist:.3g} m")
+                f"±{MAX_EXTENT:g} m), got {g.tolist()} at {dist:.3g} m"
+            )
         for i, o in enumerate(obs):
             cl = float(clearance(o, g, 0.0, self._required(o)))
             if not o.moving and cl < 0:
                 raise ValueError(
                     f"{field}: must lie outside the required distance {self._required(o):.3g} m of every static "
                     f"obstacle (the CoM could never reach it), got {g.tolist()}, {cl + self._required(o):.3g} m "
-                    f"from the centre of options['obstacles'][{i}]")
+                    f"from the centre of options['obstacles'][{i}]"
+                )
         return g
 
     def _new_trail(self) -> collections.deque | None:
@@ -528,13 +565,26 @@ class SafeWalkEnv(gym.Env):
     def _audit(self, outcome: StepOutcome) -> Audit:
         m = self.filter.mpc
         if not self._compiled or not self.obstacles:
-            return audit_trajectory(self.obstacles, self.required, outcome.times, outcome.com, outcome.cop,
-                                    m.T, m.omega)
+            return audit_trajectory(
+                self.obstacles, self.required, outcome.times, outcome.com, outcome.cop, m.T, m.omega
+            )
         ts, Ai, Bi = substep_matrices(m.T, m.omega)
         kind, center, vel, _, normal = self._obstacle_arrays
         mn, per, contact, moving, vmax = self._kernels.audit_path(
-            outcome.times, outcome.com, outcome.cop, ts, Ai, Bi, kind, center, vel, normal, self.required,
-            REST_SPEED, 1e-9)
+            outcome.times,
+            outcome.com,
+            outcome.cop,
+            ts,
+            Ai,
+            Bi,
+            kind,
+            center,
+            vel,
+            normal,
+            self.required,
+            REST_SPEED,
+            1e-9,
+        )
         return Audit(mn, per, contact, moving, vmax)
 
     def _rewards(self, step: StepResult) -> dict[str, float]:
@@ -567,9 +617,14 @@ class SafeWalkEnv(gym.Env):
         # the observed correction, in the proposal's frame (a mirrored start is reported in it too)
         certified = report.certified
         correction = np.zeros(2) if np.isnan(certified).any() else certified[:2] - step.proposal[:2]
-        self._last = {"proposal": step.proposal, "support": step.support, "report": report,
-                      "correction": np.clip(correction, -1, 1), "intervened": report.intervened,
-                      "collided": step.audit.contact}
+        self._last = {
+            "proposal": step.proposal,
+            "support": step.support,
+            "report": report,
+            "correction": np.clip(correction, -1, 1),
+            "intervened": report.intervened,
+            "collided": step.audit.contact,
+        }
         if self._trail is not None:
             self._trail.extend(map(tuple, step.outcome.com[:, [0, 3]].tolist()))
         self.last_report = report
@@ -608,15 +663,36 @@ class SafeWalkEnv(gym.Env):
         last = self._last or {}
         if self._compiled:
             return self._kernels.observe(
-                self.goal, f.com, f.feet.of(f.support), f.feet.of("left" if f.support == "right" else "right"),
-                f.support == "left", f.standing, f.time, *self._obstacle_arrays, self.required,
-                last.get("correction", _ZERO2), bool(last.get("intervened")), self.layout.n_obstacles,
-                self.layout.low, self.layout.high)
-        return self.layout.fill(ObservedState(
-            goal=self.goal, com=f.com, support_foot=f.feet.of(f.support),
-            swing_foot=f.feet.of("left" if f.support == "right" else "right"), support_left=f.support == "left",
-            standing=f.standing, time=f.time, obstacles=self.obstacles, required=self.required,
-            correction=last.get("correction", np.zeros(2)), intervened=bool(last.get("intervened"))))
+                self.goal,
+                f.com,
+                f.feet.of(f.support),
+                f.feet.of("left" if f.support == "right" else "right"),
+                f.support == "left",
+                f.standing,
+                f.time,
+                *self._obstacle_arrays,
+                self.required,
+                last.get("correction", _ZERO2),
+                bool(last.get("intervened")),
+                self.layout.n_obstacles,
+                self.layout.low,
+                self.layout.high,
+            )
+        return self.layout.fill(
+            ObservedState(
+                goal=self.goal,
+                com=f.com,
+                support_foot=f.feet.of(f.support),
+                swing_foot=f.feet.of("left" if f.support == "right" else "right"),
+                support_left=f.support == "left",
+                standing=f.standing,
+                time=f.time,
+                obstacles=self.obstacles,
+                required=self.required,
+                correction=last.get("correction", np.zeros(2)),
+                intervened=bool(last.get("intervened")),
+            )
+        )
 
     # ------------------------------------------------------------------ rendering
     def _scene(self):
@@ -642,8 +718,10 @@ class SafeWalkEnv(gym.Env):
             if c is not None:
                 certified = np.array([*(ref[:2] + R @ c[:2]), ref[2] + c[2]])
         plan = f.mpc.plan
-        text = [f"t = {f.time:5.1f} s   filter: {self.safety_filter}"
-                + (f"   goal {self._dist:.2f} m away" if hasattr(self, "_dist") else "")]
+        text = [
+            f"t = {f.time:5.1f} s   filter: {self.safety_filter}"
+            + (f"   goal {self._dist:.2f} m away" if hasattr(self, "_dist") else "")
+        ]
         if report is not None:
             if certified is None:
                 step = "no footstep certified"
@@ -651,17 +729,28 @@ class SafeWalkEnv(gym.Env):
                 step = f"footstep corrected by {100.0 * report.correction:.1f} cm"
             else:
                 step = "footstep certified as proposed"
-            flags = [("fallback plan", report.fallback), ("standing", report.standing),
-                     ("COLLISION", bool(last.get("collided")))]
+            flags = [
+                ("fallback plan", report.fallback),
+                ("standing", report.standing),
+                ("COLLISION", bool(last.get("collided"))),
+            ]
             text.append("   ".join([step, *(name for name, on in flags if on)]))
         return Scene(
-            feet=(f.feet.left.copy(), f.feet.right.copy()), support=f.support,
-            foot_size=(self.robot.foot_length, self.robot.foot_width), proposal=proposal, certified=certified,
-            obstacles=self.obstacles, required=list(self.required), time=f.time,
+            feet=(f.feet.left.copy(), f.feet.right.copy()),
+            support=f.support,
+            foot_size=(self.robot.foot_length, self.robot.foot_width),
+            proposal=proposal,
+            certified=certified,
+            obstacles=self.obstacles,
+            required=list(self.required),
+            time=f.time,
             plan_com=None if plan is None else plan.com[:, [0, 3]],
-            plan_cop=None if plan is None else plan.cop, com=f.com[[0, 3]].copy(),
+            plan_cop=None if plan is None else plan.cop,
+            com=f.com[[0, 3]].copy(),
             com_trail=np.array(self._trail) if self._trail else None,
-            goal=self.goal.copy(), goal_radius=self.cfg.goal_radius, text=text,
+            goal=self.goal.copy(),
+            goal_radius=self.cfg.goal_radius,
+            text=text,
             collided=bool(last.get("collided")),
         )
 
@@ -717,11 +806,15 @@ def _as_circle(field: str, o: Any) -> Circle:
         unknown = sorted(map(str, set(o) - {"center", "radius", "velocity"}))
         if unknown or "center" not in o:
             problem = f"unknown key(s) {unknown}" if unknown else "no 'center'"
-            raise ValueError(f"{field}: a dict obstacle has the keys 'center' and optionally 'radius', 'velocity', "
-                             f"got {checks.got(o)} ({problem})")
-        return Circle(checks.pair(f"{field}['center']", o["center"]),
-                      checks.number(f"{field}['radius']", o.get("radius", 0.0), 0.0),
-                      checks.pair(f"{field}['velocity']", o.get("velocity", (0.0, 0.0))))
+            raise ValueError(
+                f"{field}: a dict obstacle has the keys 'center' and optionally 'radius', 'velocity', "
+                f"got {checks.got(o)} ({problem})"
+            )
+        return Circle(
+            checks.pair(f"{field}['center']", o["center"]),
+            checks.number(f"{field}['radius']", o.get("radius", 0.0), 0.0),
+            checks.pair(f"{field}['velocity']", o.get("velocity", (0.0, 0.0))),
+        )
     if not (checks.is_flat(o) and len(o) in (3, 5)):
         raise ValueError(f"{field}: expected {_OBSTACLE_FORMS.removeprefix('each ')}, got {checks.got(o)}")
     v = checks.real_vector(field, o, len(o), "(x, y, radius[, vx, vy])")

@@ -71,14 +71,21 @@ class DaqpBackend(Backend):
 
     name = "daqp"
 
-    def __init__(self, primal_tol: float = 1e-9, iter_limit: int = 10000,
-                 eps_prox: float = 0.0, feas_tol: float = FEAS_TOL, **settings) -> None:
+    def __init__(
+        self,
+        primal_tol: float = 1e-9,
+        iter_limit: int = 10000,
+        eps_prox: float = 0.0,
+        feas_tol: float = FEAS_TOL,
+        **settings,
+    ) -> None:
         import daqp  # imported lazily so the module loads without the solver
 
         self._daqp_solve = daqp.solve
         self.feas_tol = float(feas_tol)
-        self.settings = dict(primal_tol=float(primal_tol), iter_limit=int(iter_limit),
-                             eps_prox=float(eps_prox), **settings)
+        self.settings = dict(
+            primal_tol=float(primal_tol), iter_limit=int(iter_limit), eps_prox=float(eps_prox), **settings
+        )
 
     def _solve(self, qp: QP, bl: np.ndarray, bu: np.ndarray) -> QPResult:
         A = qp.A
@@ -91,8 +98,16 @@ class DaqpBackend(Backend):
             sense *= _DAQP_EQUALITY
         return self.solve_prepared(qp.H, qp.g, A, bl, bu, sense, lambda x: _violation(x, A, bl, bu))
 
-    def solve_prepared(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, bl: np.ndarray, bu: np.ndarray,
-                       sense: np.ndarray | None, measure: Callable[[np.ndarray], float]) -> QPResult:
+    def solve_prepared(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        A: np.ndarray,
+        bl: np.ndarray,
+        bu: np.ndarray,
+        sense: np.ndarray | None,
+        measure: Callable[[np.ndarray], float],
+    ) -> QPResult:
         """One DAQP call on inputs already checked and stacked (the compiled engine's thin path).
 
         bl / bu: [simple; rows], clipped to ±DAQP_INF; sense: 5 on equalities
@@ -108,8 +123,7 @@ class DaqpBackend(Backend):
             viol = float(measure(x))
             if viol <= self.feas_tol:
                 return QPResult(x, "solved", True, iters, dt, viol, self.name, raw)
-            return _fail("inaccurate", self.name, f"{raw}; max_violation {viol:.3g}",
-                         x, iters, dt, viol)
+            return _fail("inaccurate", self.name, f"{raw}; max_violation {viol:.3g}", x, iters, dt, viol)
         if status in ("max_iter",):
             return _fail(status, self.name, raw, x, iters, dt, float(measure(x)))
         return _fail(status, self.name, raw, None, iters, dt)

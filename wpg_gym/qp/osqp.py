@@ -44,9 +44,23 @@ _SINK = _NullWriter()
 class _OsqpEntry:
     """One cached OSQP solver and the fixed sparsity pattern it was set up with."""
 
-    __slots__ = ("solver", "n", "m", "maskH", "maskA", "h_flat", "h_comp",
-                 "c_template", "a_pos", "a_flat", "a_comp", "P", "C",
-                 "last_px", "last_ax")
+    __slots__ = (
+        "solver",
+        "n",
+        "m",
+        "maskH",
+        "maskA",
+        "h_flat",
+        "h_comp",
+        "c_template",
+        "a_pos",
+        "a_flat",
+        "a_comp",
+        "P",
+        "C",
+        "last_px",
+        "last_ax",
+    )
 
 
 def _build_pattern(H: np.ndarray, A: np.ndarray, base: _OsqpEntry | None) -> _OsqpEntry:
@@ -170,9 +184,18 @@ class OsqpBackend(Backend):
 
     name = "osqp"
 
-    def __init__(self, eps_abs: float = 1e-7, eps_rel: float = 1e-7, polish: bool = True,
-                 max_iter: int = 20000, warm_start: bool = True, feas_tol: float = FEAS_TOL,
-                 max_cached: int = 8, fallback: dict | None = None, **settings) -> None:
+    def __init__(
+        self,
+        eps_abs: float = 1e-7,
+        eps_rel: float = 1e-7,
+        polish: bool = True,
+        max_iter: int = 20000,
+        warm_start: bool = True,
+        feas_tol: float = FEAS_TOL,
+        max_cached: int = 8,
+        fallback: dict | None = None,
+        **settings,
+    ) -> None:
         import osqp  # imported lazily
 
         self._osqp = osqp
@@ -180,9 +203,15 @@ class OsqpBackend(Backend):
         self.polish = bool(polish)
         self.warm_start = bool(warm_start)
         self.max_cached = int(max_cached)
-        self.settings = dict(verbose=False, eps_abs=float(eps_abs), eps_rel=float(eps_rel),
-                             polishing=self.polish, max_iter=int(max_iter),
-                             warm_starting=self.warm_start, **settings)
+        self.settings = dict(
+            verbose=False,
+            eps_abs=float(eps_abs),
+            eps_rel=float(eps_rel),
+            polishing=self.polish,
+            max_iter=int(max_iter),
+            warm_starting=self.warm_start,
+            **settings,
+        )
         # settings of the last-resort retry (see solve); {} or False disables it
         if fallback is None:
             fallback = {} if "rho" in settings else {"rho": 1.0}
@@ -302,8 +331,7 @@ class OsqpBackend(Backend):
         except self._osqp.OSQPException as exc:  # set-up failure (e.g. non-convex P)
             self._cache.pop(key, None)
             code = exc.args[0] if exc.args else None
-            return _fail("numerical_error", self.name, f"OSQP set-up error {code}",
-                         solve_time=_perf_counter() - t0)
+            return _fail("numerical_error", self.name, f"OSQP set-up error {code}", solve_time=_perf_counter() - t0)
         dt = _perf_counter() - t0
 
         info = res.info
@@ -323,8 +351,7 @@ class OsqpBackend(Backend):
             polish = int(info.status_polish)
             why = "" if (not self.polish or polish in _POLISH_OK) else f"; polish failed (status_polish={polish})"
             self._reset(e, n, m)
-            return _fail("inaccurate", self.name, f"{raw}{why}; max_violation {viol:.3g}",
-                         x, iters, dt, viol)
+            return _fail("inaccurate", self.name, f"{raw}{why}; max_violation {viol:.3g}", x, iters, dt, viol)
         if sv == 9:  # non-convex: the solver state is unusable
             self._cache.pop(key, None)
             return _fail(status, self.name, raw, None, iters, dt)
@@ -349,8 +376,7 @@ class OsqpBackend(Backend):
         if not np.isfinite(xu).all():
             return x_admm
         gscale = 1.0 + float(np.max(np.abs(g), initial=0.0))
-        if (float(np.max(np.abs(H @ xu + g), initial=0.0)) > 1e-9 * gscale
-                or _violation(xu, A, l, u) > self.feas_tol):
+        if float(np.max(np.abs(H @ xu + g), initial=0.0)) > 1e-9 * gscale or _violation(xu, A, l, u) > self.feas_tol:
             return x_admm
         return xu
 

@@ -157,8 +157,9 @@ class _Osqp:
         out = self.obj.solve(raise_error=False)
         return out.info, out.x, out.y
 
-    def update(self, q: np.ndarray, l: np.ndarray, u: np.ndarray, Ax: np.ndarray | None = None,
-               Px: np.ndarray | None = None) -> bool:
+    def update(
+        self, q: np.ndarray, l: np.ndarray, u: np.ndarray, Ax: np.ndarray | None = None, Px: np.ndarray | None = None
+    ) -> bool:
         """New values; False if OSQP refused them (it then keeps the old data).
 
         As the wrapper does, l and u are clipped to OSQP's infinity. The
@@ -216,9 +217,19 @@ class SparseOsqpSolver:
 
     name = "osqp"
 
-    def __init__(self, polish: str = "condensed", chunks: tuple[int, ...] = CHUNKS,
-                 ladder: tuple[float, ...] = LADDER, rho: float = RHO, warm_dual: bool = False, max_iter: int = 4000,
-                 polish_refine_iter: int = 30, feas_tol: float = FEAS_TOL, max_cached: int = 64, **settings) -> None:
+    def __init__(
+        self,
+        polish: str = "condensed",
+        chunks: tuple[int, ...] = CHUNKS,
+        ladder: tuple[float, ...] = LADDER,
+        rho: float = RHO,
+        warm_dual: bool = False,
+        max_iter: int = 4000,
+        polish_refine_iter: int = 30,
+        feas_tol: float = FEAS_TOL,
+        max_cached: int = 64,
+        **settings,
+    ) -> None:
         import osqp  # imported lazily
 
         if polish not in ("condensed", "osqp"):
@@ -232,10 +243,17 @@ class SparseOsqpSolver:
         self.feas_tol = float(feas_tol)
         self.max_cached = int(max_cached)
         eps = 1e-7 if polish == "condensed" else self.ladder[0]
-        self.settings = dict(verbose=False, warm_starting=True, scaling=0, polishing=polish == "osqp",
-                             check_termination=10 if polish == "condensed" else 25,
-                             max_iter=self.chunks[0] if polish == "condensed" else int(max_iter),
-                             polish_refine_iter=int(polish_refine_iter), eps_abs=eps, eps_rel=eps)
+        self.settings = dict(
+            verbose=False,
+            warm_starting=True,
+            scaling=0,
+            polishing=polish == "osqp",
+            check_termination=10 if polish == "condensed" else 25,
+            max_iter=self.chunks[0] if polish == "condensed" else int(max_iter),
+            polish_refine_iter=int(polish_refine_iter),
+            eps_abs=eps,
+            eps_rel=eps,
+        )
         self.settings.update(settings)
         self._cache: OrderedDict[tuple, _Osqp] = OrderedDict()
         self.setups = 0
@@ -257,8 +275,22 @@ class SparseOsqpSolver:
         with _silenced():
             ob.obj.setup(P, qp.q, ob.A, qp.l, qp.u, rho=self.rho, **self.settings)
         core = getattr(ob.obj, "_solver", None)
-        ob.core = core if all(hasattr(core, a) for a in ("solve", "info", "solution", "update_rho", "update_settings",
-                                                          "update_data_vec", "update_data_mat")) else None
+        ob.core = (
+            core
+            if all(
+                hasattr(core, a)
+                for a in (
+                    "solve",
+                    "info",
+                    "solution",
+                    "update_rho",
+                    "update_settings",
+                    "update_data_vec",
+                    "update_data_mat",
+                )
+            )
+            else None
+        )
         ob.rho, ob.eps, ob.max_iter = self.rho, self.settings["eps_abs"], self.settings["max_iter"]
         self.setups += 1
         self._cache[qp.key] = ob
@@ -291,8 +323,17 @@ class SparseOsqpSolver:
         if warm is None:
             x0, y0 = np.zeros(qp.n), np.zeros(qp.m)
         else:
-            x0, y0 = shifted(warm.x, warm.y, warm.var_codes, warm.row_codes, qp.var_codes, qp.var_caps,
-                             qp.row_codes, qp.row_caps, off)
+            x0, y0 = shifted(
+                warm.x,
+                warm.y,
+                warm.var_codes,
+                warm.row_codes,
+                qp.var_codes,
+                qp.var_caps,
+                qp.row_codes,
+                qp.row_caps,
+                off,
+            )
             if not self.warm_dual:
                 y0[:] = 0.0
         with _silenced():
@@ -302,9 +343,14 @@ class SparseOsqpSolver:
             ob.obj.warm_start(x=x0, y=y0)
 
     # ------------------------------------------------------------------ solve
-    def solve(self, qp: SparseQP, measure: Callable[[np.ndarray], float], warm: SparseSolution | None = None,
-              off: int = 1, polish: Callable[[np.ndarray, np.ndarray], np.ndarray | None] | None = None,
-              ) -> tuple[QPResult, SparseSolution | None]:
+    def solve(
+        self,
+        qp: SparseQP,
+        measure: Callable[[np.ndarray], float],
+        warm: SparseSolution | None = None,
+        off: int = 1,
+        polish: Callable[[np.ndarray, np.ndarray], np.ndarray | None] | None = None,
+    ) -> tuple[QPResult, SparseSolution | None]:
         """Solve ``qp``; the result's x is the condensed X (``qp.nX`` first variables).
 
         measure(X): the worst violation of every hard row of the condensed
@@ -316,7 +362,7 @@ class SparseOsqpSolver:
         self.solves += 1
         ob = self._load(self._object(qp), qp)
         iters = 0
-        for attempt in ((warm, None) if warm is not None else (None,)):
+        for attempt in (warm, None) if warm is not None else (None,):
             if attempt is None and warm is not None:
                 self.cold_retries += 1
             self._start(ob, qp, attempt, off)
@@ -350,15 +396,27 @@ class SparseOsqpSolver:
             if sv in _INFEASIBLE:
                 return _fail("infeasible", self.name, str(info.status), iterations=iters), None
             v, y = np.array(x), np.array(y)
-            X, viol, failure = (self._condensed_polish(qp, sv, v, y, measure, polish) if condensed
-                                else self._osqp_polish(ob, qp, info, v, y, measure))
+            X, viol, failure = (
+                self._condensed_polish(qp, sv, v, y, measure, polish)
+                if condensed
+                else self._osqp_polish(ob, qp, info, v, y, measure)
+            )
             if failure is None:
                 self.rungs[i] += 1
                 raw = "solved (condensed polish)" if condensed else str(info.status)
-                return (QPResult(X, "solved", True, iters, 0.0, viol, self.name, raw),
-                        SparseSolution(v, y, qp.var_codes, qp.row_codes))
-            res = _fail(failure, self.name, f"{info.status} (polish {int(info.status_polish)}); "
-                        f"max_violation {viol:.3g}", X, iters, 0.0, viol)
+                return (
+                    QPResult(X, "solved", True, iters, 0.0, viol, self.name, raw),
+                    SparseSolution(v, y, qp.var_codes, qp.row_codes),
+                )
+            res = _fail(
+                failure,
+                self.name,
+                f"{info.status} (polish {int(info.status_polish)}); max_violation {viol:.3g}",
+                X,
+                iters,
+                0.0,
+                viol,
+            )
         return res, None
 
     def _condensed_polish(self, qp: SparseQP, sv: int, v, y, measure, polish) -> tuple[np.ndarray, float, str | None]:
@@ -378,8 +436,12 @@ class SparseOsqpSolver:
         viol = _measured(measure, X)
         if sv == _SOLVED and int(info.status_polish) == _POLISHED:
             z = ob.A @ v
-            if (viol <= self.feas_tol and float(info.dual_res) <= _DUAL_TOL * (1.0 + _inf_norm(qp.q))
-                    and _violation(z, qp.l, qp.u) <= self.feas_tol and _signs_hold(z, y, qp.l, qp.u)):
+            if (
+                viol <= self.feas_tol
+                and float(info.dual_res) <= _DUAL_TOL * (1.0 + _inf_norm(qp.q))
+                and _violation(z, qp.l, qp.u) <= self.feas_tol
+                and _signs_hold(z, y, qp.l, qp.u)
+            ):
                 return X, viol, None
             return X, viol, "inaccurate"
         status = _OSQP_STATUS.get(sv, "numerical_error")

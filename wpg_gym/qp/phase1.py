@@ -56,7 +56,7 @@ def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-6, pro
     # Rows: [A_lo  I  0] z >= lb_lo ;  [A_up  0  -I] z <= ub_up
     Ap = np.zeros((k, N))
     Ap[: lo_rows.size, :n] = A[lo_rows]
-    Ap[lo_rows.size:, :n] = A[up_rows]
+    Ap[lo_rows.size :, :n] = A[up_rows]
     Ap[np.arange(lo_rows.size), n + np.arange(lo_rows.size)] = 1.0
     Ap[lo_rows.size + np.arange(up_rows.size), n + lo_rows.size + np.arange(up_rows.size)] = -1.0
     plb = np.concatenate((lb[lo_rows], np.full(up_rows.size, -np.inf)))

@@ -276,8 +276,9 @@ def _checked_input(qp: QP, backend: str):
     return bl, bu
 
 
-def _fail(status: str, backend: str, raw: str, x=None, iterations: int = 0,
-          solve_time: float = 0.0, viol: float = math.inf) -> QPResult:
+def _fail(
+    status: str, backend: str, raw: str, x=None, iterations: int = 0, solve_time: float = 0.0, viol: float = math.inf
+) -> QPResult:
     return QPResult(x, status, False, iterations, solve_time, viol, backend, raw)
 
 
