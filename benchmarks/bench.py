@@ -75,14 +75,25 @@ def bench_mpc(reps: int) -> None:
                 f"{solver:5s} {engine:8s} warm  cycle {_stats(cycle)} | form {_stats(form)} | "
                 f"solve {_stats(solve)} | {dict(st)}"
             )
-    print("== the same walk on a cold cache (every memo emptied before each walk: never seen before)")
+    print("== walks never seen before: HuMoTo's default walk with a new v_ref and yaw increment each time, a new MPC")
+    rng = np.random.default_rng(0)
     for engine in ENGINES:
         cycles = []
-        for _ in range(max(3, reps // 10)):
-            caching.clear_all()
-            mpc = WalkingMPC(_with(humoto_hrp2(), engine=engine))
+        for _ in range(max(5, reps // 5)):
+            walk = {
+                "com_velocity": [float(rng.uniform(0.05, 0.2)), float(rng.uniform(-0.05, 0.05))],
+                "theta_increment": float(rng.uniform(-0.1, 0.1)),
+            }
+            mpc = WalkingMPC(_with(from_dict({"walk": walk}), engine=engine))
             cycles += _walk_times(mpc, 1)[0]
-        print(f"daqp  {engine:8s} cold  cycle {_stats(cycles)}")
+        print(f"daqp  {engine:8s} new walk  cycle {_stats(cycles)}")
+    print("== the default walk with every memo emptied first (horizon skeletons too)")
+    for engine in ENGINES:
+        cycles = []
+        for _ in range(max(5, reps // 5)):
+            caching.clear_all()
+            cycles += _walk_times(WalkingMPC(_with(humoto_hrp2(), engine=engine)), 1)[0]
+        print(f"daqp  {engine:8s} all cold  cycle {_stats(cycles)}")
 
 
 def _obstacle_config(n: int, solver: str):

@@ -321,108 +321,94 @@ def preview(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int, 
     return h
 
 
-def _skeleton(covered: list[Stance], elapsed: int, N: int, robot: RobotConfig) -> Horizon:
-    """The structure of a preview over these stances (their yaws, velocities and offsets zeroed)."""
-    blank = [
-        Stance(st.type, st.duration, (0.0, 0.0), 0.0, None if st.fixed is None else (0.0, 0.0), st.final, st.hull)
-        for st in covered
-    ]
-    sk = _build_preview(blank, 0, elapsed, N, robot)
-    _SERIAL[0] += 1
-    sk.cache["serial"] = _SERIAL[0]
-    sk.cache["fixed"] = np.flatnonzero(sk.step_fixed).tolist()
-    return sk
+def _skeleton(covered: list[Stance], elapsed: int, N: int, robot: RobotConfig) -> Horizon | None:
+    """The structure of a preview over these stances, ``elapsed`` samples into the first.
 
-
-def _build_preview(stances: list[Stance], index: int, elapsed: int, N: int, robot: RobotConfig) -> Horizon | None:
-    idx = []
-    i, e = index, elapsed
-    while len(idx) < N:
-        if i >= len(stances):
+    Which interval lies in (and belongs to) which stance, where the variable
+    steps start and their boxes, the CoP boxes; the values (yaws, velocities,
+    fixed offsets) are zeros: :func:`preview` fills them per call. None when
+    the stances cannot fill N intervals.
+    """
+    runs: list[int] = []  # the stance of each run of intervals
+    counts: list[int] = []
+    filled, i, e = 0, 0, elapsed
+    while filled < N:
+        if i >= len(covered):
             return None
-        take = min(stances[i].duration - e, N - len(idx))
-        idx.extend([i] * take)
-        i, e = i + 1, 0
-    stance_index = np.array(idx)
-    owner = np.array([_owner(stances, s) for s in idx])
-    l2, w2 = robot.foot_length / 2.0, robot.foot_width / 2.0
-    ds_w2 = (robot.foot_width + robot.feet_dist_default) / 2.0
+        take = min(covered[i].duration - e, N - filled)
+        runs.append(i)
+        counts.append(take)
+        filled, i, e = filled + take, i + 1, 0
+    stance_index = np.repeat(np.array(runs), counts)
+    owner = np.repeat(np.array([_owner(covered, r) for r in runs]), counts)
+    starts = (np.flatnonzero(owner[1:] != owner[:-1]) + 1).tolist()
     step_of = np.zeros(N, dtype=int)
-    starts: list[int] = []
-    step_owner: list[int] = []
-    step_prev: list[int] = []
-    frame_yaw: list[float] = []
+    step_of[starts] = 1
+    step_of = np.cumsum(step_of)
     lbs: list[tuple[float, float]] = []
     ubs: list[tuple[float, float]] = []
     fixed: list[bool] = []
     feet: list[str] = []
-    prev_owner = owner[0]
-    for k in range(1, N):
-        if owner[k] != prev_owner:
-            st = stances[owner[k]]
-            prev = stances[prev_owner]
-            starts.append(k)
-            step_owner.append(int(owner[k]) - index)
-            step_prev.append(int(prev_owner) - index)
-            frame_yaw.append(prev.yaw)
-            kind = _support_kind(st)
-            feet.append(kind)
-            if st.fixed is not None:
-                lbs.append(st.fixed)
-                ubs.append(st.fixed)
-                fixed.append(True)
-            else:
-                # the reachable box relative to the preceding support
-                y_lo, y_hi = robot.step_y_min, robot.step_y_max
-                if _support_kind(prev) == "ds":
-                    y_lo, y_hi = y_lo - robot.feet_dist_default / 2, y_hi - robot.feet_dist_default / 2
-                if kind == "left":
-                    lbs.append((robot.step_x_min, y_lo))
-                    ubs.append((robot.step_x_max, y_hi))
-                elif kind == "right":
-                    lbs.append((robot.step_x_min, -y_hi))
-                    ubs.append((robot.step_x_max, -y_lo))
-                else:
-                    raise ValueError("a free double-support step is not supported; give it a fixed offset")
-                fixed.append(False)
-            prev_owner = owner[k]
-        step_of[k] = len(starts)
-    yaw = np.array([stances[o].yaw for o in owner])
-    is_ds = np.array([stances[o].type == StanceType.DS for o in owner])
-    is_final = np.array([stances[o].final for o in owner])
-    is_hull = np.array([stances[o].hull for o in owner])
+    for k in starts:
+        st, prev = covered[owner[k]], covered[owner[k - 1]]
+        kind = _support_kind(st)
+        feet.append(kind)
+        fixed.append(st.fixed is not None)
+        if st.fixed is not None:  # filled per call by preview()
+            lbs.append((0.0, 0.0))
+            ubs.append((0.0, 0.0))
+            continue
+        # the reachable box relative to the preceding support
+        y_lo, y_hi = robot.step_y_min, robot.step_y_max
+        if _support_kind(prev) == "ds":
+            y_lo, y_hi = y_lo - robot.feet_dist_default / 2, y_hi - robot.feet_dist_default / 2
+        if kind == "left":
+            lbs.append((robot.step_x_min, y_lo))
+            ubs.append((robot.step_x_max, y_hi))
+        elif kind == "right":
+            lbs.append((robot.step_x_min, -y_hi))
+            ubs.append((robot.step_x_max, -y_lo))
+        else:
+            raise ValueError("a free double-support step is not supported; give it a fixed offset")
+    flags = np.array([(st.type == StanceType.DS, st.final, st.hull) for st in covered], dtype=bool)[owner]
+    is_ds, is_final, is_hull = flags[:, 0], flags[:, 1], flags[:, 2]
+    l2, w2 = robot.foot_length / 2.0, robot.foot_width / 2.0
+    ds_w2 = (robot.foot_width + robot.feet_dist_default) / 2.0
     cop_half = np.where(is_ds[:, None], [[l2, ds_w2]], [[l2, w2]])
     # a hull DS is boxed loosely by CoPBounds (the hull rows bind): feet up to the step box apart
     # generous: the hull of two feet a whole step box apart, whatever their yaws
     reach = math.hypot(max(abs(robot.step_x_min), abs(robot.step_x_max)), robot.step_y_max)
     hull_half = [reach + l2 + w2, reach + l2 + w2]
     cop_half = np.where(is_hull[:, None], [hull_half], cop_half)
-    vref_local = np.array([stances[o].velocity for o in owner], dtype=float)
     M = len(starts)
-    return Horizon(
+    sk = Horizon(
         N=N,
-        stance_index=stance_index - index,
-        owner=owner - index,
+        stance_index=stance_index,
+        owner=owner,
         step_of=step_of,
-        yaw=yaw,
+        yaw=np.zeros(N),
         cop_half=cop_half,
-        vref_local=vref_local,
+        vref_local=np.zeros((N, 2)),
         is_ds=is_ds,
         is_final=is_final,
         is_hull=is_hull,
         step_start=np.array(starts, dtype=int),
-        step_frame_yaw=np.array(frame_yaw, dtype=float),
+        step_frame_yaw=np.zeros(M),
         step_lb=np.array(lbs, dtype=float).reshape(M, 2),
         step_ub=np.array(ubs, dtype=float).reshape(M, 2),
         step_fixed=np.array(fixed, dtype=bool),
         step_foot=feet,
-        step_owner=np.array(step_owner, dtype=int),
-        step_prev_owner=np.array(step_prev, dtype=int),
-        yaw0=float(yaw[0]),
-        owner0=int(owner[0] - index),
+        step_owner=owner[starts] if M else np.zeros(0, dtype=int),
+        step_prev_owner=owner[np.array(starts, dtype=int) - 1] if M else np.zeros(0, dtype=int),
+        yaw0=0.0,
+        owner0=int(owner[0]),
         hull_intervals=np.flatnonzero(is_hull).astype(np.int64),
         landing=next((j for j in range(M) if is_final[starts[j]]), -1),
     )
+    _SERIAL[0] += 1
+    sk.cache["serial"] = _SERIAL[0]
+    sk.cache["fixed"] = [j for j in range(M) if fixed[j]]
+    return sk
 
 
 def structure_key(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int) -> tuple | None:
