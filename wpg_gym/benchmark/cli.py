@@ -1,6 +1,6 @@
 """``wpg-gym bench``: policies × filters × levels on a fixed, seeded set of layouts.
 
-    wpg-gym bench                                   # the default run (3–4 min on 2 cores)
+    wpg-gym bench                                   # the default run (about 1.5 min on 2 cores)
     wpg-gym bench --full                            # 1000 layouts per level (hours)
     wpg-gym bench --checkpoint runs/ppo/model.zip   # a trained policy too (also run with the filter off)
     wpg-gym bench --ray-address auto                # on a Ray cluster (pip install 'wpg-gym[ray]')
