@@ -107,6 +107,20 @@ class CompiledEngine:
         self.fix = T.FootstepFix in hard
         self.hull = hard.get(T.DoubleSupportHull)
         self.avoid: CollisionAvoidance | None = hard.get(CollisionAvoidance)
+        av = self.avoid
+        #: the avoidance settings the kernels read: stop margin, capture-point row, segment normal, path rows,
+        #: screening distance
+        self.avoid_options = (
+            (
+                av.stop_margin,
+                av.capture_point_row,
+                av.terminal_normal == "segment" and av.capture_point_row,
+                av.path_rows,
+                av.screen_distance,
+            )
+            if av
+            else (0.0, False, False, False, 0.0)
+        )
         self._obstacles: tuple | None = None
         self._arrays: tuple = ()
 
@@ -117,7 +131,15 @@ class CompiledEngine:
             return True
         return all(type(o) in (Circle, Wall) for o in obstacles)
 
+    def _avoidance(self, mpc: WalkingMPC) -> tuple[bool, int]:
+        """(rows on this cycle, the shift of the reference plan): the CollisionAvoidance task's rules."""
+        av, plan = self.avoid, mpc.plan
+        rows_on = av is not None and bool(mpc.obstacles) and (plan is not None or av.first_cycle_rows)
+        off = max(0, mpc.cycle - plan.cycle) if (plan is not None and av is not None and av.shift) else 0
+        return rows_on, off
+
     def _obstacle_arrays(self, obstacles: tuple) -> tuple:
+        """(kind, centre, velocity, wall normal, required distance, margin δ) of the obstacles, for the kernels."""
         if obstacles is not self._obstacles:
             av = self.avoid
             K = len(obstacles)
@@ -136,7 +158,6 @@ class CompiledEngine:
     # ------------------------------------------------------------------ the cycle
     def form(self, mpc: WalkingMPC, h: Horizon, p0: np.ndarray) -> tuple[QPProblem, tuple]:
         """The cycle's QPProblem (as the numpy path forms it) and what :meth:`plan` needs."""
-        av = self.avoid
         targets = mpc.targets
         landing = h.landing
         hull_k = h.hull_intervals if self.hull is not None else h.hull_intervals[:0]
@@ -145,11 +166,7 @@ class CompiledEngine:
         else:
             normals, offs = _EMPTY2, np.zeros(0)
         plan = mpc.plan
-        rows_on = av is not None and bool(mpc.obstacles) and (plan is not None or av.first_cycle_rows)
-        kind, center, vel, normal, d, delta = self._obstacle_arrays(mpc.obstacles)
-        if not rows_on:
-            kind = kind[:0]
-        off = max(0, mpc.cycle - plan.cycle) if (plan is not None and av is not None and av.shift) else 0
+        rows_on, off = self._avoidance(mpc)
         prop = targets.proposal
         fix = targets.fixed_landing if self.fix else None
         out = kernels.form_cycle(
@@ -191,17 +208,8 @@ class CompiledEngine:
             off,
             float(mpc.time),
             self.T,
-            kind,
-            center,
-            vel,
-            normal,
-            d,
-            delta,
-            av.stop_margin if av else 0.0,
-            bool(av and av.capture_point_row),
-            bool(av and av.terminal_normal == "segment" and av.capture_point_row),
-            bool(av and av.path_rows),
-            av.screen_distance if av else 0.0,
+            self._obstacle_arrays(mpc.obstacles),
+            self.avoid_options,
             DAQP_INF,
             *self._structure(h),
         )

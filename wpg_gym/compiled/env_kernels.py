@@ -29,22 +29,21 @@ def obstacle_arrays(obstacles) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
 
 @njit(cache=True)
 def _clearance(
-    kind: int,
-    cx: float,
-    cy: float,
-    vx: float,
-    vy: float,
-    nx: float,
-    ny: float,
-    d: float,
+    i: int,
+    kind: np.ndarray,
+    center: np.ndarray,
+    vel: np.ndarray,
+    normal: np.ndarray,
+    required: np.ndarray,
     px: float,
     py: float,
     t: float,
 ) -> float:
-    if kind == 1:
-        return (px - cx) * nx + (py - cy) * ny - d
-    dx, dy = px - (cx + t * vx), py - (cy + t * vy)
-    return math.sqrt(dx * dx + dy * dy) - d
+    """Obstacle i's clearance of the point (px, py) at time t."""
+    if kind[i] == 1:
+        return (px - center[i, 0]) * normal[i, 0] + (py - center[i, 1]) * normal[i, 1] - required[i]
+    dx, dy = px - (center[i, 0] + t * vel[i, 0]), py - (center[i, 1] + t * vel[i, 1])
+    return math.sqrt(dx * dx + dy * dy) - required[i]
 
 
 @njit(cache=True)
@@ -75,19 +74,7 @@ def audit_path(
             t = times[c] + ts[q]
             bad = False
             for i in range(K):
-                cl = _clearance(
-                    kind[i],
-                    center[i, 0],
-                    center[i, 1],
-                    vel[i, 0],
-                    vel[i, 1],
-                    normal[i, 0],
-                    normal[i, 1],
-                    required[i],
-                    px,
-                    py,
-                    t,
-                )
+                cl = _clearance(i, kind, center, vel, normal, required, px, py, t)
                 per[i] = min(per[i], cl)
                 if cl < -tol:
                     bad = True
@@ -145,19 +132,7 @@ def observe(
     if K > 0 and n_obs > 0:
         cl = np.empty(K)
         for i in range(K):
-            cl[i] = _clearance(
-                kind[i],
-                center[i, 0],
-                center[i, 1],
-                vel[i, 0],
-                vel[i, 1],
-                normal[i, 0],
-                normal[i, 1],
-                required[i],
-                com[0],
-                com[3],
-                time,
-            )
+            cl[i] = _clearance(i, kind, center, vel, normal, required, com[0], com[3], time)
         order = np.argsort(cl, kind="mergesort")
         for r in range(min(n_obs, K)):
             j = order[r]

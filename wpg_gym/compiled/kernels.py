@@ -230,17 +230,8 @@ def _obstacle_rows(
     T: float,
     ref: np.ndarray,
     xi_ref: np.ndarray,
-    kind: np.ndarray,
-    center: np.ndarray,
-    vel: np.ndarray,
-    wall_normal: np.ndarray,
-    d: np.ndarray,
-    delta: np.ndarray,
-    stop_margin: float,
-    cp_row: bool,
-    segment: bool,
-    path_rows: bool,
-    screen: float,
+    obs: tuple,
+    opts: tuple,
     A: np.ndarray,
     lb: np.ndarray,
     near: np.ndarray,
@@ -252,6 +243,8 @@ def _obstacle_rows(
     moving circles (their count is returned). near[i]: obstacle i is
     within the screening distance (its rows are not lazy).
     """
+    kind, center, vel, wall_normal, d, delta = obs
+    stop_margin, cp_row, segment, path_rows, screen = opts
     N = ref.shape[0]
     K = kind.shape[0]
     n = S.shape[1]
@@ -379,17 +372,8 @@ def form_cycle(
     off: int,
     time: float,
     T: float,
-    kind: np.ndarray,
-    center: np.ndarray,
-    vel: np.ndarray,
-    wall_normal: np.ndarray,
-    d: np.ndarray,
-    delta: np.ndarray,
-    stop_margin: float,
-    cp_row: bool,
-    segment: bool,
-    path_rows: bool,
-    screen: float,
+    obs: tuple,
+    opts: tuple,
     inf: float,
     S_known: np.ndarray,
     H_known: np.ndarray,
@@ -406,13 +390,16 @@ def form_cycle(
     of both feet, the terminal constraint, rest, the near obstacles' rows,
     the path rows), the far obstacles' rows (lazy; lower bounds only), the
     solver's stacked view of the bounds (see :func:`assemble`; inf is the
-    solver's infinity) and whether every input is finite.
+    solver's infinity) and whether every input is finite. obs: the obstacle
+    arrays (kind, centre, velocity, wall normal, required distance d, margin
+    δ); opts: the avoidance settings (stop margin, capture-point row, segment
+    normal, path rows, screening distance).
     """
     N = yaw.shape[0]
     M = step_start.shape[0]
     n = 2 * N + 2 * M
-    K = kind.shape[0] if avoid else 0
-    R = N + 1 if cp_row else N
+    K = obs[0].shape[0] if avoid else 0
+    R = N + 1 if opts[1] else N
     if known:
         S, H = S_known, H_known
     else:
@@ -487,29 +474,7 @@ def form_cycle(
         ref = np.empty((N, 2))
         xi = np.empty(2)
         _reference(plan_com, has_plan, off, c0, N, w, ref, xi)
-        npath = _obstacle_rows(
-            S,
-            s,
-            w,
-            time,
-            T,
-            ref,
-            xi,
-            kind,
-            center,
-            vel,
-            wall_normal,
-            d,
-            delta,
-            stop_margin,
-            cp_row,
-            segment,
-            path_rows,
-            screen,
-            OA,
-            olb,
-            near,
-        )
+        npath = _obstacle_rows(S, s, w, time, T, ref, xi, obs, opts, OA, olb, near)
     A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, finite = assemble(
         A, lb, ub, lb_x, ub_x, OA[: K * R + npath], olb[: K * R + npath], near, npath, inf
     )

@@ -56,14 +56,11 @@ class SparseEngine(CompiledEngine):
         return problem, data
 
     def _sparse_qp(self, mpc: WalkingMPC, h: Horizon, p0: np.ndarray, problem: QPProblem) -> SparseQP:
-        av, plan = self.avoid, mpc.plan
-        rows_on = av is not None and bool(mpc.obstacles) and (plan is not None or av.first_cycle_rows)
-        kind, center, vel, normal, d, delta = self._obstacle_arrays(mpc.obstacles)
-        if not rows_on:
-            kind = kind[:0]
+        plan = mpc.plan
+        rows_on, off = self._avoidance(mpc)
+        obs = self._obstacle_arrays(mpc.obstacles)
         hull_k = h.hull_intervals if self.hull is not None else h.hull_intervals[:0]
         n_edges = self._hull_edges(mpc) if len(hull_k) else 0
-        off = max(0, mpc.cycle - plan.cycle) if (plan is not None and av is not None and av.shift) else 0
         prop = mpc.targets.proposal
         out = sparse_cycle(
             self.A,
@@ -96,20 +93,22 @@ class SparseEngine(CompiledEngine):
             plan is not None,
             off,
             float(mpc.time),
-            kind,
-            center,
-            vel,
-            normal,
-            d,
-            delta,
-            av.stop_margin if av else 0.0,
-            bool(av and av.capture_point_row),
-            bool(av and av.terminal_normal == "segment" and av.capture_point_row),
-            bool(av and av.path_rows),
+            obs,
+            self.avoid_options,
         )
         Ar, Ac, Av, Pr, Pc, Pv, q, l, u, vcode, vcap, rcode, rcap = out
         N, M = h.N, h.M
-        key = (N, M, tuple(hull_k.tolist()), n_edges, self.terminal, self.rest, len(kind), len(l), len(Av))
+        key = (
+            N,
+            M,
+            tuple(hull_k.tolist()),
+            n_edges,
+            self.terminal,
+            self.rest,
+            len(obs[0]) if rows_on else 0,
+            len(l),
+            len(Av),
+        )
         return SparseQP(key, len(q), 2 * N + 2 * M, Ar, Ac, Av, Pr, Pc, Pv, q, l, u, vcode, vcap, rcode, rcap)
 
     def _hull_edges(self, mpc: WalkingMPC) -> int:

@@ -151,16 +151,8 @@ def sparse_cycle(
     has_plan: bool,
     off: int,
     time: float,
-    kind: np.ndarray,
-    center: np.ndarray,
-    vel: np.ndarray,
-    wall_normal: np.ndarray,
-    d: np.ndarray,
-    delta: np.ndarray,
-    stop_margin: float,
-    cp_row: bool,
-    segment: bool,
-    path_rows: bool,
+    obs: tuple,
+    opts: tuple,
 ) -> tuple:
     """The sparse QP of a cycle as triplets (see the module docstring).
 
@@ -175,7 +167,8 @@ def sparse_cycle(
     z0 = nX  # first ζ variable
     s0 = nX + 2 * N  # first state variable
     n = s0 + 4 * N
-    K = kind.shape[0] if avoid else 0
+    K = obs[0].shape[0] if avoid else 0
+    cp_row = opts[1]
     R = N + 1 if cp_row else N
     # obstacle rows on the CoM positions (and the last velocity), from the condensed kernel on a selection
     nc = 2 * N + 2
@@ -192,29 +185,9 @@ def sparse_cycle(
         xi = np.empty(2)
         _reference(plan_com, has_plan, off, c0, N, w, ref, xi)
         near = np.zeros(K, dtype=np.bool_)
-        npath = _obstacle_rows(
-            sel,
-            np.zeros((4, 2 * N)),
-            w,
-            time,
-            T,
-            ref,
-            xi,
-            kind,
-            center,
-            vel,
-            wall_normal,
-            d,
-            delta,
-            stop_margin,
-            cp_row,
-            segment,
-            path_rows,
-            0.0,
-            OA,
-            olb,
-            near,
-        )
+        # every row kept (no screening): a fixed pattern for OSQP
+        opts_all = (opts[0], opts[1], opts[2], opts[3], 0.0)
+        npath = _obstacle_rows(sel, np.zeros((4, 2 * N)), w, time, T, ref, xi, obs, opts_all, OA, olb, near)
     nhull = hull_k.shape[0] * n_edges
     m = nX + 2 * N + 4 * N + nhull + 2 * int(terminal) + 2 * int(rest) + K * R + npath
     nnz = (
