@@ -372,3 +372,31 @@ def test_qp_result_is_writable_for_callers():
     r.solve_time, r.iterations = 1.0, 3
     r.phase1_slack = 0.0
     assert isinstance(QP(np.eye(1), np.zeros(1)).A, np.ndarray)
+
+
+class _FailsOnNearSingular(DaqpBackend):
+    """DAQP that calls a lower level (held rows beside the 4 hard ones) infeasible when its H is only
+    SINGULAR_REG-regularised, as DAQP 0.11 did on an AMD machine for the cascade above: the hierarchy's
+    second solve must recover the level."""
+
+    def solve(self, qp):
+        if qp.A.shape[0] > 4 and np.linalg.eigvalsh(qp.H)[0] < 1e-8:
+            return QPResult(None, "infeasible", False, 0, 0.0, 0.0, self.name, "infeasible (forced)")
+        return super().solve(qp)
+
+
+def test_a_singular_lower_level_called_infeasible_is_solved_again():
+    rng = np.random.default_rng(5)
+    n = 8
+    hard = [(rng.standard_normal((4, n)), np.full(4, -INF), np.full(4, 0.2))]
+    levels = [
+        [Objective(rng.standard_normal((3, n)), rng.standard_normal(3) * 3, 2.0)],
+        [Objective(rng.standard_normal((3, n)), rng.standard_normal(3) * 3)],
+    ]
+    lb_x, ub_x = -np.ones(n), np.ones(n)
+    res = solve_hierarchy(n, hard, lb_x, ub_x, levels, _FailsOnNearSingular())
+    assert res.ok, res.level_results
+    ref = solve_hierarchy(n, hard, lb_x, ub_x, levels, "osqp")
+    for objs in levels:
+        assert objs[0].value(res.x) == pytest.approx(objs[0].value(ref.x), rel=1e-6, abs=1e-8)
+    assert np.all(hard[0][0] @ res.x <= 0.2 + 1e-9)

@@ -605,3 +605,37 @@ def test_inputs_not_modified(daqp_be, osqp_be):
     osqp_be.solve(qp)
     for f, c in copies.items():
         np.testing.assert_array_equal(getattr(qp, f), c)
+
+
+def test_daqp_kept_factor_gives_the_cold_answer():
+    """solve_prepared(keep_factor=True) reuses DAQP's workspace for the same H object: same answers as cold
+    calls, for other gradients, rows, bounds and row counts, and an infeasible problem still reported."""
+    from wpg_gym.compiled import kernels
+
+    rng = np.random.default_rng(3)
+    n = 12
+    L = rng.standard_normal((n, n))
+    H = L @ L.T + n * np.eye(n)
+    be = DaqpBackend()
+    for trial in range(12):
+        m = (2, 5, 0)[trial % 3]
+        A = rng.standard_normal((m, n))
+        g = rng.standard_normal(n) * 10
+        bl = np.concatenate((-np.ones(n), np.full(m, -1e30)))
+        bu = np.concatenate((np.ones(n), rng.uniform(-0.5, 0.5, m)))
+        sense = None
+        if trial == 7:  # crossed by an equality on both sides of a bound: infeasible
+            A = np.zeros((2, n))
+            A[0, 0] = A[1, 0] = 1.0
+            bl, bu = np.concatenate((-np.ones(n), [0.5, -0.5])), np.concatenate((np.ones(n), [0.5, -0.5]))
+            sense = np.concatenate((np.zeros(n), [5, 5])).astype(np.intc)
+
+        def measure(x, A=A, bl=bl, bu=bu):
+            return kernels.violation(x, A, bl, bu)
+
+        cold = be.solve_prepared(H, g, A, bl.copy(), bu.copy(), sense, measure)
+        kept = be.solve_prepared(H, g, A, bl.copy(), bu.copy(), sense, measure, keep_factor=True)
+        assert kept.status == cold.status, trial
+        if cold.ok:
+            np.testing.assert_allclose(kept.x, cold.x, rtol=1e-10, atol=1e-12)
+    assert 1 <= len(be._workspaces) <= 3  # one per size of this H

@@ -90,6 +90,11 @@ PROX_MAX_STEPS = 6
 PROX_TOL = 1e-12
 #: Relative singular-value threshold for the row space of a held level.
 RANK_TOL = 1e-10
+#: When a solver calls a lower, singular level infeasible (x_prev itself is feasible: a numerical failure
+#: of the LDP's factor of H + SINGULAR_REG·I, seen with DAQP), the level is solved once more with this
+#: regulariser (relative) and up to RETRY_PROX_STEPS proximal steps, which remove its bias.
+RETRY_REG = 1e-4
+RETRY_PROX_STEPS = 40
 
 
 @dataclass(eq=False)
@@ -269,6 +274,25 @@ def _condition(H: np.ndarray, g: np.ndarray, regularization: float):
     return Hn, gn, scale, added, singular
 
 
+def _solve_level(be: Backend, qp: QP, reg: float, steps: int) -> QPResult:
+    """Solve a level; with a regularised (singular) H, proximal-point steps (same H, the regulariser
+    re-centred at the last answer) then remove the regulariser's bias on the level's optimal value."""
+    res = be.solve(qp)
+    if not (res.ok and reg):
+        return res
+    for _ in range(steps):
+        prev = res
+        res = be.solve(QP(qp.H, qp.g - reg * prev.x, qp.A, qp.lb, qp.ub, qp.lb_x, qp.ub_x))
+        if not res.ok:
+            return prev
+        res.iterations += prev.iterations
+        res.solve_time += prev.solve_time
+        step = float(np.max(np.abs(res.x - prev.x)))
+        if step <= PROX_TOL * (1.0 + float(np.max(np.abs(res.x)))):
+            break
+    return res
+
+
 _DEFAULT_BACKENDS: dict = {}
 
 
@@ -382,22 +406,14 @@ def solve_hierarchy(
         qp_k = QP(Hn, gn, A_k, lb_k, ub_k, lb_x, ub_x)
         if first_qp is None:
             first_qp = qp_k
-        res = be.solve(qp_k)
-        if res.ok and singular:
-            # H was singular and got SINGULAR_REG * I: proximal-point steps
-            # (same H, regulariser re-centred at the last answer) remove the
-            # bias of the regulariser on the level's optimal value.
-            for _ in range(PROX_MAX_STEPS):
-                prev = res
-                res = be.solve(QP(Hn, gn - SINGULAR_REG * prev.x, A_k, lb_k, ub_k, lb_x, ub_x))
-                if not res.ok:
-                    res = prev
-                    break
-                res.iterations += prev.iterations
-                res.solve_time += prev.solve_time
-                step = float(np.max(np.abs(res.x - prev.x)))
-                if step <= PROX_TOL * (1.0 + float(np.max(np.abs(res.x)))):
-                    break
+        res = _solve_level(be, qp_k, SINGULAR_REG if singular else 0.0, PROX_MAX_STEPS)
+        if not res.ok and singular and E.shape[0] and res.status == "infeasible":
+            # x_prev satisfies every row of this level: "infeasible" is the solver's numerical failure
+            Hr = Hn + (RETRY_REG - SINGULAR_REG) * np.eye(n)
+            retry = _solve_level(be, QP(Hr, gn, A_k, lb_k, ub_k, lb_x, ub_x), RETRY_REG, RETRY_PROX_STEPS)
+            if retry.ok:
+                retry.iterations += res.iterations
+                res = retry
         iterations += res.iterations
         status = res.status
         raw = res.raw_status

@@ -122,6 +122,7 @@ class CompiledEngine:
             else (0.0, False, False, False, 0.0)
         )
         self._obstacles: tuple | None = None
+        self._known_H: np.ndarray | None = None
         self._arrays: tuple = ()
 
     # ------------------------------------------------------------------ obstacles
@@ -221,13 +222,16 @@ class CompiledEngine:
             if len(lazy_lb)
             else []
         )
-        self._prepared = (bl, bu, sense, clean)
+        #: the stacked bounds, and whether H is the horizon's cached one (DAQP keeps its factor then)
+        self._prepared = (bl, bu, sense, clean, H is self._known_H)
         return QPProblem(A, lb, ub, lb_x, ub_x, [], lazy, H, g), (S, s, p0)
 
     def _structure(self, h: Horizon) -> tuple[np.ndarray, np.ndarray, bool]:
         known = h.cache.get("compiled")
         if known is None:
+            self._known_H = None
             return _NO_S, _NO_H, False
+        self._known_H = known[1]
         return known[0], known[1], True
 
     def solve(self, problem: QPProblem, backend: Backend) -> QPResult:
@@ -238,12 +242,14 @@ class CompiledEngine:
         (or one whose ``solve`` was replaced on the instance), non-finite or
         crossed inputs, a violated lazy row or a failed solve.
         """
-        bl, bu, sense, clean = self._prepared
+        bl, bu, sense, clean, cached_H = self._prepared
         # a backend whose solve was replaced (instrumented, or failing on purpose in a test) is always called
         if not (clean and isinstance(backend, DaqpBackend) and "solve" not in backend.__dict__):
             return solve_problem(problem, backend)
         A = problem.A
-        res = backend.solve_prepared(problem.H, problem.g, A, bl, bu, sense, lambda x: kernels.violation(x, A, bl, bu))
+        res = backend.solve_prepared(
+            problem.H, problem.g, A, bl, bu, sense, lambda x: kernels.violation(x, A, bl, bu), keep_factor=cached_H
+        )
         if not res.ok:
             return solve_problem(problem, backend)
         for r in problem.lazy:

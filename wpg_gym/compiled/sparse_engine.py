@@ -127,7 +127,7 @@ class SparseEngine(CompiledEngine):
 
     def solve(self, problem: QPProblem, backend: Backend) -> QPResult:
         """OSQP on the sparse form, its X checked on every row of the condensed problem (lazy ones too)."""
-        _bl, _bu, _sense, clean = self._prepared
+        clean = self._prepared[3]
         qp = self._sparse
         if qp is None or not clean or not isinstance(backend, OsqpBackend) or "solve" in backend.__dict__:
             return solve_problem(problem, backend)

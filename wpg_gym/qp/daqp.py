@@ -6,6 +6,7 @@ It needs a positive-definite ``H``: a singular ``H`` is reported as
 
 from __future__ import annotations
 
+import collections
 import time
 from collections.abc import Callable
 
@@ -82,6 +83,9 @@ class DaqpBackend(Backend):
         import daqp  # imported lazily so the module loads without the solver
 
         self._daqp_solve = daqp.solve
+        self._daqp_model = daqp.Model
+        #: DAQP workspaces that hold the factor of a Hessian the caller will pass again (see solve_prepared)
+        self._workspaces: collections.OrderedDict = collections.OrderedDict()
         self.feas_tol = float(feas_tol)
         self.settings = dict(
             primal_tol=float(primal_tol), iter_limit=int(iter_limit), eps_prox=float(eps_prox), **settings
@@ -107,18 +111,31 @@ class DaqpBackend(Backend):
         bu: np.ndarray,
         sense: np.ndarray | None,
         measure: Callable[[np.ndarray], float],
+        keep_factor: bool = False,
     ) -> QPResult:
         """One DAQP call on inputs already checked and stacked (the compiled engine's thin path).
 
         bl / bu: [simple; rows], clipped to ±DAQP_INF; sense: 5 on equalities
         (or None); measure(x): the worst violation of every bound and row at
         x, checked against feas_tol as in :meth:`solve`.
+
+        keep_factor: ``H`` is a structural matrix the caller keeps unchanged and
+        will pass again (the compiled engine's Hessian cached with its horizon):
+        DAQP's workspace for it is kept, so that its factor (the Cholesky factor
+        and its inverse, about two thirds of a cold call) is computed once; the
+        next call with the same ``H`` object and the same sizes only updates the
+        gradient, the rows, the bounds and the senses. The answer is DAQP's on
+        the same data: the factor is the one a cold call computes.
         """
         t0 = _perf_counter()
-        x, _fval, flag, info = self._daqp_solve(H, g, A, bu, bl, sense, **self.settings)
+        if keep_factor:
+            x, flag, iters = self._solve_kept(H, g, A, bl, bu, sense)
+        else:
+            x, _fval, flag, info = self._daqp_solve(H, g, A, bu, bl, sense, **self.settings)
+            iters = info["iterations"]
         dt = _perf_counter() - t0
         status, raw = _DAQP_STATUS.get(flag, ("numerical_error", f"exitflag {flag}"))
-        iters = int(info["iterations"])
+        iters = int(iters)
         if status == "solved":
             viol = float(measure(x))
             if viol <= self.feas_tol:
@@ -127,3 +144,35 @@ class DaqpBackend(Backend):
         if status in ("max_iter",):
             return _fail(status, self.name, raw, x, iters, dt, float(measure(x)))
         return _fail(status, self.name, raw, None, iters, dt)
+
+    #: DAQP workspaces kept (one per structural Hessian and sizes; the oldest is dropped)
+    KEPT_WORKSPACES = 128
+
+    def _solve_kept(self, H, g, A, bl, bu, sense) -> tuple[np.ndarray, int, int]:
+        """Solve on a kept DAQP workspace of this H (see solve_prepared): (x, exit flag, iterations)."""
+        n, mA, m = H.shape[0], A.shape[0], bu.shape[0]
+        if sense is None:
+            sense = np.zeros(m, dtype=np.intc)
+        # DAQP's update ignores an array of another size without a word: every size is part of the key
+        key = (id(H), n, mA, m)
+        kept = self._workspaces.get(key)
+        if kept is None or kept[0] is not H:
+            model = self._daqp_model()
+            model.settings = self.settings
+            flag, _ = model.setup(H, g, A, bu, bl, sense)
+            if flag < 0:
+                return np.full(n, np.nan), int(flag), 0
+            self._workspaces[key] = (H, model)
+            if len(self._workspaces) > self.KEPT_WORKSPACES:
+                self._workspaces.popitem(last=False)
+        else:
+            model = kept[1]
+            self._workspaces.move_to_end(key)
+            if mA:
+                flag = model.update(f=g, A=A, bupper=bu, blower=bl, sense=sense)
+            else:
+                flag = model.update(f=g, bupper=bu, blower=bl, sense=sense)
+            if flag < 0:
+                return np.full(n, np.nan), int(flag), 0
+        x, _fval, flag, info = model.solve()
+        return x, int(flag), info["iterations"]
