@@ -260,10 +260,11 @@ class Schedule:
 
     stances; patterns: per stance (type, duration, fixed?, final, hull), what
     the structure depends on; yaws (list) and velocities (array): what its
-    values depend on.
+    values depend on; keys: per stance every field, as a plain tuple (what a
+    preview depends on: :func:`structure_key` slices it, hashed in C).
     """
 
-    __slots__ = ("stances", "durations", "ends", "patterns", "yaws", "velocities")
+    __slots__ = ("stances", "durations", "ends", "patterns", "yaws", "velocities", "keys")
 
     def __init__(self, stances: Sequence[Stance]) -> None:
         self.stances = list(stances)
@@ -272,6 +273,18 @@ class Schedule:
         self.patterns = tuple((st.type, st.duration, st.fixed is not None, st.final, st.hull) for st in self.stances)
         self.yaws = [float(st.yaw) for st in self.stances]
         self.velocities = np.array([st.velocity for st in self.stances], dtype=float).reshape(-1, 2)
+        self.keys = tuple(
+            (
+                st.type.value,
+                st.duration,
+                tuple(st.velocity),
+                st.yaw,
+                None if st.fixed is None else tuple(st.fixed),
+                st.final,
+                st.hull,
+            )
+            for st in self.stances
+        )
 
     def covered(self, index: int, elapsed: int, N: int) -> int | None:
         """The end (exclusive) of the stances a preview from (index, elapsed) reads (plus the one after,
@@ -422,4 +435,4 @@ def structure_key(stances: list[Stance] | Schedule, index: int, elapsed: int, N:
     end = sched.covered(index, elapsed, N)
     if end is None:
         return None
-    return (elapsed, tuple(sched.stances[index:end]))
+    return (elapsed, sched.keys[index:end])
