@@ -218,7 +218,8 @@ def test_between_sample_margin_covers_the_chord(speed):
 
 
 def test_random_proposals_never_fail_inside_a_step():
-    """SafeWalk1, random proposals, 100 seeded episodes: no in-step QP failure, every landing in its box.
+    """SafeWalk1, random proposals, 100 seeded episodes: no in-step QP failure, every landing in its box,
+    no collision (audited between samples), no fall.
 
     A certified footstep 1 ulp outside the kinematic box (Δy = −0.18999999999999997) once pinned
     an empty box for the rest of its step: 7 infeasible cycles and a stop with no obstacle near.
@@ -234,6 +235,7 @@ def test_random_proposals_never_fail_inside_a_step():
             rep = env.unwrapped.last_report
             steps += 1
             assert rep.infeasible_cycles == 0, (seed, steps, rep.status)
+            assert not info["collision"] and not info["fell"], (seed, steps, info["min_clearance"])
             c = rep.certified
             if not np.isnan(c).any() and not rep.swapped_foot:
                 left = rep.swing_foot == "left"
