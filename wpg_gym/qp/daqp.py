@@ -145,6 +145,12 @@ class DaqpBackend(Backend):
             return _fail(status, self.name, raw, x, iters, dt, float(measure(x)))
         return _fail(status, self.name, raw, None, iters, dt)
 
+    def __getstate__(self) -> dict:
+        """Pickled without the kept workspaces (C objects; rebuilt on first use)."""
+        state = dict(self.__dict__)
+        state["_workspaces"] = collections.OrderedDict()
+        return state
+
     #: DAQP workspaces kept (one per structural Hessian and sizes; the oldest is dropped)
     KEPT_WORKSPACES = 128
 
