@@ -68,6 +68,24 @@ class Memo:
         self.data[key] = v
         return v
 
+    def lookup(self, key: Hashable) -> Any:
+        """The value kept for key, or None (always None while caching is off)."""
+        if not _ENABLED[0]:
+            return None
+        v = self.data.get(key)
+        if v is None:
+            self.misses += 1
+        else:
+            self.hits += 1
+        return v
+
+    def put(self, key: Hashable, value: Any) -> None:
+        """Keep a value built elsewhere (nothing while caching is off)."""
+        if _ENABLED[0]:
+            if len(self.data) >= self.size:
+                self.data.clear()
+            self.data[key] = value
+
     def clear(self) -> None:
         self.data.clear()
 

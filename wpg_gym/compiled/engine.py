@@ -123,6 +123,9 @@ class CompiledEngine:
         )
         self._obstacles: tuple | None = None
         self._known_H: np.ndarray | None = None
+        #: Hessians by the horizon's relative signature (structure, yaws relative to the first): per engine,
+        #: since they also depend on its weights; bounded like every memo
+        self._hessians = caching.Memo("compiled.hessians")
         self._arrays: tuple = ()
 
     # ------------------------------------------------------------------ obstacles
@@ -217,6 +220,8 @@ class CompiledEngine:
         s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, clean = out
         if caching.enabled() and "compiled" not in h.cache:
             h.cache["compiled"] = (S, H)  # structural: reused when this horizon comes again
+            if self._known_H is None:
+                self._hessians.put(h.relative_signature(), H)
         lazy = (
             [Rows(lazy_A, lazy_lb, np.full(len(lazy_lb), np.inf), lazy=True, label=CollisionAvoidance.name)]
             if len(lazy_lb)
@@ -227,12 +232,18 @@ class CompiledEngine:
         return QPProblem(A, lb, ub, lb_x, ub_x, [], lazy, H, g), (S, s, p0)
 
     def _structure(self, h: Horizon) -> tuple[np.ndarray, np.ndarray, bool]:
+        """(S, H, S known, H known) for the kernel: the horizon's own when it comes again; else a Hessian of
+        the same structure and yaw differences (turning walks, a walk's later steps: H is invariant under a
+        rotation of every yaw), whose DAQP factor is kept too."""
         known = h.cache.get("compiled")
-        if known is None:
-            self._known_H = None
-            return _NO_S, _NO_H, False
-        self._known_H = known[1]
-        return known[0], known[1], True
+        if known is not None:
+            self._known_H = known[1]
+            return known[0], known[1], True, True
+        H = self._hessians.lookup(h.relative_signature())
+        self._known_H = H
+        if H is None:
+            return _NO_S, _NO_H, False, False
+        return _NO_S, H, False, True
 
     def solve(self, problem: QPProblem, backend: Backend) -> QPResult:
         """The thin path: one DAQP call on the kernels' stacked bounds, the lazy rows checked on its answer.

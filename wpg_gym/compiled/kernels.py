@@ -377,12 +377,14 @@ def form_cycle(
     inf: float,
     S_known: np.ndarray,
     H_known: np.ndarray,
-    known: bool,
+    known_S: bool,
+    known_H: bool,
 ) -> tuple:
     """One cycle's QP, in the reference path's row order.
 
     S_known, H_known: the condensed S and the Hessian of this horizon when
-    already computed (known): they depend on its structure only.
+    already computed (known_S, known_H): S depends on its structure and
+    yaws, H on its structure and the yaws' differences only.
 
     Returns (s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu,
     sense, finite): the offsets (4 × 2N), the condensed S (3·2N × n), the
@@ -400,12 +402,15 @@ def form_cycle(
     n = 2 * N + 2 * M
     K = obs[0].shape[0] if avoid else 0
     R = N + 1 if opts[1] else N
-    if known:
-        S, H = S_known, H_known
+    if known_S:
+        S = S_known
     else:
         S = np.zeros((6 * N, n))
-        H = np.empty((n, n))
         condense(U, CU, yaw, step_start, frame_yaw, S)
+    if known_H:
+        H = H_known
+    else:
+        H = np.empty((n, n))
         hessian(G, C, D, yaw, step_start, frame_yaw, w_z, landing, w_p, H)
     g = np.empty(n)
     lb_x = np.empty(n)
