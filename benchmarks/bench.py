@@ -8,6 +8,7 @@
     python benchmarks/bench.py soak --steps 100000   # resident memory over one long episode and many short ones
     python benchmarks/bench.py osqp       # DAQP vs OSQP condensed vs OSQP sparse: walks, scenarios, env, safety
     python benchmarks/bench.py osqp --episodes 200   # ... with the env's 200-episode random-action safety run
+    python benchmarks/bench.py quick      # one line: default walk warm, walks never seen, SafeWalk1 steps/s
     python benchmarks/bench.py all        # mpc, obstacles, env (not soak: it runs for minutes)
 
 Medians and p90 in microseconds, measured in one run; the machines are
@@ -20,13 +21,15 @@ import argparse
 import collections
 import dataclasses
 import gc
+import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+# WPG_GYM_ROOT: measure another checkout's library with these loops (``bench.py quick`` compares commits)
+sys.path.insert(0, os.environ.get("WPG_GYM_ROOT") or str(Path(__file__).resolve().parents[1]))
 
 from wpg_gym.config import from_dict, humoto_hrp2  # noqa: E402
 from wpg_gym.mpc import WalkingMPC  # noqa: E402
@@ -443,9 +446,45 @@ def bench_soak(env_id: str, steps: int, every: int) -> None:
         env.close()
 
 
+def bench_quick(reps: int, steps: int) -> None:
+    """One line: the default walk warm, walks never seen, SafeWalk1 with random actions (the default engine).
+
+    For comparing two checkouts in one run, alternated a few times:
+    ``for i in 1 2 3 4; do for c in OLD NEW; do WPG_GYM_ROOT=$c python benchmarks/bench.py quick; done; done``
+    """
+    import gymnasium as gym
+
+    import wpg_gym
+
+    mpc = WalkingMPC(humoto_hrp2())
+    mpc.run()
+    warm = np.median(_walk_times(mpc, reps)[0]) * 1e6
+    rng = np.random.default_rng(0)
+    cold: list[float] = []
+    for _ in range(8):
+        walk = {
+            "com_velocity": [float(rng.uniform(0.05, 0.2)), float(rng.uniform(-0.05, 0.05))],
+            "theta_increment": float(rng.uniform(-0.1, 0.1)),
+        }
+        cold += _walk_times(WalkingMPC(from_dict({"walk": walk})), 1)[0]
+    env = gym.make("wpg_gym/SafeWalk1-v0")
+    for _ in _random_steps(env, 100):  # kernels loaded, caches as in a run
+        pass
+    rates = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for _ in _random_steps(env, steps):
+            pass
+        rates.append(steps / (time.perf_counter() - t0))
+    print(
+        f"{Path(wpg_gym.__file__).resolve().parents[1]}: default walk warm {warm:6.1f} us | walks never seen "
+        f"{np.median(cold) * 1e6:6.1f} us | SafeWalk1 mpc, random actions {np.median(rates):5.0f} steps/s"
+    )
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("what", choices=["mpc", "obstacles", "env", "startup", "engines", "osqp", "soak", "all"])
+    ap.add_argument("what", choices=["mpc", "obstacles", "env", "startup", "engines", "osqp", "soak", "quick", "all"])
     ap.add_argument("--reps", type=int, default=100, help="walk repetitions (mpc, obstacles)")
     ap.add_argument(
         "--steps",
@@ -476,6 +515,8 @@ def main() -> int:
         bench_osqp(max(1, a.reps // 10), a.steps or 600, a.episodes or 0)
     if a.what == "soak":
         bench_soak(a.env, a.steps or 100_000, a.every)
+    if a.what == "quick":
+        bench_quick(min(a.reps, 30), a.steps or 300)
     return 0
 
 
