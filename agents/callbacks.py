@@ -26,6 +26,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from .config import OFF_POLICY, TrainConfig
 from .evaluate import evaluate
+from .residual import compose
 from .runs import RunFiles, append_eval, companion, predictor, read_evals
 
 __all__ = ["TrainTally", "SafeWalkMetrics", "PeriodicEvaluation", "Checkpoints", "ProgressBar", "save_model"]
@@ -152,8 +153,11 @@ class PeriodicEvaluation(BaseCallback):
     def run(self, model: Any) -> dict[str, Any]:
         """Evaluate ``model`` now (at its num_timesteps); log, append to evals.csv, keep it if best."""
         cfg, steps = self.cfg, int(model.num_timesteps)
+        act = predictor(model, model.get_vec_normalize_env())
+        if cfg.prior is not None:
+            act = compose(act, cfg.prior, cfg.prior_scale)
         res = evaluate(
-            predictor(model, model.get_vec_normalize_env()),
+            act,
             cfg.env_id,
             cfg.safety_filter,
             cfg.eval_episodes,

@@ -138,6 +138,9 @@ class TrainConfig:
     out: str = "runs/ppo_safewalk1"
     #: the rl-zoo3 file the hyperparameters came from (provenance; read by load_train_config)
     zoo: str | None = None
+    #: a residual policy (:mod:`agents.residual`): the action corrects this baseline's, scaled by prior_scale
+    prior: str | None = None
+    prior_scale: float = 0.5
 
     def __post_init__(self) -> None:
         checks.choice("train.env_id", self.env_id, wpg_gym.ENV_IDS, err=ConfigError)
@@ -158,6 +161,15 @@ class TrainConfig:
             object.__setattr__(self, name, checks.integer(f"train.{name}", getattr(self, name), lo, err=ConfigError))
         for name in ("tensorboard", "progress_bar"):
             checks.flag(f"train.{name}", getattr(self, name), err=ConfigError)
+        if self.prior is not None:
+            from .residual import PRIORS
+
+            checks.choice("train.prior", self.prior, PRIORS, err=ConfigError)
+        object.__setattr__(
+            self,
+            "prior_scale",
+            checks.number("train.prior_scale", self.prior_scale, 0.0, 2.0, lo_open=True, err=ConfigError),
+        )
         if not isinstance(self.out, str) or not self.out:
             raise ConfigError(f"train.out: expected a folder name, got {checks.got(self.out)}")
         object.__setattr__(self, "normalize", NormalizeConfig.parse(self.normalize))

@@ -173,8 +173,13 @@ def load_policy(spec: str | Path, which: str = "final", algo: str | None = None)
     if stats.is_file():
         vec_normalize = VecNormalize.load(str(stats), _ObservationOnly(model.observation_space, model.action_space))
         vec_normalize.training = False
+    act = predictor(model, vec_normalize)
+    if cfg.get("prior"):  # a residual policy: the prior's action, corrected by the model's
+        from .residual import compose
+
+        act = compose(act, cfg["prior"], float(cfg.get("prior_scale", 0.5)))
     return LoadedPolicy(
-        predictor(model, vec_normalize),
+        act,
         path,
         algo,
         cfg.get("env_id"),

@@ -78,8 +78,13 @@ def make_env(cfg: TrainConfig, seed: int, vec_normalize: Path | None = None):
     if cfg.env_config:
         env_kwargs["config"] = dict(cfg.env_config)
     # "wpg_gym:" makes every worker import wpg_gym (which registers the ids), whatever its start method
+    wrapper: dict[str, Any] = {}
+    if cfg.prior is not None:  # a residual policy: each worker's env composes the prior's action
+        from .residual import ResidualAction
+
+        wrapper = {"wrapper_class": ResidualAction, "wrapper_kwargs": {"prior": cfg.prior, "scale": cfg.prior_scale}}
     env = make_vec_env(
-        "wpg_gym:" + cfg.env_id, n_envs=cfg.n_envs, seed=seed, vec_env_cls=vec_cls, env_kwargs=env_kwargs
+        "wpg_gym:" + cfg.env_id, n_envs=cfg.n_envs, seed=seed, vec_env_cls=vec_cls, env_kwargs=env_kwargs, **wrapper
     )
     if vec_normalize is not None and vec_normalize.is_file():
         env = VecNormalize.load(str(vec_normalize), env)

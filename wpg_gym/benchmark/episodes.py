@@ -233,6 +233,19 @@ def _load_checkpoint(path: str, algo: str) -> tuple[Any, Any]:
     return model, norm
 
 
+def _run_prior(path: str) -> tuple[str, float] | None:
+    """The prior and its scale of the run a checkpoint belongs to (its config.yaml), if it has one."""
+    from agents.runs import run_config_path
+
+    cfg_path = run_config_path(Path(path))
+    if cfg_path is None:
+        return None
+    import yaml
+
+    cfg = yaml.safe_load(cfg_path.read_text()) or {}
+    return (cfg["prior"], float(cfg.get("prior_scale", 0.5))) if cfg.get("prior") else None
+
+
 def build_policy(spec: PolicySpec, seed: int) -> Policy:
     """The policy of a spec; the random baseline is seeded by the layout's seed."""
     if spec.checkpoint is not None:
@@ -242,6 +255,11 @@ def build_policy(spec: PolicySpec, seed: int) -> Policy:
             o = obs if norm is None else norm.normalize_obs(obs)
             return model.predict(o, deterministic=True)[0]
 
+        prior = _run_prior(spec.checkpoint)
+        if prior is not None:  # a residual policy (agents.residual): its prior's action, corrected
+            from agents.residual import compose
+
+            return compose(act, *prior)
         return act
     try:
         from agents.baselines import BASELINES
