@@ -124,8 +124,9 @@ class CompiledEngine:
         self._obstacles: tuple | None = None
         self._known_H: np.ndarray | None = None
         #: Hessians by the horizon's relative signature (structure, yaws relative to the first): per engine,
-        #: since they also depend on its weights; bounded like every memo
-        self._hessians = caching.Memo("compiled.hessians")
+        #: since they also depend on its weights; 64 entries (a walk's step holds a few dozen horizon
+        #: patterns; the filter's, with the policy's yaws, never repeat: 64 × 18 kB at most)
+        self._hessians = caching.Memo("compiled.hessians", 64)
         self._arrays: tuple = ()
 
     # ------------------------------------------------------------------ obstacles
