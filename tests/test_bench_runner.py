@@ -167,3 +167,32 @@ def test_ray_runs_the_same_episodes():
     key = [(r.filter, r.length, r.ret, r.collisions, r.min_clearance) for r in here]
     assert [(r.filter, r.length, r.ret, r.collisions, r.min_clearance) for r in on_ray] == key
     assert not any(math.isnan(r.ret) for r in on_ray)
+
+
+def test_the_figures_keep_their_legends_inside_with_one_filter_and_one_level(small_run, tmp_path, monkeypatch):
+    """A run of one filter on one level (as `--filters mpc --levels 2`) once cut the legends at both edges."""
+    from matplotlib.figure import Figure
+
+    from wpg_gym.benchmark.metrics import aggregate
+    from wpg_gym.benchmark.plots import plot_gallery, plot_success_vs_collisions
+
+    _, res = small_run
+    mine = [r for r in res.results if r.level == 2 and r.filter in ("none", "mpc")]
+    only_mpc = [r for r in mine if r.filter == "mpc"]
+    checked = []
+    real_savefig = Figure.savefig
+
+    def savefig(fig, *args, **kwargs):
+        fig.canvas.draw()
+        box = fig.bbox
+        for legend in fig.legends:
+            ext = legend.get_window_extent()
+            checked.append(ext)
+            assert ext.x0 >= box.x0 - 1 and ext.x1 <= box.x1 + 1, (ext, box)
+            assert ext.y0 >= box.y0 - 1 and ext.y1 <= box.y1 + 1, (ext, box)
+        return real_savefig(fig, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+    plot_success_vs_collisions(aggregate(mine, ("none", "mpc")), tmp_path / "s.png")
+    assert plot_gallery(only_mpc, tmp_path / "g.png", "goal", ("mpc",))
+    assert len(checked) == 2

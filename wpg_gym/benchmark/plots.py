@@ -33,7 +33,8 @@ def plot_success_vs_collisions(rows: Sequence[RowMetrics], path: Path) -> None:
     plt = _pyplot()
     levels = sorted({r.level for r in rows})
     policies = list(dict.fromkeys(r.policy for r in rows))
-    fig, axes = plt.subplots(1, len(levels), figsize=(4.6 * len(levels), 4.4), squeeze=False, sharey=True)
+    width = max(4.6 * len(levels), 7.0)  # wide enough for the legend below a single panel
+    fig, axes = plt.subplots(1, len(levels), figsize=(width, 4.4), squeeze=False, sharey=True)
     filters = list(dict.fromkeys(r.filter for r in rows))
     for ax, level in zip(axes[0], levels):
         for r in (r for r in rows if r.level == level):
@@ -61,8 +62,10 @@ def plot_success_vs_collisions(rows: Sequence[RowMetrics], path: Path) -> None:
         plt.Line2D([], [], ls="", marker=_MARKERS[i % len(_MARKERS)], color="w", markeredgecolor="k", label=p)
         for i, p in enumerate(policies)
     ]
-    fig.legend(handles=handles, loc="lower center", ncol=min(8, len(handles)), frameon=False)
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    ncol = min(len(handles), max(2, int(width / 1.4)))  # about 1.4 in per entry: rows rather than cut edges
+    rows_of_legend = -(-len(handles) // ncol)
+    fig.legend(handles=handles, loc="lower center", ncol=ncol, frameon=False)
+    fig.tight_layout(rect=(0, 0.06 + 0.05 * rows_of_legend, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -176,8 +179,9 @@ def plot_gallery(results: Sequence[EpisodeResult], path: Path, policy: str, filt
         return False
     plt = _pyplot()
     cols = [f for f in dict.fromkeys(filters) if any(r.filter == f and r.trace is not None for r in results)]
+    width = max(4.2 * len(cols), 8.4)  # the legend's three columns need about 8 in
     fig, axes = plt.subplots(
-        len(picks), len(cols), figsize=(4.2 * len(cols), 3.9 * len(picks) + 1.2), squeeze=False, layout="constrained"
+        len(picks), len(cols), figsize=(width, 3.9 * len(picks) + 1.2), squeeze=False, layout="constrained"
     )
     for i, (level, index) in enumerate(picks.items()):
         for j, filt in enumerate(cols):
