@@ -11,7 +11,7 @@ prior alone (the baseline rows) to see what the policy added.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -19,7 +19,7 @@ import numpy as np
 
 from .baselines import BASELINES, Policy
 
-__all__ = ["PRIORS", "ResidualAction", "residual_action", "compose"]
+__all__ = ["PRIORS", "ResidualAction", "residual_action", "compose", "with_run_prior"]
 
 #: the baselines that can serve as a prior: deterministic functions of the observation
 PRIORS = ("forward", "goal", "sidestep")
@@ -39,6 +39,12 @@ def compose(act: Policy, prior: str, scale: float) -> Policy:
         return residual_action(base(obs), act(obs), scale)
 
     return residual
+
+
+def with_run_prior(act: Policy, run_config: Mapping[str, Any]) -> Policy:
+    """A trained model's action as its run was trained: composed on the prior its ``config.yaml`` names, if any."""
+    prior = run_config.get("prior")
+    return compose(act, prior, float(run_config.get("prior_scale", 0.5))) if prior else act
 
 
 class ResidualAction(gym.Wrapper):

@@ -173,13 +173,10 @@ def load_policy(spec: str | Path, which: str = "final", algo: str | None = None)
     if stats.is_file():
         vec_normalize = VecNormalize.load(str(stats), _ObservationOnly(model.observation_space, model.action_space))
         vec_normalize.training = False
-    act = predictor(model, vec_normalize)
-    if cfg.get("prior"):  # a residual policy: the prior's action, corrected by the model's
-        from .residual import compose
+    from .residual import with_run_prior
 
-        act = compose(act, cfg["prior"], float(cfg.get("prior_scale", 0.5)))
     return LoadedPolicy(
-        act,
+        with_run_prior(predictor(model, vec_normalize), cfg),  # a residual policy: on its prior
         path,
         algo,
         cfg.get("env_id"),

@@ -151,7 +151,8 @@ def test_random_unconstrained_cascade_matches_null_space_solution(be, seed, n):
     np.testing.assert_allclose(res.x, xp + N @ z, atol=1e-7)
 
 
-def test_backends_agree_on_constrained_cascade():
+def _constrained_cascade():
+    """(n, hard rows, three levels, lb_x, ub_x): 4 rows x ≤ 0.2, two 3-row levels, then a small regulariser."""
     rng = np.random.default_rng(5)
     n = 8
     hard = [(rng.standard_normal((4, n)), np.full(4, -INF), np.full(4, 0.2))]
@@ -160,7 +161,11 @@ def test_backends_agree_on_constrained_cascade():
         [Objective(rng.standard_normal((3, n)), rng.standard_normal(3) * 3)],
         [Objective(np.eye(n), np.zeros(n), 0.1)],
     ]
-    lb_x, ub_x = -np.ones(n), np.ones(n)
+    return n, hard, levels, -np.ones(n), np.ones(n)
+
+
+def test_backends_agree_on_constrained_cascade():
+    n, hard, levels, lb_x, ub_x = _constrained_cascade()
     xs = []
     for name in BACKENDS:
         res = solve_hierarchy(n, hard, lb_x, ub_x, levels, name)
@@ -386,14 +391,8 @@ class _FailsOnNearSingular(DaqpBackend):
 
 
 def test_a_singular_lower_level_called_infeasible_is_solved_again():
-    rng = np.random.default_rng(5)
-    n = 8
-    hard = [(rng.standard_normal((4, n)), np.full(4, -INF), np.full(4, 0.2))]
-    levels = [
-        [Objective(rng.standard_normal((3, n)), rng.standard_normal(3) * 3, 2.0)],
-        [Objective(rng.standard_normal((3, n)), rng.standard_normal(3) * 3)],
-    ]
-    lb_x, ub_x = -np.ones(n), np.ones(n)
+    n, hard, levels, lb_x, ub_x = _constrained_cascade()
+    levels = levels[:2]
     res = solve_hierarchy(n, hard, lb_x, ub_x, levels, _FailsOnNearSingular())
     assert res.ok, res.level_results
     ref = solve_hierarchy(n, hard, lb_x, ub_x, levels, "osqp")

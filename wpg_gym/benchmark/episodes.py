@@ -233,17 +233,16 @@ def _load_checkpoint(path: str, algo: str) -> tuple[Any, Any]:
     return model, norm
 
 
-def _run_prior(path: str) -> tuple[str, float] | None:
-    """The prior and its scale of the run a checkpoint belongs to (its config.yaml), if it has one."""
+def _run_config(path: str) -> dict[str, Any]:
+    """The config.yaml of the run a checkpoint belongs to ({} without one)."""
     from agents.runs import run_config_path
 
     cfg_path = run_config_path(Path(path))
     if cfg_path is None:
-        return None
+        return {}
     import yaml
 
-    cfg = yaml.safe_load(cfg_path.read_text()) or {}
-    return (cfg["prior"], float(cfg.get("prior_scale", 0.5))) if cfg.get("prior") else None
+    return yaml.safe_load(cfg_path.read_text()) or {}
 
 
 def build_policy(spec: PolicySpec, seed: int) -> Policy:
@@ -255,12 +254,9 @@ def build_policy(spec: PolicySpec, seed: int) -> Policy:
             o = obs if norm is None else norm.normalize_obs(obs)
             return model.predict(o, deterministic=True)[0]
 
-        prior = _run_prior(spec.checkpoint)
-        if prior is not None:  # a residual policy (agents.residual): its prior's action, corrected
-            from agents.residual import compose
+        from agents.residual import with_run_prior
 
-            return compose(act, *prior)
-        return act
+        return with_run_prior(act, _run_config(spec.checkpoint))  # a residual policy: on its prior
     try:
         from agents.baselines import BASELINES
     except ImportError as exc:

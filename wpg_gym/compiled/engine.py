@@ -232,7 +232,7 @@ class CompiledEngine:
         self._prepared = (bl, bu, sense, clean, H is self._known_H)
         return QPProblem(A, lb, ub, lb_x, ub_x, [], lazy, H, g), (S, s, p0)
 
-    def _structure(self, h: Horizon) -> tuple[np.ndarray, np.ndarray, bool]:
+    def _structure(self, h: Horizon) -> tuple[np.ndarray, np.ndarray, bool, bool]:
         """(S, H, S known, H known) for the kernel: the horizon's own when it comes again; else a Hessian of
         the same structure and yaw differences (turning walks, a walk's later steps: H is invariant under a
         rotation of every yaw), whose DAQP factor is kept too."""
