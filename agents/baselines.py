@@ -5,6 +5,14 @@
 - ``goal``: turn towards the goal and step forward (greedy goal seeking);
 - ``sidestep``: as ``goal``, but widen the step sideways, away from the
   nearest obstacle ahead (a simple avoidance heuristic);
+- ``gap``: steer to the free heading closest to the goal's: headings every
+  5° are ray-cast against the observed obstacles, each inflated by 0.6 m
+  (moving ones also where they will be in 0.75 s and 1.5 s), a heading is
+  free when its ray is clear for 1.5 m (or to the goal, if nearer), and the
+  cost of a heading is its angle to the goal plus 0.3 times the turn; when
+  the filter has the robot standing it steps in place (forward 0), so that
+  the support changes instead of the same refused step being proposed
+  again. A planner-like heuristic, stateless;
 - ``hostile``: the longest step at the nearest obstacle, always (turn
   towards it, full Δx towards it, the widest lateral step on its side);
   with no obstacle in sight, the longest step towards the goal.
@@ -67,6 +75,62 @@ def sidestep_policy(look_ahead: float = 1.2) -> Policy:
     return act
 
 
+def gap_policy(
+    inflate: float = 0.6,
+    look_ahead: float = 1.5,
+    n_headings: int = 72,
+    turn_cost: float = 0.3,
+    predict: tuple[float, ...] = (0.0, 0.75, 1.5),
+) -> Policy:
+    headings = np.linspace(-math.pi, math.pi, n_headings, endpoint=False)
+    rays = np.stack([np.cos(headings), np.sin(headings)], axis=1)  # (H, 2)
+    times = np.asarray(predict, dtype=float)
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float64)
+        com = obs[_L["com_pos"]]
+        to_goal = obs[_L["goal"]] - com
+        dist = math.hypot(to_goal[0], to_goal[1])
+        ob = obs[_L["obstacles"]].reshape(-1, 6)
+        ob = ob[ob[:, 5] > 0.5]
+        free = free_length(rays, com, ob, obs[_L["com_vel"]], times, inflate)
+        off_goal = np.abs((headings - math.atan2(to_goal[1], to_goal[0]) + math.pi) % (2 * math.pi) - math.pi)
+        cost = off_goal + turn_cost * np.abs(headings)
+        clear = free >= min(dist, look_ahead)
+        k = int(np.argmin(np.where(clear, cost, np.inf))) if clear.any() else int(np.argmax(free - 0.1 * cost))
+        heading = headings[k]
+        standing = obs[_L["standing"]][0] > 0.5
+        fwd = 0.0 if standing else min(dist / 0.2, 1.0) * max(0.0, math.cos(heading))
+        return np.array([fwd, -1.0, np.clip(heading / 0.4, -1.0, 1.0)], dtype=np.float32)
+
+    return act
+
+
+def free_length(
+    rays: np.ndarray, origin: np.ndarray, obstacles: np.ndarray, com_vel: np.ndarray, times: np.ndarray, inflate: float
+) -> np.ndarray:
+    """How far each unit ray (H, 2) from ``origin`` runs before it enters an obstacle inflated by ``inflate``.
+
+    ``obstacles`` are observation rows (x, y, r, relative vx, vy, present); a moving one also blocks where it
+    will be at ``times`` (its velocity is the observed relative one plus the CoM's). From inside an inflated
+    disc, the rays towards its centre are blocked at 0 and the others are free of it. Pure: arrays in, (H,) out.
+    """
+    if not len(obstacles):
+        return np.full(len(rays), np.inf)
+    vel = obstacles[:, 3:5] + com_vel
+    moving = np.hypot(vel[:, 0], vel[:, 1]) > 0.02
+    t = np.where(moving[:, None], times[None, :], 0.0)  # (K, T)
+    centres = (obstacles[:, None, 0:2] + t[..., None] * vel[:, None, :]).reshape(-1, 2) - origin
+    radius2 = np.repeat(obstacles[:, 2] + inflate, len(times)) ** 2
+    along = rays @ centres.T  # (H, M)
+    perp2 = (centres**2).sum(axis=1)[None, :] - along**2
+    entry = np.maximum(along - np.sqrt(np.maximum(radius2[None, :] - perp2, 0.0)), 0.0)
+    inside = (centres**2).sum(axis=1) < radius2
+    hits = (perp2 < radius2[None, :]) & (along > 0)
+    blocked = np.where(inside[None, :], np.where(along > 0, 0.0, np.inf), np.where(hits, entry, np.inf))
+    return blocked.min(axis=1)
+
+
 def hostile_policy() -> Policy:
     def act(obs: np.ndarray) -> np.ndarray:
         ob = obs[_L["obstacles"]].reshape(-1, 6)
@@ -85,5 +149,6 @@ BASELINES: dict[str, Callable[..., Policy]] = {
     "forward": forward_policy,
     "goal": goal_policy,
     "sidestep": sidestep_policy,
+    "gap": gap_policy,
     "hostile": hostile_policy,
 }

@@ -22,7 +22,7 @@ from .baselines import BASELINES, Policy
 __all__ = ["PRIORS", "ResidualAction", "residual_action", "compose", "with_run_prior"]
 
 #: the baselines that can serve as a prior: deterministic functions of the observation
-PRIORS = ("forward", "goal", "sidestep")
+PRIORS = ("forward", "goal", "sidestep", "gap")
 
 
 def residual_action(prior_action: np.ndarray, action: np.ndarray, scale: float) -> np.ndarray:

@@ -30,7 +30,7 @@ DEFAULT_EPISODES = 10
 #: layouts per level of ``--full``
 FULL_EPISODES = 1000
 #: the baselines a run may name (agents.baselines)
-BASELINE_NAMES = ("random", "forward", "goal", "sidestep", "hostile")
+BASELINE_NAMES = ("random", "forward", "goal", "sidestep", "gap", "hostile")
 
 
 def _int_at_least(lo: int, hi: int = 10**9) -> Callable[[str], int]:
