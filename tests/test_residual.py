@@ -20,7 +20,7 @@ def test_residual_action_adds_the_scaled_correction_and_clips():
 
 
 def test_the_prior_and_its_scale_are_checked():
-    with pytest.raises(ConfigError, match=r"train\.prior: must be one of \['forward', 'goal', 'sidestep'\]"):
+    with pytest.raises(ConfigError, match=r"train\.prior: must be one of \['forward', 'goal', 'sidestep', 'gap'\]"):
         TrainConfig(prior="sidestpe")
     with pytest.raises(ConfigError, match=r"train\.prior_scale"):
         TrainConfig(prior="sidestep", prior_scale=0.0)
