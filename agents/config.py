@@ -141,6 +141,9 @@ class TrainConfig:
     #: a residual policy (:mod:`agents.residual`): the action corrects this baseline's, scaled by prior_scale
     prior: str | None = None
     prior_scale: float = 0.5
+    #: start from a trained model (a run folder's final model, or a .zip) and its VecNormalize statistics: a
+    #: warm start, e.g. a curriculum across levels; checked when training starts (agents.train.init_source)
+    init_from: str | None = None
 
     def __post_init__(self) -> None:
         checks.choice("train.env_id", self.env_id, wpg_gym.ENV_IDS, err=ConfigError)
@@ -170,6 +173,10 @@ class TrainConfig:
             "prior_scale",
             checks.number("train.prior_scale", self.prior_scale, 0.0, 2.0, lo_open=True, err=ConfigError),
         )
+        if self.init_from is not None and (not isinstance(self.init_from, str) or not self.init_from):
+            raise ConfigError(
+                f"train.init_from: expected a run folder or a model file, got {checks.got(self.init_from)}"
+            )
         if not isinstance(self.out, str) or not self.out:
             raise ConfigError(f"train.out: expected a folder name, got {checks.got(self.out)}")
         object.__setattr__(self, "normalize", NormalizeConfig.parse(self.normalize))

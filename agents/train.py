@@ -68,6 +68,33 @@ def _require(cfg: TrainConfig) -> None:
             raise ConfigError(f"{why}: needs {package}, not installed: pip install 'wpg-gym[rl]'") from None
 
 
+def init_source(cfg: TrainConfig) -> Path | None:
+    """The model a warm-started run (``init_from``) begins with, checked against the config.
+
+    A run folder gives its final model; ``{seed}`` in the path is this run's seed (a curriculum over
+    seeds: ``init_from: results/runs/ppo_safewalk0/seed{seed}``). Its run's algorithm must be this config's,
+    and so must its prior and prior scale (a residual policy's weights mean a correction of that prior's
+    action); the spaces are the same on every SafeWalk level. Raises ConfigError naming ``train.init_from``.
+    """
+    if cfg.init_from is None:
+        return None
+    try:
+        model = resolve_model(cfg.init_from.replace("{seed}", str(cfg.seed)))
+    except ConfigError as exc:
+        raise ConfigError(f"train.init_from: {exc}") from None
+    found = run_config_path(model)
+    if found is not None:
+        source = yaml.safe_load(found.read_text()) or {}
+        theirs = (source.get("algo", cfg.algo), source.get("prior"), float(source.get("prior_scale", 0.5)))
+        ours = (cfg.algo, cfg.prior, cfg.prior_scale)
+        for name, a, b in zip(("algo", "prior", "prior_scale"), theirs, ours):
+            if (a != b) and not (name == "prior_scale" and theirs[1] is None and ours[1] is None):
+                raise ConfigError(
+                    f"train.init_from: {model} was trained with {name}={a!r}, this config has {name}={b!r}"
+                )
+    return model
+
+
 def make_env(cfg: TrainConfig, seed: int, vec_normalize: Path | None = None):
     """The training VecEnv: ``n_envs`` Monitor-wrapped SafeWalk envs, with VecNormalize if configured."""
     from stable_baselines3.common.env_util import make_vec_env
@@ -142,6 +169,7 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
     files.config.write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
     torch.set_num_threads(cfg.torch_threads)
 
+    source = init_source(cfg) if checkpoint is None else None
     start_steps = 0 if checkpoint is None else _steps_of(checkpoint)
     remaining = cfg.total_timesteps - start_steps
     if remaining <= 0:
@@ -152,8 +180,10 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
     if checkpoint is not None:
         model, env, tally = _load(cfg, checkpoint, start_steps)
     else:
-        env = make_env(cfg, cfg.seed)
+        env = make_env(cfg, cfg.seed, None if source is None else companion(source, "vecnormalize", ".pkl"))
         model = getattr(sb3, cfg.algo)(cfg.policy, env, seed=cfg.seed, device="cpu", verbose=0, **model_kwargs(cfg))
+        if source is not None:  # the weights (and optimiser state) of the source; this config's settings
+            model.set_parameters(str(source), exact_match=True, device="cpu")
         tally = TrainTally()
     segment = "run" if checkpoint is None else f"resume_{start_steps}"
     model.set_logger(configure(str(files.logs / segment), ["csv"] + (["tensorboard"] if cfg.tensorboard else [])))

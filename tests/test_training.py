@@ -351,3 +351,56 @@ def test_a_baseline_renders_to_a_gif_and_a_strip(tmp_path, capsys):
         assert im.n_frames == 2 * 4 and im.size[0] == 200
     assert (tmp_path / "goal_strip.png").is_file()
     assert capsys.readouterr().out.count("episode seed") == 2
+
+
+def test_a_warm_start_begins_from_the_source_weights_and_statistics(tmp_path):
+    import pickle
+
+    import torch
+    from stable_baselines3 import PPO
+
+    from agents.train import train
+
+    src = load_train_config(
+        _write(tmp_path / "src.yaml", {**TINY, "env_id": "wpg_gym/SafeWalk0-v0"}), out=str(tmp_path / "seed3"), seed=5
+    )
+    train(src)
+    # {seed} is this run's seed (the source folder is seed3, its run seeded 5: other initial weights);
+    # a zero learning rate leaves the weights where the source left them
+    cfg = load_train_config(
+        _write(tmp_path / "dst.yaml", {**TINY, "hyperparameters": {**TINY["hyperparameters"], "learning_rate": 0.0}}),
+        out=str(tmp_path / "dst"),
+        seed=3,
+        init_from=str(tmp_path / "seed{seed}"),
+        eval_episodes=0,
+    )
+    res = train(cfg)
+    a = PPO.load(tmp_path / "seed3" / "model.zip", device="cpu").policy.state_dict()
+    b = PPO.load(res.model, device="cpu").policy.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    # the observation statistics go on from the source's count: 256 steps and the 2 envs' first observations
+    before = pickle.loads((tmp_path / "seed3" / "vecnormalize.pkl").read_bytes()).obs_rms.count
+    after = pickle.loads((tmp_path / "dst" / "vecnormalize.pkl").read_bytes()).obs_rms.count
+    assert after == pytest.approx(before + 258)
+    assert yaml.safe_load((tmp_path / "dst" / "config.yaml").read_text())["init_from"] == str(tmp_path / "seed{seed}")
+
+
+def test_a_warm_start_is_checked_before_any_worker(tmp_path):
+    from agents.train import train
+
+    with pytest.raises(ConfigError, match=r"train\.init_from: .*nowhere: no such model file or run folder"):
+        train(
+            load_train_config(
+                _write(tmp_path / "a.yaml", TINY), out=str(tmp_path / "a"), init_from=str(tmp_path / "nowhere")
+            )
+        )
+    src = load_train_config(_write(tmp_path / "b.yaml", TINY), out=str(tmp_path / "b"))
+    train(src)
+    with pytest.raises(ConfigError, match=r"train\.init_from: .*trained with prior=None, this config has prior='gap'"):
+        train(
+            load_train_config(
+                _write(tmp_path / "c.yaml", {**TINY, "prior": "gap"}),
+                out=str(tmp_path / "c"),
+                init_from=str(tmp_path / "b"),
+            )
+        )
