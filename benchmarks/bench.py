@@ -9,6 +9,7 @@
     python benchmarks/bench.py osqp       # DAQP vs OSQP condensed vs OSQP sparse: walks, scenarios, env, safety
     python benchmarks/bench.py osqp --episodes 200   # ... with the env's 200-episode random-action safety run
     python benchmarks/bench.py quick      # one line: default walk warm, walks never seen, SafeWalk1 steps/s
+    python benchmarks/bench.py quick --rounds 5   # ... five times in one process, with their median and best
     python benchmarks/bench.py all        # mpc, obstacles, env (not soak: it runs for minutes)
 
 Medians and p90 in microseconds, measured in one run; the machines are
@@ -446,9 +447,11 @@ def bench_soak(env_id: str, steps: int, every: int) -> None:
         env.close()
 
 
-def bench_quick(reps: int, steps: int) -> None:
+def bench_quick(reps: int, steps: int, rounds: int = 1) -> None:
     """One line: the default walk warm, walks never seen, SafeWalk1 with random actions (the default engine).
 
+    ``rounds`` > 1 measures the three figures that many times in this process and prints each round and
+    their median and best (the fastest round: on a shared machine, the one least disturbed by neighbours).
     For comparing two checkouts in one run, alternated a few times:
     ``for i in 1 2 3 4; do for c in OLD NEW; do WPG_GYM_ROOT=$c python benchmarks/bench.py quick; done; done``
     """
@@ -456,30 +459,42 @@ def bench_quick(reps: int, steps: int) -> None:
 
     import wpg_gym
 
+    root = Path(wpg_gym.__file__).resolve().parents[1]
     mpc = WalkingMPC(humoto_hrp2())
     mpc.run()
-    warm = np.median(_walk_times(mpc, reps)[0]) * 1e6
-    rng = np.random.default_rng(0)
-    cold: list[float] = []
-    for _ in range(8):
-        walk = {
-            "com_velocity": [float(rng.uniform(0.05, 0.2)), float(rng.uniform(-0.05, 0.05))],
-            "theta_increment": float(rng.uniform(-0.1, 0.1)),
-        }
-        cold += _walk_times(WalkingMPC(from_dict({"walk": walk})), 1)[0]
     env = gym.make("wpg_gym/SafeWalk1-v0")
     for _ in _random_steps(env, 100):  # kernels loaded, caches as in a run
         pass
-    rates = []
-    for _ in range(3):
-        t0 = time.perf_counter()
-        for _ in _random_steps(env, steps):
-            pass
-        rates.append(steps / (time.perf_counter() - t0))
-    print(
-        f"{Path(wpg_gym.__file__).resolve().parents[1]}: default walk warm {warm:6.1f} us | walks never seen "
-        f"{np.median(cold) * 1e6:6.1f} us | SafeWalk1 mpc, random actions {np.median(rates):5.0f} steps/s"
-    )
+    figures = []
+    for r in range(rounds):
+        warm = np.median(_walk_times(mpc, reps)[0]) * 1e6
+        rng = np.random.default_rng(r)
+        cold: list[float] = []
+        for _ in range(8):
+            walk = {
+                "com_velocity": [float(rng.uniform(0.05, 0.2)), float(rng.uniform(-0.05, 0.05))],
+                "theta_increment": float(rng.uniform(-0.1, 0.1)),
+            }
+            cold += _walk_times(WalkingMPC(from_dict({"walk": walk})), 1)[0]
+        rates = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            for _ in _random_steps(env, steps):
+                pass
+            rates.append(steps / (time.perf_counter() - t0))
+        figures.append((warm, np.median(cold) * 1e6, np.median(rates)))
+        print(
+            f"{root}: default walk warm {warm:6.1f} us | walks never seen {figures[-1][1]:6.1f} us | "
+            f"SafeWalk1 mpc, random actions {figures[-1][2]:5.0f} steps/s"
+        )
+    if rounds > 1:
+        f = np.array(figures)
+        med, best = np.median(f, axis=0), (f[:, 0].min(), f[:, 1].min(), f[:, 2].max())
+        for name, v in (("median", med), ("best", best)):
+            print(
+                f"{name:>6} of {rounds}: default walk warm {v[0]:6.1f} us | walks never seen {v[1]:6.1f} us | "
+                f"SafeWalk1 mpc, random actions {v[2]:5.0f} steps/s"
+            )
 
 
 def main() -> int:
@@ -492,6 +507,7 @@ def main() -> int:
         default=None,
         help="env steps per id and filter (env, default 1000); steps per soak run (soak, default 100000)",
     )
+    ap.add_argument("--rounds", type=int, default=1, help="quick: measure this many times, print median and best")
     ap.add_argument("--every", type=int, default=5000, help="soak: print the RSS every this many steps")
     ap.add_argument("--env", default="wpg_gym/SafeWalk2-v0", help="soak: the env id")
     ap.add_argument(
@@ -516,7 +532,7 @@ def main() -> int:
     if a.what == "soak":
         bench_soak(a.env, a.steps or 100_000, a.every)
     if a.what == "quick":
-        bench_quick(min(a.reps, 30), a.steps or 300)
+        bench_quick(min(a.reps, 30), a.steps or 300, a.rounds)
     return 0
 
 
