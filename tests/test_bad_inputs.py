@@ -726,3 +726,12 @@ def accepts_config_sections_as_mappings():
 )
 def test_valid_input_is_accepted(check):
     check()
+
+
+def test_a_value_just_past_a_bound_is_shown_in_full():
+    from wpg_gym import checks
+
+    with pytest.raises(ValueError, match=r"must be in \[0, 2\.5\], got 2\.5000000000000004$"):
+        checks.number("speed", math.nextafter(2.5, 3.0), 0.0, 2.5)  # 2.5000000000000004: printed "2.5" before
+    with pytest.raises(ValueError, match=r"got min 0\.30000000000000004 > max 0\.3$"):
+        checks.bounds("range", [0.1 + 0.2, 0.3], 0.0, 1.0)

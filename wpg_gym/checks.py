@@ -35,6 +35,12 @@ def is_real(v: Any) -> bool:
     return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
 
 
+def _shown(x: float, *near: float) -> str:
+    """x as %g, or in full where %g would print it as one of ``near`` (2.5000000000000004 is not 2.5)."""
+    text = f"{x:g}"
+    return repr(x) if any(text == f"{y:g}" and x != y for y in near) else text
+
+
 def _interval(lo: float, hi: float, lo_open: bool) -> str:
     if hi == math.inf:
         return f"{'>' if lo_open else '>='} {lo:g}"
@@ -64,7 +70,7 @@ def number(
     if not math.isfinite(x):
         raise err(f"{field}: must be finite (not NaN or inf), got {x}")
     if not (lo < x if lo_open else lo <= x) or x > hi:
-        raise err(f"{field}: must be {_interval(lo, hi, lo_open)}{why}, got {x:g}")
+        raise err(f"{field}: must be {_interval(lo, hi, lo_open)}{why}, got {_shown(x, lo, hi)}")
     return x
 
 
@@ -130,5 +136,5 @@ def bounds(
 
     a, b = entry(0), entry(1)
     if a > b:
-        raise err(f"{field}: expected {what}, got min {a:g} > max {b:g}")
+        raise err(f"{field}: expected {what}, got min {_shown(a, b)} > max {_shown(b, a)}")
     return a, b
