@@ -587,9 +587,10 @@ def test_obstacle_spawned_on_the_robot_mid_walk():
             assert r.standing
             assert r.landed is None
     assert sum(r.standing for r in after) == len(after) - (N - 1)
-    # the phase-1 slack measures the infeasibility on every cycle, standing or not
+    # the phase-1 slack measures the infeasibility on every cycle, standing or not: at first the CoM is at
+    # the obstacle's centre, so the worst row is short of its required distance (0.2 + 0.35 m) by about that
     slack = np.array([r.phase1_slack for r in after])
-    assert slack[0] > 1.0
+    assert 0.5 < slack[0] <= 0.55 + 1e-9
     assert np.all(np.isfinite(slack) & (slack > 0.0)), slack
     # it comes to rest where the plan stopped (terminal constraint: ξ_N reached and held;
     # the CoM converges to it with e^{−ωt})

@@ -399,3 +399,18 @@ def test_a_singular_lower_level_called_infeasible_is_solved_again():
     for objs in levels:
         assert objs[0].value(res.x) == pytest.approx(objs[0].value(ref.x), rel=1e-6, abs=1e-8)
     assert np.all(hard[0][0] @ res.x <= 0.2 + 1e-9)
+
+
+@pytest.mark.parametrize("norm, total", [("l1", 1.0), ("linf", 0.5)])
+def test_phase1_measures_the_total_or_the_worst_row(be, norm, total):
+    from wpg_gym.qp import phase1_slack
+
+    # x <= 0 and x >= 1: relaxing both rows by 0.5 (L∞), or one row by 1 in all (L1), makes them hold
+    A, lb, ub = np.array([[1.0], [1.0]]), np.array([-INF, 1.0]), np.array([0.0, INF])
+    slack, per_row = phase1_slack(A, lb, ub, np.full(1, -INF), np.full(1, INF), be, norm=norm)
+    assert slack == pytest.approx(total, abs=1e-6)
+    assert (per_row.sum() if norm == "l1" else per_row.max()) == pytest.approx(total, abs=1e-6)
+    res = solve_hierarchy(1, [(A, lb, ub)], None, None, [[Objective(np.eye(1), np.zeros(1))]], be, phase1_norm=norm)
+    assert res.status == "infeasible" and res.phase1_slack == pytest.approx(total, abs=1e-6)
+    with pytest.raises(ValueError, match="norm: must be 'l1' or 'linf', got 'l2'"):
+        phase1_slack(A, lb, ub, None, None, be, norm="l2")

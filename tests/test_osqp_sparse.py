@@ -211,7 +211,7 @@ def test_infeasible_cycle_reported_and_measured():
     mpc.set_obstacles([Circle((0.05, 0.0), 0.0)])
     rec = mpc.step()
     assert rec.status == "infeasible" and not rec.ok and rec.fallback
-    assert rec.phase1_slack > 0.1
+    assert rec.phase1_slack > 0.05  # the worst row's violation: 0.0506 m with DAQP (L1 total of 3 rows: 0.117)
     twin.check()
     assert twin.slacks
 

@@ -102,7 +102,9 @@ class FilterReport:
     the tolerance, or a fallback; status: the certifying QP's status;
     solve_time: its solve time (s); step_solve_time: all QPs of the step;
     phase1_slack: by how much the hard rows failed (when infeasible, the
-    largest over the step's cycles); fallback: the committed plan was
+    largest over the step's cycles): the least t (m) such that every row
+    relaxed by t holds, i.e. the worst row's violation at the best point
+    (``phase1_slack(norm="linf")``); fallback: the committed plan was
     followed (at the step's start or inside it); standing: the robot ends
     the step in standing mode — both feet down, on its stop plan or held by
     capture-point feedback (the CoM may still be settling); the next step

@@ -350,6 +350,7 @@ def solve_hierarchy(
     soft_levels: Sequence[Sequence[Objective]],
     backend: str | Backend,
     regularization: float = 0.0,
+    phase1_norm: str = "l1",
 ) -> HierarchyResult:
     """Solve hard rows + lexicographic soft levels (see module docstring).
 
@@ -367,6 +368,8 @@ def solve_hierarchy(
     regularization : absolute ``regularization * I`` added to the last level's
         ``H`` (default 0; use it to pick a unique solution when the last level
         leaves directions free).
+    phase1_norm : how an infeasible hard level is measured (:func:`~wpg_gym.qp.phase1_slack`): "l1",
+        the minimal total violation, or "linf", the minimal worst-row violation (the MPC's cycles).
     """
     t_start = time.perf_counter()
     be = _resolve_backend(backend)
@@ -426,7 +429,7 @@ def solve_hierarchy(
         if not res.ok:
             slack, per_row = 0.0, None
             if j == 0 and status == "infeasible":
-                slack, per_row = phase1_slack(A_h, lb_h, ub_h, lb_x, ub_x, be)
+                slack, per_row = phase1_slack(A_h, lb_h, ub_h, lb_x, ub_x, be, norm=phase1_norm)
             return HierarchyResult(
                 x,
                 status,

@@ -60,7 +60,7 @@ class CycleRecord:
     # wall-clock seconds forming and solving
     form_time: float = 0.0
     solve_time: float = 0.0
-    # the committed plan followed (no new plan), and by how much the hard rows failed
+    # the committed plan followed (no new plan), and by how much the hard rows failed (the worst row, m)
     fallback: bool = False
     phase1_slack: float = 0.0
     # what happened

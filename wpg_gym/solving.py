@@ -5,7 +5,8 @@ for one soft level, a lexicographic cascade for more). Lazy rows (far
 obstacles, screened) are then checked on the solution; the violated ones
 are added and the problem solved again, so an accepted solution satisfies
 every row. An infeasible hard level is measured by a phase-1 QP
-(``phase1_slack`` of the result); measuring never raises.
+(``phase1_slack`` of the result: the least relaxation of every hard row that
+makes them hold, the worst row's violation, L∞); measuring never raises.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ def _solve_once(problem: QPProblem, backend: Backend) -> QPResult:
     p = problem
     if p.H is not None:
         return solve_qp_level(p.H, p.g, p.A, p.lb, p.ub, p.lb_x, p.ub_x, backend)
-    return solve_hierarchy(p.n, [(p.A, p.lb, p.ub)], p.lb_x, p.ub_x, p.soft, backend)
+    return solve_hierarchy(p.n, [(p.A, p.lb, p.ub)], p.lb_x, p.ub_x, p.soft, backend, phase1_norm="linf")
 
 
 def _violated(lazy: list[Rows], x: np.ndarray) -> tuple[list[tuple[np.ndarray, np.ndarray, np.ndarray]], list[Rows]]:
@@ -72,12 +73,15 @@ def solve_problem(problem: QPProblem, backend: Backend) -> QPResult:
 
 
 def phase1_of(problem: QPProblem, lazy: list[Rows], backend: Backend) -> float:
-    """By how much the hard rows of an infeasible problem (and its lazy rows) fail; NaN if that fails too."""
+    """By how much the hard rows of an infeasible problem (and its lazy rows) fail: the least amount t by
+    which relaxing every row makes them hold (the worst row's violation, L∞, ``phase1_slack(norm="linf")``:
+    a QP of n + 1 variables; the L1 total, a slack per row, cost 15 ms per failed cycle with obstacles, half
+    of an env step's time on SafeWalk2 with a greedy policy). NaN if that fails too."""
     A_all = np.vstack([problem.A] + [r.A for r in lazy]) if lazy else problem.A
     lb_all = np.concatenate([problem.lb] + [r.lb for r in lazy]) if lazy else problem.lb
     ub_all = np.concatenate([problem.ub] + [r.ub for r in lazy]) if lazy else problem.ub
     try:
-        slack, _ = phase1_slack(A_all, lb_all, ub_all, problem.lb_x, problem.ub_x, backend)
+        slack, _ = phase1_slack(A_all, lb_all, ub_all, problem.lb_x, problem.ub_x, backend, norm="linf")
     except Exception:  # measuring must never break the loop
         slack = float("nan")
     return slack

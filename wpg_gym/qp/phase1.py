@@ -11,8 +11,9 @@ from .problem import QP, Backend
 __all__ = ["phase1_slack"]
 
 
-def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-6, prox_steps: int = 2):
-    """Minimum total (L1) violation needed to make ``lb <= A x <= ub`` feasible.
+def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-6, prox_steps: int = 2, norm: str = "l1"):
+    """Minimum total (L1) violation needed to make ``lb <= A x <= ub`` feasible (``norm="l1"``), or the
+    minimum worst-row violation (``norm="linf"``: the least t such that every row relaxed by t holds).
 
     Simple bounds ``lb_x <= x <= ub_x`` stay hard.  Every finite row side gets
     its own slack ``s >= 0`` (``A_i x + s_lo >= lb_i``, ``A_i x - s_up <= ub_i``)
@@ -31,7 +32,14 @@ def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-6, pro
     (for a row with crossed bounds this is at least ``lb_i - ub_i``), and
     ``total = per_row.sum()`` is the minimal total violation (unique, unlike
     the split between rows, which the L1 objective leaves free; use
-    ``per_row.max()`` for the worst single row).  Returns ``(inf, nan...)`` when
+    ``per_row.max()`` for the worst single row).
+
+    ``norm="linf"`` shares one slack ``t >= 0`` between every row
+    (``A_i x + t >= lb_i``, ``A_i x - t <= ub_i``): a QP of ``n + 1``
+    variables, about as costly as the problem itself, where the L1 form has
+    a variable per row side (the MPC's infeasible cycles with obstacles: 1 ms
+    against 15 ms, and 0.1 s with many obstacles close by). It returns
+    ``(per_row.max(), per_row)``. Returns ``(inf, nan...)`` when
     the box itself is empty (``lb_x > ub_x``) and ``(nan, nan...)`` if the
     phase-1 QP fails (it never raises for a solver failure).  The measure is
     taken at the phase-1 point clipped to the box; an ``"inaccurate"`` phase-1
@@ -49,18 +57,26 @@ def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-6, pro
         return 0.0, np.zeros(0)
     if np.any(lb_x > ub_x):
         return math.inf, np.full(m, np.nan)
+    if norm not in ("l1", "linf"):
+        raise ValueError(f"norm: must be 'l1' or 'linf', got {norm!r}")
     lo_rows = np.flatnonzero(np.isfinite(lb))
     up_rows = np.flatnonzero(np.isfinite(ub))
-    k = lo_rows.size + up_rows.size
+    nlo = lo_rows.size
+    rows = nlo + up_rows.size
+    k = rows if norm == "l1" else 1  # the slack variables
     N = n + k
-    # Rows: [A_lo  I  0] z >= lb_lo ;  [A_up  0  -I] z <= ub_up
-    Ap = np.zeros((k, N))
-    Ap[: lo_rows.size, :n] = A[lo_rows]
-    Ap[lo_rows.size :, :n] = A[up_rows]
-    Ap[np.arange(lo_rows.size), n + np.arange(lo_rows.size)] = 1.0
-    Ap[lo_rows.size + np.arange(up_rows.size), n + lo_rows.size + np.arange(up_rows.size)] = -1.0
+    # Rows: [A_lo  I  0] z >= lb_lo ;  [A_up  0  -I] z <= ub_up   (L∞: one slack column, +1 / -1)
+    Ap = np.zeros((rows, N))
+    Ap[:nlo, :n] = A[lo_rows]
+    Ap[nlo:, :n] = A[up_rows]
+    if norm == "l1":
+        Ap[np.arange(nlo), n + np.arange(nlo)] = 1.0
+        Ap[nlo + np.arange(up_rows.size), n + nlo + np.arange(up_rows.size)] = -1.0
+    else:
+        Ap[:nlo, n] = 1.0
+        Ap[nlo:, n] = -1.0
     plb = np.concatenate((lb[lo_rows], np.full(up_rows.size, -np.inf)))
-    pub = np.concatenate((np.full(lo_rows.size, np.inf), ub[up_rows]))
+    pub = np.concatenate((np.full(nlo, np.inf), ub[up_rows]))
     zlb = np.concatenate((lb_x, np.zeros(k)))
     zub = np.concatenate((ub_x, np.full(k, np.inf)))
     H = eps * np.eye(N)
@@ -80,7 +96,7 @@ def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-6, pro
         x = np.minimum(np.maximum(z[:n], lb_x), ub_x)
         ax = A @ x
         per_row = np.maximum(lb - ax, 0.0) + np.maximum(ax - ub, 0.0)
-        total = float(per_row.sum())
+        total = float(per_row.sum() if norm == "l1" else per_row.max())
         converged = best is not None and best[0] - total <= 1e-12 * (1.0 + total)
         if best is None or total < best[0]:
             best = (total, per_row)

@@ -159,10 +159,11 @@ class QPResult:
     (:func:`max_violation`), ``inf`` if ``x`` is ``None``.  ``raw_status`` is the
     solver's own status wording (extra diagnostic field).
 
-    ``phase1_slack`` is by how much the hard rows failed (the minimal total
-    violation, :func:`~wpg_gym.qp.phase1_slack`) when the problem was infeasible
-    and a caller measured it (:func:`wpg_gym.hierarchy.solve_hierarchy`, the
-    MPC); ``0.0`` otherwise, ``NaN`` if the measurement itself failed.  A
+    ``phase1_slack`` is by how much the hard rows failed
+    (:func:`~wpg_gym.qp.phase1_slack`: the minimal total violation from
+    :func:`wpg_gym.hierarchy.solve_hierarchy` by default, the minimal worst-row
+    violation in the MPC's cycles) when the problem was infeasible and a caller
+    measured it; ``0.0`` otherwise, ``NaN`` if the measurement itself failed.  A
     backend never measures it.  Every field is a plain attribute, present on
     every result (no ``getattr`` with a default needed).
     """
