@@ -119,6 +119,37 @@ def test_safewalk2_sweep_no_contact_while_moving(policy):
     assert at_rest <= 1
 
 
+def converging(seed: int) -> list[tuple[float, ...]]:
+    """2–5 people at 0.1–2.5 m/s aimed at one point near the start, reached 0.5–4 s in (a reviewer's attack)."""
+    rng = np.random.default_rng(seed)
+    point, t = rng.uniform([0.0, -0.5], [1.5, 0.5]), rng.uniform(0.5, 4.0)
+    people = []
+    for _ in range(int(rng.integers(2, 6))):
+        speed, ang = rng.uniform(0.1, 2.5), rng.uniform(0.0, 2 * math.pi)
+        v = -speed * np.array([math.cos(ang), math.sin(ang)])
+        c = point - v * t + rng.normal(0.0, 0.1, 2)
+        if np.hypot(*c) >= 0.7 and np.abs(c).max() < 19.0:  # the start must be clear of them
+            people.append((float(c[0]), float(c[1]), 0.3, float(v[0]), float(v[1])))
+    return people
+
+
+def test_people_converging_on_the_robot_never_touch_it_while_moving():
+    """People aimed at one point near the start: they often walk into the robot (13 of these 16 episodes),
+    and later cycles of a step can be infeasible (54 cycles here; the robot then follows its committed plan
+    to rest), but nothing touches it while it moves."""
+    from agents.baselines import BASELINES
+
+    env = gym.make("wpg_gym/SafeWalk2-v0", max_episode_steps=30)
+    at_rest = 0
+    for seed in range(16):
+        policy = goal_seeking if seed % 2 else BASELINES["hostile"]()
+        steps = run_episode(env, policy, seed=seed, options={"obstacles": converging(seed), "goal": (3.0, 0.0)})
+        assert moving_contacts(steps) == [], seed
+        assert not any(info["fell"] for info, _ in steps), seed
+        at_rest += any(info["collision_standing"] for info, _ in steps)
+    assert at_rest >= 1  # the attack is real: people do reach the robot (at rest)
+
+
 # --------------------------------------------------------------------------- the mechanisms
 def test_filter_horizon_covers_a_start_and_the_stop():
     c = FilterConfig()

@@ -26,7 +26,12 @@ How (each rule was found necessary on a prototype, formulation §6):
 - **Commitment**: the footstep certified at the step's first cycle is held
   (FootstepFix) for the rest of the step, so the certified footstep is the
   one that lands, and the committed plan's continuation (same footstep)
-  keeps every later QP of the step feasible.
+  keeps every later QP of the step feasible while the obstacles are the
+  ones it was planned against (static ones). A person's motion can make a
+  later cycle infeasible, typically where the robot stands inside their
+  path (``tests/test_moving_safety.py``: people converging on the robot);
+  the robot then follows the committed plan, which ends at rest, and the
+  report counts the cycle (``infeasible_cycles``).
 - **Fallback**: if the QP is infeasible the robot follows the committed
   plan (its CoPs, its landing), which ends standing, and the report says
   so, with the phase-1 slack. After the plan, it stands by capture-point
