@@ -71,10 +71,12 @@ def _require(cfg: TrainConfig) -> None:
 def init_source(cfg: TrainConfig) -> Path | None:
     """The model a warm-started run (``init_from``) begins with, checked against the config.
 
-    A run folder gives its final model; ``{seed}`` in the path is this run's seed (a curriculum over
+    A run folder gives its final model (``model.zip``); ``{seed}`` in the path is this run's seed (a curriculum over
     seeds: ``init_from: results/runs/ppo_safewalk0/seed{seed}``). Its run's algorithm must be this config's,
     and so must its prior and prior scale (a residual policy's weights mean a correction of that prior's
-    action); the spaces are the same on every SafeWalk level. Raises ConfigError naming ``train.init_from``.
+    action); the spaces are the same on every SafeWalk level. A bare model file without its run's
+    ``config.yaml`` (beside it or one folder up) is taken as it is, unchecked. The VecNormalize statistics
+    saved beside it are loaded whatever this config's ``normalize`` says (their clipping and gamma too). Raises ConfigError naming ``train.init_from``.
     """
     if cfg.init_from is None:
         return None
@@ -165,11 +167,11 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
 
     files = RunFiles(Path(cfg.out))
     checkpoint = _checkpoint_to_resume(resume) if resume is not None else None
+    source = init_source(cfg) if checkpoint is None else None  # checked before the run folder is touched
     files.root.mkdir(parents=True, exist_ok=True)
     files.config.write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
     torch.set_num_threads(cfg.torch_threads)
 
-    source = init_source(cfg) if checkpoint is None else None
     start_steps = 0 if checkpoint is None else _steps_of(checkpoint)
     remaining = cfg.total_timesteps - start_steps
     if remaining <= 0:

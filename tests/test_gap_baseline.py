@@ -100,4 +100,4 @@ def test_through_the_filter_it_reaches_the_goal_on_seeded_safewalk1_layouts():
                 break
         reached += bool(info["is_success"])
     assert collided == 0
-    assert reached >= 11  # 297 of 300 fresh layouts (seeds 30000+) reach the goal; sidestep 249
+    assert reached >= 11  # 297 of 300 fresh layouts (seeds 30000+) reach the goal; sidestep 251

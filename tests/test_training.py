@@ -394,6 +394,7 @@ def test_a_warm_start_is_checked_before_any_worker(tmp_path):
                 _write(tmp_path / "a.yaml", TINY), out=str(tmp_path / "a"), init_from=str(tmp_path / "nowhere")
             )
         )
+    assert not (tmp_path / "a").exists()  # refused before the run folder is made
     src = load_train_config(_write(tmp_path / "b.yaml", TINY), out=str(tmp_path / "b"))
     train(src)
     with pytest.raises(ConfigError, match=r"train\.init_from: .*trained with prior=None, this config has prior='gap'"):
