@@ -76,7 +76,8 @@ def init_source(cfg: TrainConfig) -> Path | None:
     and so must its prior and prior scale (a residual policy's weights mean a correction of that prior's
     action); the spaces are the same on every SafeWalk level. A bare model file without its run's
     ``config.yaml`` (beside it or one folder up) is taken as it is, unchecked. The VecNormalize statistics
-    saved beside it are loaded whatever this config's ``normalize`` says (their clipping and gamma too). Raises ConfigError naming ``train.init_from``.
+    saved beside it are loaded whatever this config's ``normalize`` says (their clipping and gamma too).
+    Raises ConfigError naming ``train.init_from``.
     """
     if cfg.init_from is None:
         return None
