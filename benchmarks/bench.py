@@ -10,6 +10,7 @@
     python benchmarks/bench.py osqp --episodes 200   # ... with the env's 200-episode random-action safety run
     python benchmarks/bench.py quick      # one line: default walk warm, walks never seen, SafeWalk1 steps/s
     python benchmarks/bench.py quick --rounds 5   # ... five times in one process, with their median and best
+    python benchmarks/bench.py policies   # SafeWalk2 goal, SafeWalk1 sidestep: steps/s when the filter falls back
     python benchmarks/bench.py all        # mpc, obstacles, env (not soak: it runs for minutes)
 
 Medians and p90 in microseconds, measured in one run; the machines are
@@ -497,9 +498,41 @@ def bench_quick(reps: int, steps: int, rounds: int = 1) -> None:
             )
 
 
+def bench_policies(episodes: int) -> None:
+    """Env steps per second under a baseline policy, seeded test layouts (20000 on): fallback-heavy runs.
+
+    SafeWalk2 with ``goal`` (greedy: the filter falls back on about 14% of its steps) and SafeWalk1 with
+    ``sidestep``; the step counts show whether two checkouts walked the same episodes.
+    """
+    import gymnasium as gym
+
+    import wpg_gym
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # agents, from this checkout
+    from agents.baselines import BASELINES
+
+    root = Path(wpg_gym.__file__).resolve().parents[1]
+    for env_id, name in (("wpg_gym/SafeWalk2-v0", "goal"), ("wpg_gym/SafeWalk1-v0", "sidestep")):
+        env, act = gym.make(env_id), BASELINES[name]()
+        for _ in _random_steps(env, 20):  # kernels loaded
+            pass
+        steps, t0 = 0, time.perf_counter()
+        for ep in range(episodes):
+            obs, _ = env.reset(seed=20000 + ep)
+            while True:
+                obs, _, term, trunc, _ = env.step(act(obs))
+                steps += 1
+                if term or trunc:
+                    break
+        rate = steps / (time.perf_counter() - t0)
+        print(f"{root}: {env_id} {name}: {episodes} episodes, {steps} steps, {rate:.0f} steps/s")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("what", choices=["mpc", "obstacles", "env", "startup", "engines", "osqp", "soak", "quick", "all"])
+    ap.add_argument(
+        "what", choices=["mpc", "obstacles", "env", "startup", "engines", "osqp", "soak", "quick", "policies", "all"]
+    )
     ap.add_argument("--reps", type=int, default=100, help="walk repetitions (mpc, obstacles)")
     ap.add_argument(
         "--steps",
@@ -514,7 +547,8 @@ def main() -> int:
         "--episodes",
         type=int,
         default=None,
-        help="engines: seeded episodes per env (200); osqp: also this many seeded safety episodes (0)",
+        help="engines: seeded episodes per env (200); osqp: also this many seeded safety episodes (0); "
+        "policies: episodes per env (40)",
     )
     a = ap.parse_args()
     if a.what in ("mpc", "all"):
@@ -531,6 +565,8 @@ def main() -> int:
         bench_osqp(max(1, a.reps // 10), a.steps or 600, a.episodes or 0)
     if a.what == "soak":
         bench_soak(a.env, a.steps or 100_000, a.every)
+    if a.what == "policies":
+        bench_policies(a.episodes or 40)
     if a.what == "quick":
         bench_quick(min(a.reps, 30), a.steps or 300, a.rounds)
     return 0
