@@ -88,12 +88,13 @@ def init_source(cfg: TrainConfig) -> Path | None:
     found = run_config_path(model)
     if found is not None:
         source = yaml.safe_load(found.read_text()) or {}
-        theirs = (source.get("algo", cfg.algo), source.get("prior"), float(source.get("prior_scale", 0.5)))
-        ours = (cfg.algo, cfg.prior, cfg.prior_scale)
-        for name, a, b in zip(("algo", "prior", "prior_scale"), theirs, ours):
-            if (a != b) and not (name == "prior_scale" and theirs[1] is None and ours[1] is None):
+        pairs = [("algo", source.get("algo", cfg.algo), cfg.algo), ("prior", source.get("prior"), cfg.prior)]
+        if cfg.prior is not None:  # the scale matters with a prior only
+            pairs.append(("prior_scale", float(source.get("prior_scale", 0.5)), cfg.prior_scale))
+        for name, theirs, ours in pairs:
+            if theirs != ours:
                 raise ConfigError(
-                    f"train.init_from: {model} was trained with {name}={a!r}, this config has {name}={b!r}"
+                    f"train.init_from: {model} was trained with {name}={theirs!r}, this config has {name}={ours!r}"
                 )
     return model
 

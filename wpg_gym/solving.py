@@ -20,6 +20,8 @@ from .tasks import Rows
 
 __all__ = ["solve_problem", "phase1_of"]
 
+#: how an infeasible cycle is measured (qp.phase1_slack): the worst row's violation, one shared slack
+PHASE1_NORM = "linf"
 #: a lazy row counts as violated beyond this (absolute)
 LAZY_TOL = 1e-12
 
@@ -28,7 +30,7 @@ def _solve_once(problem: QPProblem, backend: Backend) -> QPResult:
     p = problem
     if p.H is not None:
         return solve_qp_level(p.H, p.g, p.A, p.lb, p.ub, p.lb_x, p.ub_x, backend)
-    return solve_hierarchy(p.n, [(p.A, p.lb, p.ub)], p.lb_x, p.ub_x, p.soft, backend, phase1_norm="linf")
+    return solve_hierarchy(p.n, [(p.A, p.lb, p.ub)], p.lb_x, p.ub_x, p.soft, backend, phase1_norm=PHASE1_NORM)
 
 
 def _violated(lazy: list[Rows], x: np.ndarray) -> tuple[list[tuple[np.ndarray, np.ndarray, np.ndarray]], list[Rows]]:
@@ -81,7 +83,7 @@ def phase1_of(problem: QPProblem, lazy: list[Rows], backend: Backend) -> float:
     lb_all = np.concatenate([problem.lb] + [r.lb for r in lazy]) if lazy else problem.lb
     ub_all = np.concatenate([problem.ub] + [r.ub for r in lazy]) if lazy else problem.ub
     try:
-        slack, _ = phase1_slack(A_all, lb_all, ub_all, problem.lb_x, problem.ub_x, backend, norm="linf")
+        slack, _ = phase1_slack(A_all, lb_all, ub_all, problem.lb_x, problem.ub_x, backend, norm=PHASE1_NORM)
     except Exception:  # measuring must never break the loop
         slack = float("nan")
     return slack
