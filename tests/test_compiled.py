@@ -116,6 +116,37 @@ def test_filter_cycles_match(env_id):
     assert chk.cycles > 300 and chk.with_rows > 300
 
 
+def test_hessians_shared_by_left_and_right_steps_are_the_fresh_ones():
+    """The engine reuses a Hessian across steps of the same timing and relative yaws, left or right: on a
+    turning walk each reused one equals the Hessian the kernel computes afresh for that cycle, and reuse
+    happens on most cycles of the walk's steady part."""
+    from wpg_gym.compiled import kernels
+
+    cfg = load_config(CONFIGS / "walk_turning.yaml")
+    mpc = WalkingMPC(cfg)
+    eng = mpc.engine
+    reused = cycles = 0
+    sides = set()
+    while (h := mpc.horizon()) is not None and cycles < 150:
+        p0 = mpc.support_position(mpc.index + h.owner0)
+        known = eng._hessians.lookup(h.rotation_signature())
+        problem, _ = eng.form(mpc, h, p0)
+        if known is not None:
+            reused += 1
+            sides.add(mpc.stance.type.value)
+            fresh = np.empty_like(problem.H)
+            kernels.hessian(
+                eng.G, eng.C, eng.D, h.yaw, h.step_start, h.step_frame_yaw, eng.w_z, h.landing, eng.w_p, fresh
+            )
+            assert problem.H is known
+            assert_close(fresh, problem.H, "reused H")
+        mpc.step()
+        cycles += 1
+    assert cycles >= 70
+    assert reused >= 0.4 * cycles, (reused, cycles)
+    assert {"LSS", "RSS"} <= sides  # reused on both feet
+
+
 def test_same_solution_and_status():
     """Both engines solve the same QP: the same solution (DAQP on the same data) and status."""
     cfg = load_config(CONFIGS / "obstacles_ours.yaml")

@@ -202,6 +202,18 @@ class Horizon:
             self.cache["relsig"] = v
         return v
 
+    def rotation_signature(self) -> tuple:
+        """What a Hessian of rotation-invariant objectives that do not read the feet's sides depends on.
+
+        preview() sets it: the skeleton's shape (N, the stance each interval and each step frame takes its
+        yaw from, the step starts, the landing step) and the relative yaws; a left and a right step of the
+        same timing share it. For a horizon built by hand: the relative signature and the landing step.
+        """
+        v = self.cache.get("rotation")
+        if v is None:
+            v = self.cache["rotation"] = (self.relative_signature(), self.landing)
+        return v
+
     def _memo(self, key: str, build):
         v = self.cache.get(key)
         if v is None:
@@ -259,18 +271,21 @@ class Schedule:
     """A stance sequence with what every preview of it reads, gathered once.
 
     stances; patterns: per stance (type, duration, fixed?, final, hull), what
-    the structure depends on; yaws (list) and velocities (array): what its
-    values depend on; keys: per stance every field, as a plain tuple (what a
-    preview depends on: :func:`structure_key` slices it, hashed in C).
+    the structure depends on (plain values: hashed in C); yaws (list) and
+    velocities (array): what its values depend on; keys: per stance every
+    field, as a plain tuple (what a preview depends on: :func:`structure_key`
+    slices it, hashed in C).
     """
 
-    __slots__ = ("stances", "durations", "ends", "patterns", "yaws", "velocities", "keys")
+    __slots__ = ("stances", "durations", "ends", "patterns", "yaws", "velocities", "keys", "_relative")
 
     def __init__(self, stances: Sequence[Stance]) -> None:
         self.stances = list(stances)
         self.durations = [st.duration for st in self.stances]
         self.ends = list(itertools.accumulate(self.durations))  # ends[j]: samples up to the end of stance j
-        self.patterns = tuple((st.type, st.duration, st.fixed is not None, st.final, st.hull) for st in self.stances)
+        self.patterns = tuple(
+            (st.type.value, st.duration, st.fixed is not None, st.final, st.hull) for st in self.stances
+        )
         self.yaws = [float(st.yaw) for st in self.stances]
         self.velocities = np.array([st.velocity for st in self.stances], dtype=float).reshape(-1, 2)
         self.keys = tuple(
@@ -285,6 +300,16 @@ class Schedule:
             )
             for st in self.stances
         )
+        self._relative: dict[tuple[int, int], tuple[float, ...]] = {}
+
+    def relative_yaws(self, index: int, end: int) -> tuple[float, ...]:
+        """The yaws of stances index..end−1 relative to the first, rounded to 1e-12 (computed once)."""
+        v = self._relative.get((index, end))
+        if v is None:
+            y = self.yaws
+            y0 = y[index]
+            v = self._relative[(index, end)] = tuple([round(y[i] - y0, 12) for i in range(index, end)])
+        return v
 
     def covered(self, index: int, elapsed: int, N: int) -> int | None:
         """The end (exclusive) of the stances a preview from (index, elapsed) reads (plus the one after,
@@ -330,7 +355,9 @@ def preview(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int, 
     h.step_lb, h.step_ub = step_lb, step_ub
     h.yaw0 = float(yaw[0])
     h.key = (sk.cache["serial"], yaw_t)
-    h.cache = {}
+    rel = sched.relative_yaws(index, end)
+    #: relsig: see Horizon.relative_signature; rotation: the same with the skeleton's side-free shape
+    h.cache = {"relsig": (sk.cache["serial"], rel), "rotation": (sk.cache["shape"], rel)}
     return h
 
 
@@ -420,6 +447,16 @@ def _skeleton(covered: list[Stance], elapsed: int, N: int, robot: RobotConfig) -
     )
     _SERIAL[0] += 1
     sk.cache["serial"] = _SERIAL[0]
+    # what a Hessian of standard objectives depends on besides the relative yaws: which stance each
+    # interval and each step frame takes its yaw from, where the steps start and which one lands (not
+    # the feet's sides, so a left and a right step of the same timing share it)
+    sk.cache["shape"] = (
+        N,
+        tuple(owner.tolist()),
+        tuple(sk.step_prev_owner.tolist()),
+        tuple(starts),
+        sk.landing,
+    )
     sk.cache["fixed"] = [j for j in range(M) if fixed[j]]
     return sk
 

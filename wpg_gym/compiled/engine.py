@@ -222,7 +222,7 @@ class CompiledEngine:
         if caching.enabled() and "compiled" not in h.cache:
             h.cache["compiled"] = (S, H)  # structural: reused when this horizon comes again
             if self._known_H is None:
-                self._hessians.put(h.relative_signature(), H)
+                self._hessians.put(h.rotation_signature(), H)
         lazy = (
             [Rows(lazy_A, lazy_lb, np.full(len(lazy_lb), np.inf), lazy=True, label=CollisionAvoidance.name)]
             if len(lazy_lb)
@@ -235,12 +235,13 @@ class CompiledEngine:
     def _structure(self, h: Horizon) -> tuple[np.ndarray, np.ndarray, bool, bool]:
         """(S, H, S known, H known) for the kernel: the horizon's own when it comes again; else a Hessian of
         the same structure and yaw differences (turning walks, a walk's later steps: H is invariant under a
-        rotation of every yaw), whose DAQP factor is kept too."""
+        rotation of every yaw; a left and a right step share it: the engine's objectives do not read the
+        feet's sides), whose DAQP factor is kept too."""
         known = h.cache.get("compiled")
         if known is not None:
             self._known_H = known[1]
             return known[0], known[1], True, True
-        H = self._hessians.lookup(h.relative_signature())
+        H = self._hessians.lookup(h.rotation_signature())
         self._known_H = H
         if H is None:
             return _NO_S, _NO_H, False, False
