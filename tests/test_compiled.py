@@ -129,7 +129,8 @@ def test_hessians_shared_by_left_and_right_steps_are_the_fresh_ones():
     sides = set()
     while (h := mpc.horizon()) is not None and cycles < 150:
         p0 = mpc.support_position(mpc.index + h.owner0)
-        known = eng._hessians.lookup(h.rotation_signature())
+        entry = eng._hessians.lookup(h.rotation_signature())
+        known = None if entry is None else entry[0]
         problem, _ = eng.form(mpc, h, p0)
         if known is not None:
             reused += 1

@@ -38,7 +38,17 @@ import numpy as np
 from .caching import hash_once, memo, state_without_hash
 from .config import RobotConfig, WalkConfig
 
-__all__ = ["StanceType", "Stance", "Schedule", "walk_stances", "Horizon", "preview", "structure_key", "Feet"]
+__all__ = [
+    "StanceType",
+    "Stance",
+    "Schedule",
+    "walk_stances",
+    "Horizon",
+    "preview",
+    "preview_covered",
+    "structure_key",
+    "Feet",
+]
 
 
 class StanceType(str, Enum):
@@ -335,6 +345,11 @@ def preview(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int, 
     end = sched.covered(index, elapsed, N)
     if end is None:
         return None
+    return preview_covered(sched, index, elapsed, end, N, robot)
+
+
+def preview_covered(sched: Schedule, index: int, elapsed: int, end: int, N: int, robot: RobotConfig) -> Horizon:
+    """:func:`preview` with the end of the covered stances known (``sched.covered(index, elapsed, N)``)."""
     key = (N, elapsed, robot, sched.patterns[index:end])
     sk = _SKELETONS.get(key, lambda: _skeleton(sched.stances[index:end], elapsed, N, robot))
     yaw_t = tuple(sched.yaws[index:end])

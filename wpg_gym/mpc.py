@@ -35,7 +35,7 @@ from .caching import Memo, memo
 from .condensing import Condensed, condense_structure, offsets, prediction_matrices
 from .config import WalkRunConfig
 from .forming import Former, QPProblem
-from .gait import Feet, Horizon, Schedule, Stance, StanceType, preview, structure_key, walk_stances
+from .gait import Feet, Horizon, Schedule, Stance, StanceType, preview_covered, walk_stances
 from .geometry import convex_hull, feet_corners, project_to_polygon, rot
 from .model import omega
 from .obstacles import Obstacle, from_spec
@@ -182,11 +182,14 @@ class WalkingMPC:
         return self._positions.get((self.index, self.elapsed), self._horizon_here)
 
     def _horizon_here(self) -> Horizon | None:
-        key = structure_key(self.schedule, self.index, self.elapsed, self.N)
-        if key is None:
+        sched, index, elapsed, N = self.schedule, self.index, self.elapsed, self.N
+        end = sched.covered(index, elapsed, N)
+        if end is None:
             return None
+        # the key of structure_key(), built from the same end
         return self._horizons.get(
-            key, lambda: preview(self.schedule, self.index, self.elapsed, self.N, self.config.robot)
+            (elapsed, sched.keys[index:end]),
+            lambda: preview_covered(sched, index, elapsed, end, N, self.config.robot),
         )
 
     def support_position(self, owner: int | None = None) -> np.ndarray:

@@ -55,6 +55,18 @@ _SOFT = (T.CoMVelocity, T.CoPVelocity, T.CoPPosition, T.FootstepProposal)
 _EMPTY2 = np.zeros((0, 2))
 _NO_S, _NO_H = np.zeros((0, 0)), np.zeros((0, 0))
 _ZERO2 = np.zeros(2)
+_NO_HULL = np.zeros(0, dtype=np.int64)
+_NO_OFFS = np.zeros(0)
+_INFS = [np.zeros(0)]  # read-only +inf, sliced for the lazy rows' upper bounds (grown on demand)
+
+
+def _infs(k: int) -> np.ndarray:
+    a = _INFS[0]
+    if a.shape[0] < k:
+        a = np.full(max(k, 2 * a.shape[0], 256), np.inf)
+        a.flags.writeable = False
+        _INFS[0] = a
+    return a[:k]
 
 
 def supports(mpc: WalkingMPC) -> str:
@@ -81,12 +93,16 @@ def supports(mpc: WalkingMPC) -> str:
 class CompiledEngine:
     """Forms a cycle's QPProblem and its plan with the numba kernels (see the module docstring)."""
 
+    #: DAQP keeps its factor of a shared Hessian from this many earlier hits on (see _structure)
+    KEEP_FROM = 2
+
     def __init__(self, mpc: WalkingMPC) -> None:
         why = supports(mpc)
         if why:
             raise ValueError(f"compiled engine: {why}")
         pred = mpc.pred
         self.omega, self.T = float(mpc.omega), float(mpc.T)
+        self.A, self.B = np.ascontiguousarray(pred.A), np.ascontiguousarray(pred.B)  # one interval of the model
         self.K = np.ascontiguousarray(pred.K)
         self.U = np.ascontiguousarray(np.stack([pred.U_p, pred.U_v, pred.U_a, pred.O_u]))
         self.CU = np.ascontiguousarray(np.cumsum(self.U[:, :, ::-1], axis=2)[:, :, ::-1])
@@ -123,6 +139,7 @@ class CompiledEngine:
         )
         self._obstacles: tuple | None = None
         self._known_H: np.ndarray | None = None
+        self._keep = False  # DAQP keeps its factor of this cycle's H (see _structure)
         #: Hessians by the horizon's relative signature (structure, yaws relative to the first): per engine,
         #: since they also depend on its weights; 64 entries (a walk's step holds a few dozen horizon
         #: patterns; the filter's, with the policy's yaws, never repeat: 64 × 18 kB at most)
@@ -165,11 +182,11 @@ class CompiledEngine:
         """The cycle's QPProblem (as the numpy path forms it) and what :meth:`plan` needs."""
         targets = mpc.targets
         landing = h.landing
-        hull_k = h.hull_intervals if self.hull is not None else h.hull_intervals[:0]
+        hull_k = h.hull_intervals if self.hull is not None else _NO_HULL
         if len(hull_k):
             normals, offs = hull_halfplanes(feet_corners(mpc.feet, self.hull.half))
         else:
-            normals, offs = _EMPTY2, np.zeros(0)
+            normals, offs = _EMPTY2, _NO_OFFS
         plan = mpc.plan
         rows_on, off = self._avoidance(mpc)
         prop = targets.proposal
@@ -222,29 +239,40 @@ class CompiledEngine:
         if caching.enabled() and "compiled" not in h.cache:
             h.cache["compiled"] = (S, H)  # structural: reused when this horizon comes again
             if self._known_H is None:
-                self._hessians.put(h.rotation_signature(), H)
+                self._hessians.put(h.rotation_signature(), [H, 0])
         lazy = (
-            [Rows(lazy_A, lazy_lb, np.full(len(lazy_lb), np.inf), lazy=True, label=CollisionAvoidance.name)]
+            [Rows(lazy_A, lazy_lb, _infs(len(lazy_lb)), lazy=True, label=CollisionAvoidance.name)]
             if len(lazy_lb)
             else []
         )
         #: the stacked bounds, and whether H is the horizon's cached one (DAQP keeps its factor then)
-        self._prepared = (bl, bu, sense, clean, H is self._known_H)
-        return QPProblem(A, lb, ub, lb_x, ub_x, [], lazy, H, g), (S, s, p0)
+        self._prepared = (bl, bu, sense, clean, self._keep and H is self._known_H)
+        #: the last cycle's condensed S and offsets s (the sparse engine's polish reads them)
+        self._condensed = (S, s)
+        return QPProblem(A, lb, ub, lb_x, ub_x, [], lazy, H, g), (mpc.com.copy(), p0)
 
     def _structure(self, h: Horizon) -> tuple[np.ndarray, np.ndarray, bool, bool]:
         """(S, H, S known, H known) for the kernel: the horizon's own when it comes again; else a Hessian of
         the same structure and yaw differences (turning walks, a walk's later steps: H is invariant under a
         rotation of every yaw; a left and a right step share it: the engine's objectives do not read the
-        feet's sides), whose DAQP factor is kept too."""
+        feet's sides).
+
+        DAQP keeps its factor for a known H (``self._keep``): always for the horizon's own (a walk that
+        comes again), and for a shared one from its third use on. A kept workspace costs about 2.5 cold
+        solves to set up and saves about half a cold solve per later use (DAQP 0.11, n = 36, on this
+        project's machines), so a Hessian met only twice is cheaper solved cold both times.
+        """
         known = h.cache.get("compiled")
         if known is not None:
-            self._known_H = known[1]
+            self._known_H, self._keep = known[1], True
             return known[0], known[1], True, True
-        H = self._hessians.lookup(h.rotation_signature())
-        self._known_H = H
-        if H is None:
+        entry = self._hessians.lookup(h.rotation_signature())
+        if entry is None:
+            self._known_H, self._keep = None, False
             return _NO_S, _NO_H, False, False
+        entry[1] += 1
+        H = self._known_H = entry[0]
+        self._keep = entry[1] >= self.KEEP_FROM
         return _NO_S, H, False, True
 
     def solve(self, problem: QPProblem, backend: Backend) -> QPResult:
@@ -274,6 +302,6 @@ class CompiledEngine:
     integrate = staticmethod(kernels.integrate)
 
     def plan(self, h: Horizon, data: tuple, cycle: int, x: np.ndarray) -> Plan:
-        S, s, p0 = data
-        com, cop, steps = kernels.plan_of(S, s, x, p0, h.step_of, h.yaw, h.step_frame_yaw)
+        c0, p0 = data  # the CoM state and the support position the cycle was formed at
+        com, cop, steps = kernels.plan_of(x, c0, p0, self.A, self.B, h.step_of, h.yaw, h.step_frame_yaw)
         return Plan(cycle, cop, com, steps, h, x)

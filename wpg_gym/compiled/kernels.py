@@ -489,30 +489,27 @@ def form_cycle(
 
 @njit(cache=_CACHE)
 def plan_of(
-    S: np.ndarray,
-    s: np.ndarray,
     x: np.ndarray,
+    c0: np.ndarray,
     p0: np.ndarray,
+    Amat: np.ndarray,
+    Bvec: np.ndarray,
     step_of: np.ndarray,
     yaw: np.ndarray,
     frame_yaw: np.ndarray,
 ) -> tuple:
-    """The plan of solution x (see wpg_gym.plan.plan_from): CoM states (N, 6), CoPs (N, 2), footsteps (M, 2)."""
+    """The plan of solution x (see wpg_gym.plan.plan_from): CoM states (N, 6), CoPs (N, 2), footsteps (M, 2).
+
+    The footsteps p_j = p_{j−1} + R(φ_j) P_j and the CoPs z_k = p_{step(k)} + R(θ_k) Z_k, then the CoM
+    states by the model from ĉ₀, ĉ_{k+1} = A ĉ_k + B z_k: what S x + s gives (S is built from the same
+    A and B), in O(N) instead of O(N·n).
+    """
     N = yaw.shape[0]
     M = frame_yaw.shape[0]
-    n = x.shape[0]
     N2 = 2 * N
     com = np.empty((N, 6))
     cop = np.empty((N, 2))
     steps = np.empty((M, 2))
-    for b in range(3):
-        for k in range(N):
-            for a in range(2):
-                row = b * N2 + 2 * k + a
-                v = 0.0
-                for c in range(n):
-                    v += S[row, c] * x[c]
-                com[k, 3 * a + b] = v + s[b, 2 * k + a]
     px, py = p0[0], p0[1]
     base = np.empty((M + 1, 2))
     base[0, 0], base[0, 1] = px, py
@@ -527,6 +524,16 @@ def plan_of(
         zx, zy = x[2 * k], x[2 * k + 1]
         cop[k, 0] = base[step_of[k], 0] + (c * zx - sn * zy)
         cop[k, 1] = base[step_of[k], 1] + (sn * zx + c * zy)
+    for a in range(2):
+        o = 3 * a
+        q0, q1, q2 = c0[o], c0[o + 1], c0[o + 2]
+        for k in range(N):
+            z = cop[k, a]
+            n0 = Amat[0, 0] * q0 + Amat[0, 1] * q1 + Amat[0, 2] * q2 + Bvec[0] * z
+            n1 = Amat[1, 0] * q0 + Amat[1, 1] * q1 + Amat[1, 2] * q2 + Bvec[1] * z
+            n2 = Amat[2, 0] * q0 + Amat[2, 1] * q1 + Amat[2, 2] * q2 + Bvec[2] * z
+            q0, q1, q2 = n0, n1, n2
+            com[k, o], com[k, o + 1], com[k, o + 2] = q0, q1, q2
     return com, cop, steps
 
 

@@ -50,7 +50,7 @@ class SparseEngine(CompiledEngine):
     def form(self, mpc: WalkingMPC, h: Horizon, p0: np.ndarray) -> tuple[QPProblem, tuple]:
         """The condensed QPProblem (as the compiled engine forms it) and, kept for solve, its sparse form."""
         problem, data = super().form(mpc, h, p0)
-        self._data, self._N, self._horizon = data, h.N, h
+        self._data, self._N, self._horizon = (*self._condensed, p0), h.N, h
         self._sparse = self._sparse_qp(mpc, h, p0, problem)
         self._warm = self._warm_start(mpc)
         return problem, data
