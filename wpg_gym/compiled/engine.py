@@ -139,7 +139,7 @@ class CompiledEngine:
         )
         self._obstacles: tuple | None = None
         self._known_H: np.ndarray | None = None
-        self._keep = False  # DAQP keeps its factor of this cycle's H (see _structure)
+        self._keep_factor = False  # DAQP keeps its factor of this cycle's H (see _structure)
         #: Hessians by the horizon's relative signature (structure, yaws relative to the first): per engine,
         #: since they also depend on its weights; 64 entries (a walk's step holds a few dozen horizon
         #: patterns; the filter's, with the policy's yaws, never repeat: 64 × 18 kB at most)
@@ -246,7 +246,7 @@ class CompiledEngine:
             else []
         )
         #: the stacked bounds, and whether H is the horizon's cached one (DAQP keeps its factor then)
-        self._prepared = (bl, bu, sense, clean, self._keep and H is self._known_H)
+        self._prepared = (bl, bu, sense, clean, self._keep_factor and H is self._known_H)
         #: the last cycle's condensed S and offsets s (the sparse engine's polish reads them)
         self._condensed = (S, s)
         return QPProblem(A, lb, ub, lb_x, ub_x, [], lazy, H, g), (mpc.com.copy(), p0)
@@ -257,22 +257,22 @@ class CompiledEngine:
         rotation of every yaw; a left and a right step share it: the engine's objectives do not read the
         feet's sides).
 
-        DAQP keeps its factor for a known H (``self._keep``): always for the horizon's own (a walk that
+        DAQP keeps its factor for a known H (``self._keep_factor``): always for the horizon's own (a walk that
         comes again), and for a shared one from its third use on. A kept workspace costs about 2.5 cold
         solves to set up and saves about half a cold solve per later use (DAQP 0.11, n = 36, on this
         project's machines), so a Hessian met only twice is cheaper solved cold both times.
         """
         known = h.cache.get("compiled")
         if known is not None:
-            self._known_H, self._keep = known[1], True
+            self._known_H, self._keep_factor = known[1], True
             return known[0], known[1], True, True
         entry = self._hessians.lookup(h.rotation_signature())
         if entry is None:
-            self._known_H, self._keep = None, False
+            self._known_H, self._keep_factor = None, False
             return _NO_S, _NO_H, False, False
         entry[1] += 1
         H = self._known_H = entry[0]
-        self._keep = entry[1] >= self.KEEP_FROM
+        self._keep_factor = entry[1] >= self.KEEP_FROM
         return _NO_S, H, False, True
 
     def solve(self, problem: QPProblem, backend: Backend) -> QPResult:
