@@ -628,8 +628,9 @@ def test_failed_solve_mid_walk_follows_the_plan():
     assert int(res.fallback.sum()) == len(FAIL)
     assert [row["fallback"] for row in res.rows()].count(1) == len(FAIL)
     assert np.all(res.clearance_between >= 0.0)
-    # identical to the undisturbed walk up to the first failure
-    np.testing.assert_array_equal(res.com[:41], ref.com[:41])
+    # the undisturbed walk up to the first failure (to rounding: a replaced backend.solve takes the generic
+    # solve path, whose cold DAQP calls may differ in the last bits from the thin path's kept factors)
+    np.testing.assert_allclose(res.com[:41], ref.com[:41], rtol=0, atol=1e-12)
 
 
 def test_failed_solve_on_the_landing_cycle_lands_the_planned_step():
