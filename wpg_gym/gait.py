@@ -291,25 +291,22 @@ class Schedule:
 
     def __init__(self, stances: Sequence[Stance]) -> None:
         self.stances = list(stances)
-        self.durations = [st.duration for st in self.stances]
-        self.ends = list(itertools.accumulate(self.durations))  # ends[j]: samples up to the end of stance j
-        self.patterns = tuple(
-            (st.type.value, st.duration, st.fixed is not None, st.final, st.hull) for st in self.stances
-        )
-        self.yaws = [float(st.yaw) for st in self.stances]
-        self.velocities = np.array([st.velocity for st in self.stances], dtype=float).reshape(-1, 2)
-        self.keys = tuple(
-            (
-                st.type.value,
-                st.duration,
-                tuple(st.velocity),
-                st.yaw,
-                None if st.fixed is None else tuple(st.fixed),
-                st.final,
-                st.hull,
+        durations, patterns, yaws, velocities, keys = [], [], [], [], []
+        for st in self.stances:  # one pass: a policy step builds a new schedule
+            typ, d, fixed, yaw = st.type.value, st.duration, st.fixed, float(st.yaw)
+            durations.append(d)
+            patterns.append((typ, d, fixed is not None, st.final, st.hull))
+            yaws.append(yaw)
+            velocities.append(st.velocity)
+            keys.append(
+                (typ, d, tuple(st.velocity), st.yaw, None if fixed is None else tuple(fixed), st.final, st.hull)
             )
-            for st in self.stances
-        )
+        self.durations = durations
+        self.ends = list(itertools.accumulate(durations))  # ends[j]: samples up to the end of stance j
+        self.patterns = tuple(patterns)
+        self.yaws = yaws
+        self.velocities = np.array(velocities, dtype=float).reshape(-1, 2)
+        self.keys = tuple(keys)
         self._relative: dict[tuple[int, int], tuple[float, ...]] = {}
 
     def relative_yaws(self, index: int, end: int) -> tuple[float, ...]:
