@@ -57,6 +57,7 @@ _NO_S, _NO_H = np.zeros((0, 0)), np.zeros((0, 0))
 _ZERO2 = np.zeros(2)
 _NO_HULL = np.zeros(0, dtype=np.int64)
 _NO_OFFS = np.zeros(0)
+_NO_ROWS = np.zeros((0, 0))
 _INFS = [np.zeros(0)]  # read-only +inf, sliced for the lazy rows' upper bounds (grown on demand)
 
 
@@ -140,6 +141,9 @@ class CompiledEngine:
         self._obstacles: tuple | None = None
         self._known_H: np.ndarray | None = None
         self._keep_factor = False  # DAQP keeps its factor of this cycle's H (see _structure)
+        self._prepared: tuple = ()
+        #: (x, lazy rows hold, com, cop, steps) of the last thin solve's answer (its plan, for plan())
+        self._accepted: tuple | None = None
         #: Hessians by the horizon's relative signature (structure, yaws relative to the first): per engine,
         #: since they also depend on its weights; 64 entries (a walk's step holds a few dozen horizon
         #: patterns; the filter's, with the policy's yaws, never repeat: 64 × 18 kB at most)
@@ -245,11 +249,12 @@ class CompiledEngine:
             if len(lazy_lb)
             else []
         )
-        #: the stacked bounds, and whether H is the horizon's cached one (DAQP keeps its factor then)
-        self._prepared = (bl, bu, sense, clean, self._keep_factor and H is self._known_H)
+        c0 = mpc.com.copy()  # the CoM state the cycle was formed at (the plan starts from it)
+        #: the stacked bounds, whether DAQP keeps its factor of H (see _structure), what the plan needs
+        self._prepared = (bl, bu, sense, clean, self._keep_factor and H is self._known_H, h, c0, p0)
         #: the last cycle's condensed S and offsets s (the sparse engine's polish reads them)
         self._condensed = (S, s)
-        return QPProblem(A, lb, ub, lb_x, ub_x, [], lazy, H, g), (mpc.com.copy(), p0)
+        return QPProblem(A, lb, ub, lb_x, ub_x, [], lazy, H, g), (c0, p0)
 
     def _structure(self, h: Horizon) -> tuple[np.ndarray, np.ndarray, bool, bool]:
         """(S, H, S known, H known) for the kernel: the horizon's own when it comes again; else a Hessian of
@@ -276,32 +281,49 @@ class CompiledEngine:
         return _NO_S, H, False, True
 
     def solve(self, problem: QPProblem, backend: Backend) -> QPResult:
-        """The thin path: one DAQP call on the kernels' stacked bounds, the lazy rows checked on its answer.
+        """The thin path: one DAQP call on the kernels' stacked bounds; one kernel call on its answer
+        measures every bound and row, checks the lazy rows and computes the plan (kept for :meth:`plan`).
 
         Falls back to :func:`~wpg_gym.solving.solve_problem` (the numpy path's
         loop, which also measures an infeasible problem) for another backend
         (or one whose ``solve`` was replaced on the instance), non-finite or
         crossed inputs, a violated lazy row or a failed solve.
         """
-        bl, bu, sense, clean, cached_H = self._prepared
+        bl, bu, sense, clean, keep, h, c0, p0 = self._prepared
+        self._accepted = None
         # a backend whose solve was replaced (instrumented, or failing on purpose in a test) is always called
         if not (clean and isinstance(backend, DaqpBackend) and "solve" not in backend.__dict__):
             return solve_problem(problem, backend)
         A = problem.A
-        res = backend.solve_prepared(
-            problem.H, problem.g, A, bl, bu, sense, lambda x: kernels.violation(x, A, bl, bu), keep_factor=cached_H
-        )
-        if not res.ok:
+        if problem.lazy:
+            lazy_A, lazy_lb = problem.lazy[0].A, problem.lazy[0].lb
+        else:
+            lazy_A, lazy_lb = _NO_ROWS, _NO_OFFS
+        accepted = []
+
+        def measure(x: np.ndarray) -> float:
+            v, ok, com, cop, steps = kernels.accept(
+                x, A, bl, bu, lazy_A, lazy_lb, LAZY_TOL, c0, p0, self.A, self.B, h.step_of, h.yaw, h.step_frame_yaw
+            )
+            accepted.append((x, ok, com, cop, steps))
+            return v
+
+        res = backend.solve_prepared(problem.H, problem.g, A, bl, bu, sense, measure, keep_factor=keep)
+        if not res.ok or not accepted or accepted[-1][0] is not res.x:
             return solve_problem(problem, backend)
-        for r in problem.lazy:
-            if not kernels.lazy_ok(r.A, r.lb, res.x, LAZY_TOL):
-                return solve_problem(problem, backend)
+        if not accepted[-1][1]:  # a lazy row is violated: the loop adds it and solves again
+            return solve_problem(problem, backend)
+        self._accepted = accepted[-1]
         return res
 
     #: one interval of the model, in place (ĉ ← A ĉ + B z per axis)
     integrate = staticmethod(kernels.integrate)
 
     def plan(self, h: Horizon, data: tuple, cycle: int, x: np.ndarray) -> Plan:
-        c0, p0 = data  # the CoM state and the support position the cycle was formed at
-        com, cop, steps = kernels.plan_of(x, c0, p0, self.A, self.B, h.step_of, h.yaw, h.step_frame_yaw)
+        acc = self._accepted
+        if acc is not None and acc[0] is x:  # computed with the solve's checks
+            com, cop, steps = acc[2], acc[3], acc[4]
+        else:
+            c0, p0 = data  # the CoM state and the support position the cycle was formed at
+            com, cop, steps = kernels.plan_of(x, c0, p0, self.A, self.B, h.step_of, h.yaw, h.step_frame_yaw)
         return Plan(cycle, cop, com, steps, h, x)

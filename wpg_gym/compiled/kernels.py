@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["condense", "offsets", "hessian", "form_cycle", "plan_of", "lazy_ok", "violation"]
+__all__ = ["condense", "offsets", "hessian", "form_cycle", "plan_of", "lazy_ok", "violation", "accept"]
 
 _CACHE = True  # numba's on-disk cache (see wpg_gym.compiled for where it lives)
 
@@ -664,3 +664,31 @@ def lazy_ok(lazy_A: np.ndarray, lazy_lb: np.ndarray, x: np.ndarray, tol: float) 
         if v < lazy_lb[r] - tol:
             return False
     return True
+
+
+@njit(cache=_CACHE)
+def accept(
+    x: np.ndarray,
+    A: np.ndarray,
+    bl: np.ndarray,
+    bu: np.ndarray,
+    lazy_A: np.ndarray,
+    lazy_lb: np.ndarray,
+    tol: float,
+    c0: np.ndarray,
+    p0: np.ndarray,
+    Amat: np.ndarray,
+    Bvec: np.ndarray,
+    step_of: np.ndarray,
+    yaw: np.ndarray,
+    frame_yaw: np.ndarray,
+) -> tuple:
+    """What the thin path asks of a solution, in one call: (:func:`violation`, :func:`lazy_ok`, and the
+    plan of :func:`plan_of`: CoM states, CoPs, footsteps). The plan of a non-finite x is not computed
+    (empty arrays): it is never accepted."""
+    v = violation(x, A, bl, bu)
+    if not math.isfinite(v):
+        return v, False, np.empty((0, 6)), np.empty((0, 2)), np.empty((0, 2))
+    ok = lazy_ok(lazy_A, lazy_lb, x, tol)
+    com, cop, steps = plan_of(x, c0, p0, Amat, Bvec, step_of, yaw, frame_yaw)
+    return v, ok, com, cop, steps
