@@ -94,8 +94,8 @@ def supports(mpc: WalkingMPC) -> str:
 class CompiledEngine:
     """Forms a cycle's QPProblem and its plan with the numba kernels (see the module docstring)."""
 
-    #: DAQP keeps its factor of a shared Hessian from this many earlier hits on (see _structure)
-    KEEP_FROM = 2
+    #: DAQP keeps its factor of a shared Hessian after this many earlier hits (see _structure)
+    KEEP_FROM = 4
 
     def __init__(self, mpc: WalkingMPC) -> None:
         why = supports(mpc)
@@ -263,9 +263,12 @@ class CompiledEngine:
         feet's sides).
 
         DAQP keeps its factor for a known H (``self._keep_factor``): always for the horizon's own (a walk that
-        comes again), and for a shared one from its third use on. A kept workspace costs about 2.5 cold
-        solves to set up and saves about half a cold solve per later use (DAQP 0.11, n = 36, on this
-        project's machines), so a Hessian met only twice is cheaper solved cold both times.
+        comes again), and for a shared one from its fifth use on (``KEEP_FROM`` earlier hits). A kept
+        workspace costs about 2.5 cold solves to set up and saves about half a cold solve per later use
+        (DAQP 0.11, n = 36, on this project's machines). Measured in one process, walks alternated
+        (``benchmarks/compare.py``'s method): on 10-step walks never seen, keeping from the second use
+        made cycles 3–4% slower than never keeping, from the fifth 2–3%; on 30-step walks, keeping from
+        the fifth use made them 8–12% faster.
         """
         known = h.cache.get("compiled")
         if known is not None:
