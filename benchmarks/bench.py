@@ -12,6 +12,7 @@
     python benchmarks/bench.py quick --rounds 5   # ... five times in one process, with their median and best
     python benchmarks/bench.py policies   # SafeWalk2 goal, SafeWalk1 sidestep: steps/s when the filter falls back
     python benchmarks/bench.py all        # mpc, obstacles, env (not soak: it runs for minutes)
+    python benchmarks/compare.py OLD_CHECKOUT   # two checkouts in one process: paired ratios (see there)
 
 Medians and p90 in microseconds, measured in one run; the machines are
 shared and noisy, so compare ratios within a run rather than across runs.
