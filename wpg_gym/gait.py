@@ -318,6 +318,10 @@ class Schedule:
             v = self._relative[(index, end)] = tuple([round(y[i] - y0, 12) for i in range(index, end)])
         return v
 
+    def key_at(self, index: int, elapsed: int, end: int) -> tuple:
+        """:func:`structure_key` with the end of the covered stances known."""
+        return (elapsed, self.keys[index:end])
+
     def covered(self, index: int, elapsed: int, N: int) -> int | None:
         """The end (exclusive) of the stances a preview from (index, elapsed) reads (plus the one after,
         for a TDS owner); None when they cannot fill N intervals (the walk is over)."""
@@ -484,4 +488,4 @@ def structure_key(stances: list[Stance] | Schedule, index: int, elapsed: int, N:
     end = sched.covered(index, elapsed, N)
     if end is None:
         return None
-    return (elapsed, sched.keys[index:end])
+    return sched.key_at(index, elapsed, end)

@@ -186,9 +186,8 @@ class WalkingMPC:
         end = sched.covered(index, elapsed, N)
         if end is None:
             return None
-        # the key of structure_key(), built from the same end
         return self._horizons.get(
-            (elapsed, sched.keys[index:end]),
+            sched.key_at(index, elapsed, end),
             lambda: preview_covered(sched, index, elapsed, end, N, self.config.robot),
         )
 
