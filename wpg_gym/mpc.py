@@ -58,7 +58,10 @@ _CONDENSED = memo("mpc.condensed")
 
 @dataclass
 class PendingCycle:
-    """A formed and solved cycle, not yet applied (problem is None for a cycle that follows its plan).
+    """A formed and solved cycle, not yet applied.
+
+    problem is None for a cycle that follows its plan, and for one the
+    compiled engine formed, solved and checked in one call (nothing reads it).
 
     p0: the support position it was formed at; plan_data: what the engine
     needs to turn the solution into a plan.
@@ -263,9 +266,9 @@ class WalkingMPC:
         if force_fallback:
             return PendingCycle(h, p0, None, QPResult.skipped(), time.perf_counter() - t0)
         if self.engine is not None and self.engine.accepts(self.obstacles):
-            problem, data = self.engine.form(self, h, p0)
             t1 = time.perf_counter()
-            res = self.engine.solve(problem, self.backend)
+            problem, data, res, form_time = self.engine.cycle(self, h, p0, self.backend)
+            return PendingCycle(h, p0, problem, res, t1 - t0 + form_time, data)
         else:
             ctx = self.context(h, p0)
             problem, data = self.form(ctx), ctx

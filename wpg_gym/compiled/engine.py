@@ -18,6 +18,7 @@ row for row, and the same plan; tests compare both on identical inputs.
 
 from __future__ import annotations
 
+from time import perf_counter
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -30,8 +31,8 @@ from ..gait import Horizon
 from ..geometry import feet_corners, hull_halfplanes
 from ..obstacles import Circle, Wall
 from ..plan import Plan
-from ..qp import Backend, DaqpBackend, QPResult
-from ..qp.daqp import DAQP_INF
+from ..qp import Backend, DaqpBackend, QPResult, daqp_c
+from ..qp.daqp import _DAQP_STATUS, DAQP_INF
 from ..solving import LAZY_TOL, solve_problem
 from ..tasks import Rows
 from . import kernels
@@ -68,6 +69,19 @@ def _infs(k: int) -> np.ndarray:
         a.flags.writeable = False
         _INFS[0] = a
     return a[:k]
+
+
+#: DAQP's raw status wording by exit flag (the fused cycle accepts 1 and 2 only)
+_RAW = {flag: raw for flag, (_, raw) in _DAQP_STATUS.items()}
+
+
+def _fused_module():
+    """wpg_gym.compiled.fused when DAQP's C entry point can be called from numba, else None."""
+    if not daqp_c.available():
+        return None
+    from . import fused
+
+    return fused
 
 
 def supports(mpc: WalkingMPC) -> str:
@@ -142,6 +156,9 @@ class CompiledEngine:
         self._known_H: np.ndarray | None = None
         self._keep_factor = False  # DAQP keeps its factor of this cycle's H (see _structure)
         self._prepared: tuple = ()
+        #: the fused cycle's kernels (None: DAQP's C entry point is not laid out for the installed release)
+        self._fused = _fused_module()
+        self._settings: tuple | None = None  # (backend, its settings, their DAQPSettings struct)
         #: (x, lazy rows hold, com, cop, steps) of the last thin solve's answer (its plan, for plan())
         self._accepted: tuple | None = None
         #: Hessians by the horizon's relative signature (structure, yaws relative to the first): per engine,
@@ -182,10 +199,10 @@ class CompiledEngine:
         return self._arrays
 
     # ------------------------------------------------------------------ the cycle
-    def form(self, mpc: WalkingMPC, h: Horizon, p0: np.ndarray) -> tuple[QPProblem, tuple]:
-        """The cycle's QPProblem (as the numpy path forms it) and what :meth:`plan` needs."""
+    def _form_args(self, mpc: WalkingMPC, h: Horizon, p0: np.ndarray) -> tuple:
+        """The arguments of :func:`~wpg_gym.compiled.kernels.form_cycle` for this cycle (sets the
+        Hessian's reuse state, see :meth:`_structure`)."""
         targets = mpc.targets
-        landing = h.landing
         hull_k = h.hull_intervals if self.hull is not None else _NO_HULL
         if len(hull_k):
             normals, offs = hull_halfplanes(feet_corners(mpc.feet, self.hull.half))
@@ -195,7 +212,7 @@ class CompiledEngine:
         rows_on, off = self._avoidance(mpc)
         prop = targets.proposal
         fix = targets.fixed_landing if self.fix else None
-        out = kernels.form_cycle(
+        return (
             self.K,
             self.U,
             self.CU,
@@ -220,7 +237,7 @@ class CompiledEngine:
             self.w_zd,
             self.w_z,
             self.w_p,
-            landing,
+            h.landing,
             _ZERO2 if prop is None else prop,
             prop is not None,
             self.terminal,
@@ -239,11 +256,21 @@ class CompiledEngine:
             DAQP_INF,
             *self._structure(h),
         )
-        s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, clean = out
+
+    def _keep_structure(self, h: Horizon, S: np.ndarray, H: np.ndarray) -> None:
+        """Keep a new horizon's S and H (it may come again) and a new H for its shape and relative yaws."""
         if caching.enabled() and "compiled" not in h.cache:
             h.cache["compiled"] = (S, H)  # structural: reused when this horizon comes again
             if self._known_H is None:
                 self._hessians.put(h.rotation_signature(), [H, 0])
+
+    def form(self, mpc: WalkingMPC, h: Horizon, p0: np.ndarray, args: tuple | None = None) -> tuple[QPProblem, tuple]:
+        """The cycle's QPProblem (as the numpy path forms it) and what :meth:`plan` needs.
+
+        args: the kernel's arguments when already built (:meth:`cycle`)."""
+        out = kernels.form_cycle(*(args if args is not None else self._form_args(mpc, h, p0)))
+        s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, clean = out
+        self._keep_structure(h, S, H)
         lazy = (
             [Rows(lazy_A, lazy_lb, _infs(len(lazy_lb)), lazy=True, label=CollisionAvoidance.name)]
             if len(lazy_lb)
@@ -282,6 +309,54 @@ class CompiledEngine:
         H = self._known_H = entry[0]
         self._keep_factor = entry[1] >= self.KEEP_FROM
         return _NO_S, H, False, True
+
+    def cycle(
+        self, mpc: WalkingMPC, h: Horizon, p0: np.ndarray, backend: Backend
+    ) -> tuple[QPProblem | None, tuple, QPResult, float]:
+        """Form and solve this cycle: (problem, plan data, result, seconds forming).
+
+        With DAQP and the installed DAQP release laid out in
+        :mod:`wpg_gym.qp.daqp_c`, one numba call forms, solves and checks the
+        cycle (:func:`wpg_gym.compiled.fused.form_solve`; problem is then None:
+        nothing reads it on success). It factors H every cycle, and is still
+        faster than the Python call on a kept factor: 11% per cycle on HuMoTo's
+        default walk repeated, measured in one process. Otherwise, or when that solve is
+        not accepted (not optimal, inaccurate, a lazy row violated, non-finite
+        input), :meth:`form` and :meth:`solve`: the same QP, formed again, and
+        the full loop that adds lazy rows and measures an infeasible problem.
+        The result's solve time is DAQP's own measure of its setup and solve.
+        """
+        t0 = perf_counter()
+        self._accepted = None
+        args = self._form_args(mpc, h, p0)
+        settings = self._fused_settings(backend)
+        if settings is not None:
+            out = self._fused.form_solve(args, settings, backend.feas_tol, LAZY_TOL, self.A, self.B, h.step_of)
+            S, H, x, com, cop, steps, flag, iters, viol, ok, _finite, t_setup, t_solve = out
+            self._keep_structure(h, S, H)
+            if ok:
+                solve_time = t_setup + t_solve
+                self._accepted = (x, True, com, cop, steps)
+                res = QPResult(x, "solved", True, int(iters), solve_time, float(viol), backend.name, _RAW[flag])
+                return None, (mpc.com.copy(), p0), res, perf_counter() - t0 - solve_time
+            args = self._form_args(mpc, h, p0)
+        problem, data = self.form(mpc, h, p0, args)
+        t1 = perf_counter()
+        return problem, data, self.solve(problem, backend), t1 - t0
+
+    def _fused_settings(self, backend: Backend) -> np.ndarray | None:
+        """The DAQPSettings struct of this backend when the fused cycle can serve it, else None."""
+        if self._fused is None or type(backend) is not DaqpBackend or "solve" in backend.__dict__:
+            return None
+        kept = self._settings
+        if kept is not None and kept[0] is backend and kept[1] == backend.settings:
+            return kept[2]
+        try:
+            buf = daqp_c.settings_buffer(backend.settings)
+        except ValueError:  # a setting the C layout does not place: the Python call serves it
+            buf = None
+        self._settings = (backend, dict(backend.settings), buf)
+        return buf
 
     def solve(self, problem: QPProblem, backend: Backend) -> QPResult:
         """The thin path: one DAQP call on the kernels' stacked bounds; one kernel call on its answer

@@ -37,6 +37,7 @@ class SparseEngine(CompiledEngine):
 
     def __init__(self, mpc: WalkingMPC, **solver_settings) -> None:
         super().__init__(mpc)
+        self._fused = None  # its own form and solve (OSQP on the sparse QP)
         self.A, self.B = np.ascontiguousarray(mpc.pred.A), np.ascontiguousarray(mpc.pred.B)
         self.solver = SparseOsqpSolver(**solver_settings)
         self._solutions: OrderedDict[int, tuple[np.ndarray, SparseSolution]] = OrderedDict()
@@ -47,9 +48,9 @@ class SparseEngine(CompiledEngine):
         self._horizon: Horizon | None = None
         self.failures = 0  # sparse solves that failed (and went to the condensed path)
 
-    def form(self, mpc: WalkingMPC, h: Horizon, p0: np.ndarray) -> tuple[QPProblem, tuple]:
+    def form(self, mpc: WalkingMPC, h: Horizon, p0: np.ndarray, args: tuple | None = None) -> tuple[QPProblem, tuple]:
         """The condensed QPProblem (as the compiled engine forms it) and, kept for solve, its sparse form."""
-        problem, data = super().form(mpc, h, p0)
+        problem, data = super().form(mpc, h, p0, args)
         self._data, self._N, self._horizon = (*self._condensed, p0), h.N, h
         self._sparse = self._sparse_qp(mpc, h, p0, problem)
         self._warm = self._warm_start(mpc)

@@ -1,0 +1,139 @@
+"""DAQP's C entry point called from numba (wpg_gym.qp.daqp_c, wpg_gym.compiled.fused) against daqp.solve.
+
+The structs are laid out by hand for one DAQP release; these tests are what
+proves the layout: the same solution bit for bit, the same objective, exit
+flag and iterations, on random QPs with equalities, general rows or none, and
+infeasible ones; and the fused MPC cycle gives the two-call path's answer.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import wpg_gym  # noqa: F401
+from tests.conftest import CONFIGS
+from wpg_gym.config import load_config
+from wpg_gym.mpc import PendingCycle, WalkingMPC
+from wpg_gym.qp import DaqpBackend, daqp_c
+
+pytestmark = pytest.mark.skipif(
+    not daqp_c.available(), reason=f"DAQP {daqp_c.LAYOUT_VERSION} is not installed: the C call is off"
+)
+
+SETTINGS = DaqpBackend().settings
+
+
+def test_the_installed_release_is_the_laid_out_one():
+    """CI installs the release the layout was read from, so the fused cycle is tested, not skipped."""
+    assert importlib.metadata.version("daqp") == daqp_c.LAYOUT_VERSION
+
+
+def _random_qp(rng, n, mA, eq, infeasible=False):
+    B = rng.standard_normal((n, n))
+    H = B @ B.T + 0.1 * np.eye(n)
+    f = rng.standard_normal(n)
+    A = rng.standard_normal((mA, n))
+    m = n + mA
+    bu = rng.uniform(0.1, 1.0, m)
+    bl = -rng.uniform(0.1, 1.0, m)
+    sense = np.zeros(m, dtype=np.intc)
+    for i in rng.choice(m, size=eq, replace=False):
+        bl[i] = bu[i]
+        sense[i] = 5
+    if infeasible:  # x_0 in [-1, 1] by its bound and in [5, 6] by the first row
+        A[0] = 0.0
+        A[0, 0] = 1.0
+        bl[0], bu[0], bl[n], bu[n], sense[0], sense[n] = -1.0, 1.0, 5.0, 6.0, 0, 0
+    return H, f, A, bu, bl, sense
+
+
+def test_c_call_is_daqp_solve_bit_for_bit():
+    import daqp
+
+    from wpg_gym.compiled.fused import _daqp
+
+    buf = daqp_c.settings_buffer(SETTINGS)
+    rng = np.random.default_rng(0)
+    flags = set()
+    for t in range(400):
+        n = int(rng.integers(1, 50))
+        mA = int(rng.integers(0, 25))
+        infeasible = t % 17 == 0
+        mA = max(mA, 1) if infeasible else mA
+        qp = _random_qp(rng, n, mA, eq=int(rng.integers(0, min(3, n + mA) + 1)), infeasible=infeasible)
+        H, f, A, bu, bl, sense = qp
+        x_ref, fval, flag_ref, info = daqp.solve(H, f, A, bu, bl, sense, **SETTINGS)
+        x, lam = np.empty(n), np.empty(len(bu))
+        flag, iters, _setup, _solve, _ = _daqp(H, f, A, bu, bl, sense, buf, x, lam)
+        flags.add(int(flag))
+        assert flag == flag_ref and iters == info["iterations"], (t, flag, flag_ref)
+        if flag in (1, 2):
+            assert np.array_equal(x, x_ref), t
+            np.testing.assert_array_equal(lam, info["lam"])
+    assert 1 in flags and -1 in flags  # optimal and infeasible problems both met
+
+
+def test_settings_follow_daqp_solve_and_unknown_ones_are_refused():
+    buf = daqp_c.settings_buffer({"primal_tol": 1e-9, "iter_limit": 77})
+    assert buf.view(np.float64)[0] == 1e-9 and buf.view(np.int32)[11] == 77
+    assert buf.view(np.float64)[1] == 1e-12  # dual_tol: daqp.solve's default
+    with pytest.raises(ValueError, match="primal_tolerance"):
+        daqp_c.settings_buffer({"primal_tolerance": 1e-9})
+
+
+class _Twin:
+    """Before each cycle: the two-call path (form, then DAQP through Python, cold) on the same state."""
+
+    def __init__(self, mpc: WalkingMPC) -> None:
+        self.mpc, self.prepare = mpc, mpc.prepare
+        self.fused = 0
+        mpc.prepare = self
+
+    def __call__(self, force_fallback: bool = False):
+        m, eng = self.mpc, self.mpc.engine
+        h = m.horizon()
+        if h is None or force_fallback:
+            return self.prepare(force_fallback)
+        p0 = m.support_position(m.index + h.owner0)
+        got_problem, got_data, got, _ = eng.cycle(m, h, p0, m.backend)
+        accepted = eng._accepted
+        if got_problem is None:  # the fused call served it: the same QP formed again, DAQP through Python
+            problem, _ = eng.form(m, h, p0)
+            bl, bu, sense = eng._prepared[:3]
+            ref = m.backend.solve_prepared(problem.H, problem.g, problem.A, bl, bu, sense, lambda x: 0.0)
+            eng._accepted = accepted
+            self.fused += 1
+            assert got.ok and ref.ok
+            assert np.array_equal(got.x, ref.x) and got.iterations == ref.iterations
+            plan = eng.plan(h, got_data, m.cycle, got.x)
+            eng._accepted = None
+            again = eng.plan(h, got_data, m.cycle, got.x)  # computed afresh by plan_of
+            for name in ("com", "cop", "steps"):
+                assert np.array_equal(getattr(plan, name), getattr(again, name)), name
+            eng._accepted = (got.x, True, plan.com, plan.cop, plan.steps)
+        return PendingCycle(h, p0, got_problem, got, 0.0, got_data)
+
+
+@pytest.mark.parametrize("name", ["humoto_default", "obstacles_ours", "crossing_person", "walk_turning"])
+def test_fused_cycle_is_the_two_call_path_on_walks(name):
+    mpc = WalkingMPC(load_config(CONFIGS / f"{name}.yaml"))
+    twin = _Twin(mpc)
+    mpc.run(max_cycles=150)
+    assert twin.fused >= 20
+
+
+def test_fused_cycle_is_the_two_call_path_in_the_filter():
+    env = gym.make("wpg_gym/SafeWalk2-v0").unwrapped
+    twin = _Twin(env.filter.mpc)
+    for seed in range(3):
+        env.reset(seed=seed)
+        env.action_space.seed(seed)
+        for _ in range(25):
+            *_, term, trunc, _ = env.step(env.action_space.sample())
+            if term or trunc:
+                break
+    assert twin.fused > 300
