@@ -2,8 +2,10 @@
 
 The numpy path (task objects, :mod:`wpg_gym.forming`, :mod:`wpg_gym.plan`)
 stays the reference; :mod:`wpg_gym.compiled.engine` computes the same QP
-and the same plan in two compiled calls per cycle, for the hierarchies it
-knows (:func:`~wpg_gym.compiled.engine.supports`). ``engine="auto"`` (the
+and the same plan for the hierarchies it knows
+(:func:`~wpg_gym.compiled.engine.supports`): with DAQP, in one numba call
+per cycle that also solves the QP (:mod:`wpg_gym.compiled.fused`), else in
+two compiled calls around the solver's. ``engine="auto"`` (the
 default) uses it when numba is installed and the hierarchy is supported.
 
 Compilation: the kernels are compiled on first use and cached on disk by

@@ -1,4 +1,10 @@
-"""The compiled engine: one numba call forms a cycle's whole QP, one more turns the solution into the plan.
+"""The compiled engine: a cycle's QP formed, solved, checked and planned in numba.
+
+With DAQP, :meth:`CompiledEngine.cycle` makes one numba call per cycle
+(:mod:`wpg_gym.compiled.fused`: the form kernel, DAQP's C entry point, the
+check and the plan). Otherwise, and whenever that call's answer is not
+accepted, two kernel calls around the solver's Python call: :meth:`form`,
+:meth:`solve` (which checks and plans in one more call).
 
 :class:`CompiledEngine` stands in for the numpy reference path (the task
 objects, :class:`~wpg_gym.forming.Former`, the condensing and
