@@ -20,7 +20,7 @@ from wpg_gym.config import load_config
 from wpg_gym.mpc import PendingCycle, WalkingMPC
 from wpg_gym.qp import DaqpBackend, daqp_c
 
-pytestmark = pytest.mark.skipif(
+needs_c = pytest.mark.skipif(
     not daqp_c.available(), reason=f"DAQP {daqp_c.LAYOUT_VERSION} is not installed: the C call is off"
 )
 
@@ -28,8 +28,10 @@ SETTINGS = DaqpBackend().settings
 
 
 def test_the_installed_release_is_the_laid_out_one():
-    """CI installs the release the layout was read from, so the fused cycle is tested, not skipped."""
+    """The test extra pins the release the layout was read from, so the fused cycle is tested here, not
+    skipped (with another release installed the engine keeps the Python call, and this test says why)."""
     assert importlib.metadata.version("daqp") == daqp_c.LAYOUT_VERSION
+    assert daqp_c.available()
 
 
 def _random_qp(rng, n, mA, eq, infeasible=False):
@@ -51,6 +53,7 @@ def _random_qp(rng, n, mA, eq, infeasible=False):
     return H, f, A, bu, bl, sense
 
 
+@needs_c
 def test_c_call_is_daqp_solve_bit_for_bit():
     import daqp
 
@@ -77,6 +80,7 @@ def test_c_call_is_daqp_solve_bit_for_bit():
     assert 1 in flags and -1 in flags  # optimal and infeasible problems both met
 
 
+@needs_c
 def test_settings_follow_daqp_solve_and_unknown_ones_are_refused():
     buf = daqp_c.settings_buffer({"primal_tol": 1e-9, "iter_limit": 77})
     assert buf.view(np.float64)[0] == 1e-9 and buf.view(np.int32)[11] == 77
@@ -118,6 +122,7 @@ class _Twin:
         return PendingCycle(h, p0, got_problem, got, 0.0, got_data)
 
 
+@needs_c
 @pytest.mark.parametrize("name", ["humoto_default", "obstacles_ours", "crossing_person", "walk_turning"])
 def test_fused_cycle_is_the_two_call_path_on_walks(name):
     mpc = WalkingMPC(load_config(CONFIGS / f"{name}.yaml"))
@@ -126,6 +131,7 @@ def test_fused_cycle_is_the_two_call_path_on_walks(name):
     assert twin.fused >= 20
 
 
+@needs_c
 def test_fused_cycle_is_the_two_call_path_in_the_filter():
     env = gym.make("wpg_gym/SafeWalk2-v0").unwrapped
     twin = _Twin(env.filter.mpc)

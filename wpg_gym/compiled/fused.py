@@ -17,9 +17,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, types
 
+from ..qp import daqp_c
 from . import kernels
 
 __all__ = ["form_solve"]
+
+if not daqp_c.available():  # loads DAQP's library for the JIT: the kernel below links to it by name
+    raise ImportError(f"wpg_gym.compiled.fused needs DAQP {daqp_c.LAYOUT_VERSION} (its C structs are laid out here)")
 
 _quadprog = types.ExternalFunction("daqp_quadprog", types.void(types.voidptr, types.voidptr, types.voidptr))
 
