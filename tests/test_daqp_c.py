@@ -143,3 +143,55 @@ def test_fused_cycle_is_the_two_call_path_in_the_filter():
             if term or trunc:
                 break
     assert twin.fused > 300
+
+
+def test_the_offsets_are_the_c_layout_of_the_header_fields():
+    """The word indices the kernels and settings_buffer use are where a C compiler puts the header's fields
+    (ctypes lays the structs out by the platform's rules; field order copied from DAQP 0.11.0's types.h
+    and api.h)."""
+    import ctypes as C
+
+    class Problem(C.Structure):
+        _fields_ = [("n", C.c_int), ("m", C.c_int), ("ms", C.c_int)]
+        _fields_ += [(k, C.c_void_p) for k in ("H", "f", "A", "bupper", "blower", "sense", "break_points")]
+        _fields_ += [("nh", C.c_int), ("problem_type", C.c_int)]
+
+    class Settings(C.Structure):
+        _fields_ = [(k, C.c_double) for k in ("primal_tol", "dual_tol", "zero_tol", "pivot_tol", "progress_tol")]
+        _fields_ += [("cycle_tol", C.c_int), ("iter_limit", C.c_int)]
+        _fields_ += [
+            (k, C.c_double)
+            for k in (
+                "fval_bound",
+                "eps_prox",
+                "eta_prox",
+                "rho_soft",
+                "rel_subopt",
+                "abs_subopt",
+                "sing_tol",
+                "refactor_tol",
+                "time_limit",
+                "w_soft",
+            )
+        ]
+        _fields_ += [("eq_reduction", C.c_int), ("presolve", C.c_int)]
+
+    class Result(C.Structure):
+        _fields_ = [("x", C.c_void_p), ("lam", C.c_void_p), ("fval", C.c_double), ("soft_slack", C.c_double)]
+        _fields_ += [("exitflag", C.c_int), ("iter", C.c_int), ("nodes", C.c_int)]
+        _fields_ += [("solve_time", C.c_double), ("setup_time", C.c_double)]
+
+    # fused._daqp: int32 words n 0, m 1, ms 2; int64 words H 2 .. sense 7; 10 words in all
+    assert [Problem.n.offset, Problem.m.offset, Problem.ms.offset] == [0, 4, 8]
+    assert [getattr(Problem, k).offset // 8 for k in ("H", "f", "A", "bupper", "blower", "sense")] == [2, 3, 4, 5, 6, 7]
+    assert C.sizeof(Problem) <= 10 * 8
+    # fused._daqp reads exitflag, iter (int32 words 8, 9), setup_time, solve_time (float64 words 7, 6)
+    assert (Result.x.offset, Result.lam.offset) == (0, 8) and C.sizeof(Result) <= 8 * 8
+    assert (Result.exitflag.offset // 4, Result.iter.offset // 4) == (8, 9)
+    assert (Result.setup_time.offset // 8, Result.solve_time.offset // 8) == (7, 6)
+    # settings_buffer's indices
+    for k, i in daqp_c._SETTINGS_DOUBLES.items():
+        assert getattr(Settings, k).offset == 8 * i, k
+    for k, i in daqp_c._SETTINGS_INTS.items():
+        assert getattr(Settings, k).offset == 4 * i, k
+    assert C.sizeof(Settings) == 8 * daqp_c._SETTINGS_WORDS
