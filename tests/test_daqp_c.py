@@ -195,3 +195,30 @@ def test_the_offsets_are_the_c_layout_of_the_header_fields():
     for k, i in daqp_c._SETTINGS_INTS.items():
         assert getattr(Settings, k).offset == 4 * i, k
     assert C.sizeof(Settings) == 8 * daqp_c._SETTINGS_WORDS
+
+
+@needs_c
+def test_inconsistent_shapes_never_reach_daqp():
+    """DAQP trusts the sizes in its struct: a call whose arrays disagree is refused before it is made."""
+    from wpg_gym.compiled.fused import SHAPE_ERROR, _daqp
+
+    buf = daqp_c.settings_buffer(SETTINGS)
+    rng = np.random.default_rng(1)
+    H, f, A, bu, bl, sense = _random_qp(rng, 6, 3, eq=0)
+    good = dict(H=H, f=f, A=A, bu=bu, bl=bl, sense=sense, x=np.empty(6), lam=np.empty(9))
+    flag = _daqp(H, f, A, bu, bl, sense, buf, good["x"], good["lam"])[0]
+    assert flag == 1
+    bad = {
+        "H": H[:5, :5].copy(),
+        "f": f[:5].copy(),
+        "A": A[:, :5].copy(),
+        "bl": bl[:8].copy(),
+        "sense": sense[:8].copy(),
+        "x": np.empty(5),
+        "lam": np.empty(8),
+    }
+    for name, value in bad.items():
+        args = {**good, name: value}
+        out = _daqp(args["H"], args["f"], args["A"], args["bu"], args["bl"], args["sense"], buf, args["x"], args["lam"])
+        assert out[0] == SHAPE_ERROR, name
+    assert _daqp(H, f, A, bu[:8].copy(), bl, sense, buf, good["x"], good["lam"])[0] == SHAPE_ERROR

@@ -25,16 +25,35 @@ __all__ = ["form_solve"]
 if not daqp_c.available():  # loads DAQP's library for the JIT: the kernel below links to it by name
     raise ImportError(f"wpg_gym.compiled.fused needs DAQP {daqp_c.LAYOUT_VERSION} (its C structs are laid out here)")
 
+#: the exit flag of a call refused for inconsistent shapes (DAQP's own flags are -7 .. 2)
+SHAPE_ERROR = -100
+
 _quadprog = types.ExternalFunction("daqp_quadprog", types.void(types.voidptr, types.voidptr, types.voidptr))
 
 
 @njit(cache=True)
 def _daqp(H, f, A, bu, bl, sense, settings, x, lam):
     """daqp_quadprog on these arrays (as daqp.solve fills its structs): (exit flag, iterations, setup and
-    solve seconds as DAQP measures them)."""
+    solve seconds as DAQP measures them).
+
+    DAQP reads the sizes from the struct only and checks nothing: every shape is checked here first, and a
+    mismatch returns exit flag SHAPE_ERROR without calling it (a wrong size would read or write past an
+    array)."""
     n = H.shape[0]
     m = bu.shape[0]
     mA = A.shape[0]
+    if (
+        H.shape[1] != n
+        or f.shape[0] != n
+        or (mA > 0 and A.shape[1] != n)
+        or m != n + mA
+        or bl.shape[0] != m
+        or sense.shape[0] != m
+        or x.shape[0] != n
+        or lam.shape[0] != m
+        or settings.shape[0] != 17
+    ):
+        return SHAPE_ERROR, 0, 0.0, 0.0, 0
     prob = np.zeros(10, dtype=np.int64)  # DAQPProblem, 80 bytes (see wpg_gym.qp.daqp_c)
     pi = prob.view(np.int32)
     pi[0] = n
