@@ -21,6 +21,13 @@ def warm() -> float:
     env = gym.make("wpg_gym/SafeWalk2-v0", mpc={"engine": "compiled"})
     env.reset(seed=0)
     env.step(env.action_space.sample())
+    # the two-call path too (a solve the fused cycle does not accept takes it), so that a run's first
+    # fallback does not stop to compile
+    mpc = env.unwrapped.filter.mpc
+    h = mpc.horizon()
+    if h is not None:
+        problem, _ = mpc.engine.form(mpc, h, mpc.support_position(mpc.index + h.owner0))
+        mpc.engine.solve(problem, mpc.backend)
     env.close()
     return time.perf_counter() - t0
 
