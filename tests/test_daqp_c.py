@@ -222,3 +222,43 @@ def test_inconsistent_shapes_never_reach_daqp():
         out = _daqp(args["H"], args["f"], args["A"], args["bu"], args["bl"], args["sense"], buf, args["x"], args["lam"])
         assert out[0] == SHAPE_ERROR, name
     assert _daqp(H, f, A, bu[:8].copy(), bl, sense, buf, good["x"], good["lam"])[0] == SHAPE_ERROR
+
+
+@needs_c
+def test_other_layouts_and_dtypes_never_reach_daqp():
+    """Only C-contiguous float64 arrays and an int32 sense are handed to C: a strided, Fortran-order or
+    other-dtype argument is refused by the kernel's signature (daqp.solve would copy; C would misread)."""
+    from wpg_gym.compiled.fused import _daqp
+
+    buf = daqp_c.settings_buffer(SETTINGS)
+    H, f, A, bu, bl, sense = _random_qp(np.random.default_rng(2), 6, 3, eq=0)
+    x, lam = np.empty(6), np.empty(9)
+    wide = np.zeros((3, 12))
+    wide[:, ::2] = A
+    for args in (
+        (H, f, np.asfortranarray(A), bu, bl, sense),
+        (H, f, wide[:, ::2], bu, bl, sense),
+        (H, f, A, bu[::-1], bl, sense),
+        (H, f, A, bu, bl, sense.astype(np.int64)),
+        (H.astype(np.float32), f, A, bu, bl, sense),
+    ):
+        with pytest.raises(TypeError):
+            _daqp(*args, buf, x, lam)
+
+
+@needs_c
+def test_a_filter_on_the_fused_cycle_pickles_and_walks_on():
+    """The engine pickles without its kernel module and finds it again (deepcopy too)."""
+    import copy
+    import pickle
+
+    env = gym.make("wpg_gym/SafeWalk1-v0").unwrapped
+    env.reset(seed=0)
+    env.step(np.zeros(3))
+    state = env.filter.state()
+    for twin in (pickle.loads(pickle.dumps(env.filter)), copy.deepcopy(env.filter)):
+        assert twin.mpc.engine._fused is not None
+        env.filter.load(state)
+        a, b = env.filter.step([0.1, 0.0, 0.0]), twin.step([0.1, 0.0, 0.0])
+        assert a.report.status == b.report.status == "solved"
+        np.testing.assert_array_equal(a.com, b.com)  # the same cycles, on the fused path both

@@ -173,6 +173,17 @@ class CompiledEngine:
         self._hessians = caching.Memo("compiled.hessians", 64)
         self._arrays: tuple = ()
 
+    def __getstate__(self) -> dict:
+        """Pickled without the fused cycle's module and the settings struct (restored on unpickling)."""
+        state = dict(self.__dict__)
+        state["_fused"] = state["_fused"] is not None
+        state["_settings"] = None
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._fused = _fused_module() if state["_fused"] else None
+
     # ------------------------------------------------------------------ obstacles
     def accepts(self, obstacles: tuple) -> bool:
         """Obstacles of the kinds the kernels know (circles and walls)."""

@@ -31,14 +31,30 @@ SHAPE_ERROR = -100
 _quadprog = types.ExternalFunction("daqp_quadprog", types.void(types.voidptr, types.voidptr, types.voidptr))
 
 
-@njit(cache=True)
+#: the one type signature _daqp compiles for: C-contiguous float64 arrays, an int32 sense, the settings
+#: struct's int64 words (any other layout or dtype is refused by numba, never handed to C)
+_DAQP_SIGNATURE = types.Tuple((types.int32, types.int32, types.float64, types.float64, types.int64))(
+    types.float64[:, ::1],
+    types.float64[::1],
+    types.float64[:, ::1],
+    types.float64[::1],
+    types.float64[::1],
+    types.int32[::1],
+    types.int64[::1],
+    types.float64[::1],
+    types.float64[::1],
+)
+
+
+@njit(_DAQP_SIGNATURE, cache=True, nogil=True)
 def _daqp(H, f, A, bu, bl, sense, settings, x, lam):
     """daqp_quadprog on these arrays (as daqp.solve fills its structs): (exit flag, iterations, setup and
     solve seconds as DAQP measures them).
 
     DAQP reads the sizes from the struct only and checks nothing: every shape is checked here first, and a
     mismatch returns exit flag SHAPE_ERROR without calling it (a wrong size would read or write past an
-    array)."""
+    array); the signature admits C-contiguous arrays of the struct's dtypes only. The GIL is released
+    during the call, as daqp.solve does."""
     n = H.shape[0]
     m = bu.shape[0]
     mA = A.shape[0]
@@ -77,7 +93,7 @@ def _daqp(H, f, A, bu, bl, sense, settings, x, lam):
     return ri[8], ri[9], rf[7], rf[6], alive
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def form_solve(form_args, settings, feas_tol, lazy_tol, Amat, Bvec, step_of):
     """One cycle: the QP of form_cycle(*form_args), DAQP's solution and its checks.
 
