@@ -474,3 +474,22 @@ def test_render_trail_is_bounded_and_only_kept_when_rendering(monkeypatch):
     for _ in range(5):
         quiet.step(action)
     assert quiet._trail is None and quiet._scene().com_trail is None
+
+
+def test_env_pickles_and_deep_copies_and_the_copies_step_identically():
+    """The env holds no module (its kernels are looked up): pickle and deepcopy give twins that take the
+    same next steps as the original."""
+    import copy
+    import pickle
+
+    env = gym.make("wpg_gym/SafeWalk1-v0").unwrapped
+    env.reset(seed=3)
+    env.step(np.array([0.4, 0.0, 0.1], dtype=np.float32))
+    twins = [pickle.loads(pickle.dumps(env)), copy.deepcopy(env)]
+    actions = [np.array([0.5, 0.2, -0.1], dtype=np.float32), np.array([0.2, -0.3, 0.0], dtype=np.float32)]
+    ref = [env.step(a)[:2] for a in actions]
+    for twin in twins:
+        got = [twin.step(a)[:2] for a in actions]
+        for (o1, r1), (o2, r2) in zip(ref, got):
+            np.testing.assert_array_equal(o1, o2)
+            assert r1 == r2

@@ -351,11 +351,6 @@ class SafeWalkEnv(gym.Env):
         )
         self.robot = self.filter.robot
         self._compiled = self.filter.mpc.engine is not None  # the per-step work compiled too
-        self._kernels = None
-        if self._compiled:
-            from ..compiled import env_kernels
-
-            self._kernels = env_kernels
         self.safety_filter = safety_filter
         self.layout = ObservationLayout(cfg.n_obs_obstacles)
         self.observation_space = self.layout.space()
@@ -535,6 +530,13 @@ class SafeWalkEnv(gym.Env):
         a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
         dy = r.step_y_min + (a[1] + 1.0) / 2.0 * (r.step_y_max - r.step_y_min)
         return np.array([a[0] * r.step_x_max, side * dy, a[2] * r.step_yaw_max])
+
+    @property
+    def _kernels(self):
+        """The compiled per-step kernels (a module: looked up, not held, so that the env pickles)."""
+        from ..compiled import env_kernels
+
+        return env_kernels
 
     def _goal_distance(self) -> float:
         return float(np.hypot(*(self.filter.com[[0, 3]] - self.goal)))
