@@ -63,3 +63,28 @@ def test_memo_is_bounded():
         assert m.get(k, lambda k=k: k * k) == k * k
         assert len(m) <= 4
     assert m.misses == 10 and m.get(9, lambda: -1) == 81 and m.hits == 1
+
+
+def test_the_filter_keeps_few_horizons_and_walks_keep_theirs():
+    """The filter's stances never repeat: its MPC keeps at most 16 horizons however long it runs (a memo
+    of hundreds that never come again crowds the caches). A walk keeps the default memo and reuses it."""
+    from wpg_gym.config import humoto_hrp2
+
+    env = gym.make("wpg_gym/SafeWalk1-v0").unwrapped
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    mpc = env.filter.mpc
+    seen = 0
+    for _ in range(150):
+        *_, term, trunc, _ = env.step(env.action_space.sample())
+        seen = max(seen, len(mpc._horizons))
+        if term or trunc:
+            env.reset()
+    assert mpc.horizons_kept == 16 and 0 < seen <= 16
+    assert mpc.engine._hessians.size <= 16
+    walk = WalkingMPC(humoto_hrp2())
+    walk.run()
+    misses = walk._horizons.misses
+    walk.reset()
+    walk.run()
+    assert walk.horizons_kept == caching.DEFAULT_SIZE and walk._horizons.misses == misses  # all hits

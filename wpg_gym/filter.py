@@ -95,6 +95,8 @@ __all__ = [
 _SS = {"left": StanceType.LSS, "right": StanceType.RSS}
 _OTHER = {"left": "right", "right": "left"}
 _LONG = 10**6  # samples: a final stance that outlasts any horizon
+#: horizons the filter's MPC keeps (see WalkingMPC): a step's own few, not a memo of steps that never repeat
+_HORIZONS_KEPT = 16
 
 
 @dataclass
@@ -244,7 +246,10 @@ class SafetyFilter:
             CoPPosition(math.sqrt(c.cop_position_weight)),
         ]
         cfg = WalkRunConfig(robot=self.robot, mpc=self.mpc_config, avoidance=self.avoidance_config)
-        self.mpc = WalkingMPC(cfg, stances=[Stance(StanceType.DS, _LONG)], levels=[hard, soft])
+        # a new schedule every step, with the policy's values: its horizons never come again
+        self.mpc = WalkingMPC(
+            cfg, stances=[Stance(StanceType.DS, _LONG)], levels=[hard, soft], horizons_kept=_HORIZONS_KEPT
+        )
         self.mpc.fallback.gain = c.standing_gain
         self.step_duration = (c.ss_cycles + c.tds_cycles) * self.mpc_config.T
         self.reset()

@@ -83,6 +83,11 @@ class WalkingMPC:
     config: the walk, robot, MPC and hierarchy.
     stances: a stance sequence to follow instead of the config's walk.
     levels: task objects per level, instead of the config's hierarchy.
+    horizons_kept: how many horizons (with their matrices) are kept for the same stances coming again.
+        The default suits walks, whose steps repeat. A caller whose stances never repeat (the safety
+        filter: a new schedule with the policy's values every step) keeps a few only: a large memo of
+        horizons that never come again is megabytes of memory that crowd the CPU's caches, freed in
+        bursts.
     """
 
     def __init__(
@@ -90,6 +95,7 @@ class WalkingMPC:
         config: WalkRunConfig,
         stances: Sequence[Stance] | None = None,
         levels: Sequence[Sequence[Task]] | None = None,
+        horizons_kept: int | None = None,
     ) -> None:
         self.config = config
         r, m = config.robot, config.mpc
@@ -103,13 +109,14 @@ class WalkingMPC:
         self.levels = self.former.levels
         self.hard_tasks = self.former.hard_tasks
         self.soft_levels = self.former.soft_levels
+        # horizons by structure and by position in the stance sequence (this MPC's: they memoise
+        # matrices formed with its tasks)
+        self._horizons = Memo("mpc.horizons") if horizons_kept is None else Memo("mpc.horizons", horizons_kept)
+        self._positions = Memo("mpc.positions", 8 * self._horizons.size)
+        self.horizons_kept = self._horizons.size
         self.backend = make_backend(m.solver)
         self.engine = with_sparse_osqp(self, _engine(self, m.engine))
         self.fallback = Fallback(self.omega)
-        # horizons by structure and by position in the stance sequence (this MPC's: they memoise
-        # matrices formed with its tasks)
-        self._horizons = Memo("mpc.horizons")
-        self._positions = Memo("mpc.positions", 8 * self._horizons.size)
         self.targets = StepTargets()
         self.obstacles: tuple[Obstacle, ...] = tuple(from_spec(o) for o in config.obstacles)
         self.reset()

@@ -169,8 +169,8 @@ class CompiledEngine:
         self._accepted: tuple | None = None
         #: Hessians by the horizon's relative signature (structure, yaws relative to the first): per engine,
         #: since they also depend on its weights; 64 entries (a walk's step holds a few dozen horizon
-        #: patterns; the filter's, with the policy's yaws, never repeat: 64 × 18 kB at most)
-        self._hessians = caching.Memo("compiled.hessians", 64)
+        #: patterns), or as few as the MPC keeps horizons (the filter's, with the policy's yaws, never repeat)
+        self._hessians = caching.Memo("compiled.hessians", min(64, mpc.horizons_kept))
         self._arrays: tuple = ()
 
     def __getstate__(self) -> dict:
