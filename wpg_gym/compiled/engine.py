@@ -337,10 +337,11 @@ class CompiledEngine:
         cycle (:func:`wpg_gym.compiled.fused.form_solve`; problem is then None:
         nothing reads it on success). It factors H every cycle, and is still
         faster than the Python call on a kept factor: 11% per cycle on HuMoTo's
-        default walk repeated, measured in one process. Otherwise, or when that solve is
-        not accepted (not optimal, inaccurate, a lazy row violated, non-finite
-        input), :meth:`form` and :meth:`solve`: the same QP, formed again, and
-        the full loop that adds lazy rows and measures an infeasible problem.
+        default walk repeated, measured in one process. Otherwise, or when that
+        solve is not accepted (not optimal, inaccurate, a lazy row violated,
+        non-finite input), :meth:`form` and :meth:`solve`: the same QP, formed
+        again, and the full loop that adds lazy rows and measures an infeasible
+        problem.
         The result's solve time is DAQP's own measure of its setup and solve.
         """
         t0 = perf_counter()
@@ -356,8 +357,7 @@ class CompiledEngine:
                 self._accepted = (x, True, com, cop, steps)
                 res = QPResult(x, "solved", True, int(iters), solve_time, float(viol), backend.name, _RAW[flag])
                 return None, (mpc.com.copy(), p0), res, perf_counter() - t0 - solve_time
-            args = self._form_args(mpc, h, p0)
-        problem, data = self.form(mpc, h, p0, args)
+        problem, data = self.form(mpc, h, p0, args)  # the same arguments: the same QP
         t1 = perf_counter()
         return problem, data, self.solve(problem, backend), t1 - t0
 
