@@ -281,13 +281,14 @@ class Schedule:
     """A stance sequence with what every preview of it reads, gathered once.
 
     stances; patterns: per stance (type, duration, fixed?, final, hull), what
-    the structure depends on (plain values: hashed in C); yaws (list) and
-    velocities (array): what its values depend on; keys: per stance every
+    the structure depends on (plain values: hashed in C); yaws (a list, and
+    yaw_array the same as an array) and velocities (array): what its values
+    depend on, sliced by each preview; keys: per stance every
     field, as a plain tuple (what a preview depends on: :func:`structure_key`
     slices it, hashed in C).
     """
 
-    __slots__ = ("stances", "durations", "ends", "patterns", "yaws", "velocities", "keys", "_relative")
+    __slots__ = ("stances", "durations", "ends", "patterns", "yaws", "yaw_array", "velocities", "keys", "_relative")
 
     def __init__(self, stances: Sequence[Stance]) -> None:
         self.stances = list(stances)
@@ -305,6 +306,7 @@ class Schedule:
         self.ends = list(itertools.accumulate(durations))  # ends[j]: samples up to the end of stance j
         self.patterns = tuple(patterns)
         self.yaws = yaws
+        self.yaw_array = np.array(yaws, dtype=float)
         self.velocities = np.array(velocities, dtype=float).reshape(-1, 2)
         self.keys = tuple(keys)
         self._relative: dict[tuple[int, int], tuple[float, ...]] = {}
@@ -354,10 +356,10 @@ def preview_covered(sched: Schedule, index: int, elapsed: int, end: int, N: int,
     key = (N, elapsed, robot, sched.patterns[index:end])
     sk = _SKELETONS.get(key, lambda: _skeleton(sched.stances[index:end], elapsed, N, robot))
     yaw_t = tuple(sched.yaws[index:end])
-    yaws = np.array(yaw_t)
+    yaws = sched.yaw_array[index:end]
     owner = sk.owner
     yaw = yaws[owner]
-    vref_local = sched.velocities.take(owner + index, axis=0)
+    vref_local = sched.velocities[index:end][owner]
     step_lb, step_ub = sk.step_lb, sk.step_ub
     fixed = sk.cache["fixed"]
     if fixed:
@@ -369,7 +371,7 @@ def preview_covered(sched: Schedule, index: int, elapsed: int, end: int, N: int,
     h.yaw, h.vref_local = yaw, vref_local
     h.step_frame_yaw = yaws[sk.step_prev_owner]
     h.step_lb, h.step_ub = step_lb, step_ub
-    h.yaw0 = float(yaw[0])
+    h.yaw0 = yaw_t[sk.owner0]
     h.key = (sk.cache["serial"], yaw_t)
     rel = sched.relative_yaws(index, end)
     #: relsig: see Horizon.relative_signature; rotation: the same with the skeleton's side-free shape
