@@ -118,7 +118,7 @@ class _Twin:
             again = eng.plan(h, got_data, m.cycle, got.x)  # computed afresh by plan_of
             for name in ("com", "cop", "steps"):
                 assert np.array_equal(getattr(plan, name), getattr(again, name)), name
-            eng._accepted = (got.x, True, plan.com, plan.cop, plan.steps)
+            eng._accepted = (got.x, plan.com, plan.cop, plan.steps)
         return PendingCycle(h, p0, got_problem, got, 0.0, got_data)
 
 

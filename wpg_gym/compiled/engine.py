@@ -165,7 +165,7 @@ class CompiledEngine:
         #: the fused cycle's kernels (None: DAQP's C entry point is not laid out for the installed release)
         self._fused = _fused_module()
         self._settings: tuple | None = None  # (backend, its settings, their DAQPSettings struct)
-        #: (x, lazy rows hold, com, cop, steps) of the last thin solve's answer (its plan, for plan())
+        #: (x, com, cop, steps): the last accepted solution and its plan (computed with its checks, for plan())
         self._accepted: tuple | None = None
         #: Hessians by the horizon's relative signature (structure, yaws relative to the first): per engine,
         #: since they also depend on its weights; 64 entries (a walk's step holds a few dozen horizon
@@ -350,11 +350,11 @@ class CompiledEngine:
         settings = self._fused_settings(backend)
         if settings is not None:
             out = self._fused.form_solve(args, settings, backend.feas_tol, LAZY_TOL, self.A, self.B, h.step_of)
-            S, H, x, com, cop, steps, flag, iters, viol, ok, _finite, t_setup, t_solve = out
+            S, H, x, com, cop, steps, flag, iters, viol, ok, t_setup, t_solve = out
             self._keep_structure(h, S, H)
             if ok:
                 solve_time = t_setup + t_solve
-                self._accepted = (x, True, com, cop, steps)
+                self._accepted = (x, com, cop, steps)
                 res = QPResult(x, "solved", True, int(iters), solve_time, float(viol), backend.name, _RAW[flag])
                 return None, (mpc.com.copy(), p0), res, perf_counter() - t0 - solve_time
         problem, data = self.form(mpc, h, p0, args)  # the same arguments: the same QP
@@ -406,9 +406,10 @@ class CompiledEngine:
         res = backend.solve_prepared(problem.H, problem.g, A, bl, bu, sense, measure, keep_factor=keep)
         if not res.ok or not accepted or accepted[-1][0] is not res.x:
             return solve_problem(problem, backend)
-        if not accepted[-1][1]:  # a lazy row is violated: the loop adds it and solves again
+        x, lazy_held, com, cop, steps = accepted[-1]
+        if not lazy_held:  # a lazy row is violated: the loop adds it and solves again
             return solve_problem(problem, backend)
-        self._accepted = accepted[-1]
+        self._accepted = (x, com, cop, steps)
         return res
 
     #: one interval of the model, in place (ĉ ← A ĉ + B z per axis)
@@ -417,7 +418,7 @@ class CompiledEngine:
     def plan(self, h: Horizon, data: tuple, cycle: int, x: np.ndarray) -> Plan:
         acc = self._accepted
         if acc is not None and acc[0] is x:  # computed with the solve's checks
-            com, cop, steps = acc[2], acc[3], acc[4]
+            com, cop, steps = acc[1:]
         else:
             c0, p0 = data  # the CoM state and the support position the cycle was formed at
             com, cop, steps = kernels.plan_of(x, c0, p0, self.A, self.B, h.step_of, h.yaw, h.step_frame_yaw)

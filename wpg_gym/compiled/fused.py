@@ -98,11 +98,11 @@ def form_solve(form_args, settings, feas_tol, lazy_tol, Amat, Bvec, step_of):
     """One cycle: the QP of form_cycle(*form_args), DAQP's solution and its checks.
 
     Returns (S, H, x, com, cop, steps, flag, iterations, violation, ok,
-    finite, setup_time, solve_time): S and H as form_cycle gives them (kept
-    for a horizon that comes again), DAQP's x and exit flag, the worst
-    violation of every bound and row at x, ok (flag 1 or 2, violation ≤
-    feas_tol, every lazy row held to lazy_tol) and the plan of x (empty
-    unless ok). finite: every input was finite (else DAQP is not called).
+    setup_time, solve_time): S and H as form_cycle gives them (kept for a
+    horizon that comes again), DAQP's x and exit flag, the worst violation of
+    every bound and row at x, ok (flag 1 or 2, violation ≤ feas_tol, every
+    lazy row held to lazy_tol) and the plan of x (empty unless ok). DAQP is
+    not called when an input is not finite (flag 0, not ok).
     """
     out = kernels.form_cycle(*form_args)
     S, H, g, A, lazy_A, lazy_lb, bl, bu, sense, finite = (
@@ -121,14 +121,14 @@ def form_solve(form_args, settings, feas_tol, lazy_tol, Amat, Bvec, step_of):
     x = np.empty(n)
     no6, no2 = np.empty((0, 6)), np.empty((0, 2))
     if not finite:
-        return S, H, x, no6, no2, no2, 0, 0, np.inf, False, False, 0.0, 0.0
+        return S, H, x, no6, no2, no2, 0, 0, np.inf, False, 0.0, 0.0
     lam = np.empty(bu.shape[0])
     flag, iters, setup_time, solve_time, _ = _daqp(H, g, A, bu, bl, sense, settings, x, lam)
     if flag != 1 and flag != 2:
-        return S, H, x, no6, no2, no2, flag, iters, np.inf, False, True, setup_time, solve_time
+        return S, H, x, no6, no2, no2, flag, iters, np.inf, False, setup_time, solve_time
     c0, p0, yaw, frame_yaw = form_args[7], form_args[8], form_args[9], form_args[11]
     v, lazy_held, com, cop, steps = kernels.accept(
         x, A, bl, bu, lazy_A, lazy_lb, lazy_tol, c0, p0, Amat, Bvec, step_of, yaw, frame_yaw
     )
     ok = v <= feas_tol and lazy_held
-    return S, H, x, com, cop, steps, flag, iters, v, ok, True, setup_time, solve_time
+    return S, H, x, com, cop, steps, flag, iters, v, ok, setup_time, solve_time
