@@ -138,3 +138,15 @@ def build_config(run: str = "default", backend: str = "daqp", **sections: dict[s
 def make_config():
     """``make_config(run, backend, **sections)``: see :func:`build_config`."""
     return build_config
+
+
+def random_rollouts(env, seeds, steps: int) -> None:
+    """Seeded episodes of random actions (reset with the seed, its action space seeded too), each up to
+    ``steps`` steps or until it ends: what the engine-comparison tests watch."""
+    for seed in seeds:
+        env.reset(seed=seed)
+        env.action_space.seed(seed)
+        for _ in range(steps):
+            *_, term, trunc, _ = env.step(env.action_space.sample())
+            if term or trunc:
+                break

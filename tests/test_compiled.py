@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import wpg_gym  # noqa: F401
-from tests.conftest import CONFIGS
+from tests.conftest import CONFIGS, random_rollouts
 from wpg_gym.compiled.engine import CompiledEngine, supports
 from wpg_gym.config import MPCConfig, load_config
 from wpg_gym.mpc import WalkingMPC
@@ -106,13 +106,7 @@ def test_filter_cycles_match(env_id):
     """Starts from standing (hull rows), pinned landings, rest and path rows, screening: random proposals."""
     env = gym.make(env_id).unwrapped
     chk = CycleChecker(env.filter.mpc)
-    for seed in range(3):
-        env.reset(seed=seed)
-        env.action_space.seed(seed)
-        for _ in range(25):
-            *_, term, trunc, _ = env.step(env.action_space.sample())
-            if term or trunc:
-                break
+    random_rollouts(env, range(3), 25)
     assert chk.cycles > 300 and chk.with_rows > 300
 
 

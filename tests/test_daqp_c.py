@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import wpg_gym  # noqa: F401
-from tests.conftest import CONFIGS
+from tests.conftest import CONFIGS, random_rollouts
 from wpg_gym.config import load_config
 from wpg_gym.mpc import PendingCycle, WalkingMPC
 from wpg_gym.qp import DaqpBackend, daqp_c
@@ -135,13 +135,7 @@ def test_fused_cycle_is_the_two_call_path_on_walks(name):
 def test_fused_cycle_is_the_two_call_path_in_the_filter():
     env = gym.make("wpg_gym/SafeWalk2-v0").unwrapped
     twin = _Twin(env.filter.mpc)
-    for seed in range(3):
-        env.reset(seed=seed)
-        env.action_space.seed(seed)
-        for _ in range(25):
-            *_, term, trunc, _ = env.step(env.action_space.sample())
-            if term or trunc:
-                break
+    random_rollouts(env, range(3), 25)
     assert twin.fused > 300
 
 
