@@ -12,6 +12,7 @@ and its median and quartiles are printed. On the 2-core shared machines of this 
 checkout in separate processes differ by up to 1.9x, while the paired ratio's quartiles span a few percent.
 
 - env: SafeWalk1 with the MPC filter, seeded random actions, blocks of 40 env steps;
+- crowd: SafeWalk4 with 30 people (density 0.3), the same, blocks of 10 env steps;
 - cold: a walk never seen (new com_velocity and theta_increment, a new MPC), the median cycle of the walk;
 - warm: HuMoTo's default walk repeated on one MPC, the median cycle.
 """
@@ -59,10 +60,10 @@ def _twin(other: Path) -> Path:
     return root
 
 
-def _env_block(env_id: str):
+def _env_block(env_id: str, warmup: int = 150, steps: int = 40, **kwargs):
     import gymnasium as gym
 
-    env = gym.make(env_id)
+    env = gym.make(env_id, **kwargs)
     env.reset(seed=0)
     env.action_space.seed(0)
 
@@ -74,8 +75,8 @@ def _env_block(env_id: str):
                 env.reset()
         return (time.perf_counter() - t0) / n
 
-    run(150)  # kernels loaded, caches as in a run
-    return lambda: run(40)
+    run(warmup)  # kernels loaded, caches as in a run
+    return lambda: run(steps)
 
 
 def _walk_blocks(pkg, kind: str):
@@ -111,7 +112,7 @@ def _walk_blocks(pkg, kind: str):
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("other", type=Path, help="the checkout to compare with (the old code)")
-    ap.add_argument("--what", choices=("env", "cold", "warm", "all"), default="all")
+    ap.add_argument("--what", choices=("env", "crowd", "cold", "warm", "all"), default="all")
     ap.add_argument("--blocks", type=int, default=40, help="blocks per checkout (default 40)")
     args = ap.parse_args()
     sys.path.insert(0, str(_twin(args.other.resolve())))
@@ -123,6 +124,11 @@ def main() -> int:
     for kind in kinds:
         if kind == "env":
             blocks = {"old": _env_block("wpg_gym_other/SafeWalk1-v0"), "new": _env_block("wpg_gym/SafeWalk1-v0")}
+        elif kind == "crowd":  # SafeWalk4 with 30 people (0.3 per m² of its 10 x 10 m room)
+            blocks = {
+                name: _env_block(f"{pkg}/SafeWalk4-v0", 20, 10, crowd={"density": 0.3})
+                for name, pkg in (("old", "wpg_gym_other"), ("new", "wpg_gym"))
+            }
         else:
             blocks = {"old": _walk_blocks("wpg_gym_other", kind), "new": _walk_blocks("wpg_gym", kind)}
         times: dict[str, list[float]] = {"old": [], "new": []}
@@ -131,7 +137,7 @@ def main() -> int:
                 times[name].append(blocks[name]())
         old, new = np.array(times["old"]), np.array(times["new"])
         r = new / old
-        if kind == "env":
+        if kind in ("env", "crowd"):
             figs = f"old {np.median(1 / old):.0f} steps/s, new {np.median(1 / new):.0f} steps/s"
         else:
             figs = f"old {np.median(old) * 1e6:.1f} us, new {np.median(new) * 1e6:.1f} us per cycle"

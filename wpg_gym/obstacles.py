@@ -340,15 +340,8 @@ class Person(Circle):
     ) -> Person:
         """A person from values already checked (the sensor's: finite floats, ρ ≥ 0): no checks, for speed."""
         p = object.__new__(cls)
-        for name, v in (
-            ("center", center),
-            ("radius", radius),
-            ("velocity", velocity),
-            ("stamp", stamp),
-            ("widening", widening),
-            ("ident", ident),
-        ):
-            object.__setattr__(p, name, v)
+        # a frozen dataclass refuses setattr, not its __dict__: one update sets every field
+        p.__dict__.update(center=center, radius=radius, velocity=velocity, stamp=stamp, widening=widening, ident=ident)
         return p
 
     @property

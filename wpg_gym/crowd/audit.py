@@ -78,7 +78,9 @@ def crowd_contacts(
 class ModelCheck:
     """Whether each person stayed inside every prediction the filter was given over the last ``memory`` s."""
 
-    def __init__(self, n_people: int, memory: float, tol: float = 1e-6) -> None:
+    def __init__(self, n_people: int, memory: float, tol: float = 1e-6, compiled: bool = False) -> None:
+        #: the check by a numba kernel (wpg_gym.compiled.crowd_kernels.model_inside) instead of numpy
+        self.compiled = bool(compiled)
         self.memory = float(memory)
         self.tol = float(tol)
         self.last_outside = np.full(n_people, -np.inf)
@@ -91,10 +93,11 @@ class ModelCheck:
         P = len(self.last_outside)
         row = np.full((1, P, 8), np.nan)  # no prediction: nothing to check against
         sensed = np.zeros(P, dtype=bool)
-        for b in beliefs:
-            if 0 <= b.ident < P:
-                row[0, b.ident] = (*b.center, *b.velocity, *b.widening, b.stamp)
-                sensed[b.ident] = True
+        known = [b for b in beliefs if 0 <= b.ident < P]
+        if known:
+            ids = [b.ident for b in known]
+            row[0, ids] = [(*b.center, *b.velocity, *b.widening, b.stamp) for b in known]
+            sensed[ids] = True
         self.last_outside[~sensed] = time
         live = self._times >= time - self.memory - 1e-9
         self._times = np.append(self._times[live], time)
@@ -106,6 +109,12 @@ class ModelCheck:
         r = self._rows
         if not len(r):
             return np.ones(len(self.last_outside), dtype=bool)
+        if self.compiled:
+            from ..compiled import crowd_kernels
+
+            inside = crowd_kernels.model_inside(r, float(t), truth.positions, self.tol)
+            self.last_outside[~inside] = t
+            return inside
         m = r[..., 0:2] + t * r[..., 2:4]
         tau = np.maximum(t - r[..., 7], 0.0)
         rho = r[..., 4] + tau * (r[..., 5] + tau * r[..., 6])

@@ -119,6 +119,13 @@ class PersonSpec:
             raise ValueError("person.max_accel: a 'pursue' person needs its acceleration bound (m/s²), got None")
 
 
+def _kernels():
+    """The compiled crowd kernels (a module, looked up when used: numba loads only for a compiled crowd)."""
+    from ..compiled import crowd_kernels
+
+    return crowd_kernels
+
+
 @dataclass(frozen=True)
 class CrowdTruth:
     """The people at one time: positions (P, 2), velocities (P, 2) held over the next step, radii (P,)."""
@@ -147,8 +154,11 @@ class Crowd:
         goal_sampler: Callable[[np.random.Generator], tuple[float, float]] | None = None,
         rng: np.random.Generator | None = None,
         time: float = 0.0,
+        compiled: bool = False,
     ) -> None:
         self.specs = tuple(specs)
+        #: step with the numba kernels (wpg_gym.compiled.crowd_kernels) instead of the numpy reference
+        self.compiled = bool(compiled)
         P = len(self.specs)
         self.statics = tuple(statics)
         self.walls = tuple(walls)
@@ -170,6 +180,7 @@ class Crowd:
             [self._leaders[i] == i and s.behavior not in SCRIPTED for i, s in enumerate(self.specs)], dtype=bool
         )
         self._regoal = np.array([s.regoal_rate for s in self.specs], dtype=float)
+        self._any_regoal = bool((self._regoal > 0).any())
         #: every person's current goal (NaN: none), kept as goals change
         self.goals = np.full((P, 2), np.nan)
         for i in range(P):
@@ -314,11 +325,15 @@ class Crowd:
     def _update_goals(self, dt: float) -> None:
         """Arrivals and random changes of goal, for the leaders that follow goals (their groups follow)."""
         g = self.goals
-        with np.errstate(invalid="ignore"):
-            arrived = self._tasked & (np.hypot(*(self.positions - g).T) < GOAL_TOLERANCE)
-        draws = self.rng.random(len(g)) if (self._regoal > 0).any() else None
+        if self.compiled:
+            arrived, anyone = _kernels().goal_events(self.positions, g, self._tasked, GOAL_TOLERANCE)
+            arrived_idx = np.flatnonzero(arrived) if anyone else ()
+        else:
+            with np.errstate(invalid="ignore"):
+                arrived_idx = np.flatnonzero(self._tasked & (np.hypot(*(self.positions - g).T) < GOAL_TOLERANCE))
+        draws = self.rng.random(len(g)) if self._any_regoal else None
         changed = []
-        for i in np.flatnonzero(arrived):
+        for i in arrived_idx:
             s = self.specs[i]
             self._goal_index[i] += 1
             if self._goal_index[i] >= len(self._goals[i]):
@@ -347,8 +362,9 @@ class Crowd:
         robot_position = np.asarray(robot_position, dtype=float)
         robot_velocity = np.asarray(robot_velocity, dtype=float)
         new_v = self.velocities.copy()
-        if self._sf.any():
-            new_v[self._sf] = self._social_force(dt, robot_position, robot_velocity)
+        if len(self._sf_idx):
+            sf = self._social_force_compiled if self.compiled else self._social_force
+            new_v[self._sf] = sf(dt, robot_position, robot_velocity)
         for i in self._scripted_idx:
             new_v[i] = self._scripted(i, dt, robot_position)
         if self._world is not None:
@@ -399,6 +415,34 @@ class Crowd:
         w = v + (dv if n <= step else dv * (step / n))
         sp = float(np.hypot(*w))
         return w if sp <= s.speed else w * (s.speed / sp)
+
+    def _social_force_compiled(self, dt: float, robot: np.ndarray, robot_vel: np.ndarray) -> np.ndarray:
+        """:meth:`_social_force` in one numba call (wpg_gym.compiled.crowd_kernels.social_force)."""
+        return _kernels().social_force(
+            self.positions,
+            self.velocities,
+            self.radii,
+            self.goals,
+            self.speeds,
+            self._accel,
+            self._sf_idx,
+            self._sf_sees,
+            robot,
+            self.robot_radius + ROBOT_BERTH,
+            bool(self.robot_visible and self._sf_sees.any()),
+            self._static_c,
+            self._static_r,
+            self._wall_p,
+            self._wall_n,
+            float(dt),
+            _SF_A,
+            _SF_B,
+            _SF_LAMBDA,
+            _SF_AW,
+            _SF_BW,
+            _SF_TAU,
+            _SF_MAX_SPEED_FACTOR,
+        )
 
     def _social_force(self, dt: float, robot: np.ndarray, robot_vel: np.ndarray) -> np.ndarray:
         """Helbing and Molnár's forces on the social-force people; their new velocities."""

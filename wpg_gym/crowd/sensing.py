@@ -87,12 +87,19 @@ def in_view(
     return seen
 
 
+_NO_DISCS, _NO_RADII = np.zeros((0, 2)), np.zeros(0)
+
+
 class Sensor:
     """Tracks of the people in view, from which positions and velocities are estimated."""
 
-    def __init__(self, config: SensorConfig | None = None, rng: np.random.Generator | None = None) -> None:
+    def __init__(
+        self, config: SensorConfig | None = None, rng: np.random.Generator | None = None, compiled: bool = False
+    ) -> None:
         self.config = config or SensorConfig()
         self.rng = rng if rng is not None else np.random.default_rng(0)
+        #: view and tracks by the numba kernels (wpg_gym.compiled.crowd_kernels) instead of the numpy reference
+        self.compiled = bool(compiled)
         self.reset()
 
     def reset(self) -> None:
@@ -103,6 +110,7 @@ class Sensor:
         self._length = np.zeros(0, dtype=int)
         self._slot = -1
         self.last: Sensed | None = None
+        self._occluders: tuple = (None,)  # (the statics, their centres, their radii) for the compiled view
 
     def _noisy(self, p: np.ndarray) -> np.ndarray:
         e = self.config.noise
@@ -119,10 +127,12 @@ class Sensor:
         if self._hist.shape[1] != P:  # a new crowd: no tracks
             self._hist = np.zeros((c.window + 1, P, 2))
             self._length = np.zeros(P, dtype=int)
+        W1 = c.window + 1
+        if self.compiled:
+            return self._sense_compiled(truth, eye, heading, statics)
         seen_mask = in_view(truth.positions, eye, heading, c, statics)
         seen = np.flatnonzero(seen_mask)
         measured = self._noisy(truth.positions[seen])
-        W1 = c.window + 1
         self._slot = (self._slot + 1) % W1
         self._times[self._slot] = truth.time
         self._hist[self._slot, seen] = measured
@@ -137,6 +147,32 @@ class Sensor:
         self.last = Sensed(truth.time, seen, measured, vel, truth.radii[seen].copy(), windows)
         return self.last
 
+    def _sense_compiled(
+        self, truth: CrowdTruth, eye: np.ndarray, heading: float, statics: tuple[Circle, ...]
+    ) -> Sensed:
+        """:meth:`sense` with the view and the tracks in two numba calls (the noise drawn as there)."""
+        from ..compiled import crowd_kernels as ck
+
+        c = self.config
+        if c.occlusion and statics:
+            occ = self._occluders
+            if occ[0] is not statics:
+                occ = self._occluders = (
+                    statics,
+                    np.array([o.center for o in statics], dtype=float).reshape(-1, 2),
+                    np.array([o.radius for o in statics], dtype=float),
+                )
+            occ_c, occ_r = occ[1], occ[2]
+        else:
+            occ_c, occ_r = _NO_DISCS, _NO_RADII
+        eye = np.asarray(eye, dtype=float)
+        seen = np.flatnonzero(ck.in_view(truth.positions, eye, float(heading), c.range, c.fov, occ_c, occ_r))
+        measured = self._noisy(truth.positions[seen])
+        self._slot = (self._slot + 1) % (c.window + 1)
+        vel, windows = ck.track(self._hist, self._times, self._length, self._slot, float(truth.time), seen, measured)
+        self.last = Sensed(truth.time, seen, measured, vel, truth.radii[seen].copy(), windows)
+        return self.last
+
     def beliefs(self, model: MotionModel, T: float) -> tuple[Person, ...]:
         """The last sensed people as the filter's obstacles: predicted at constant velocity, widened by ``model``."""
         s = self.last
@@ -146,14 +182,14 @@ class Sensor:
         centers = (s.positions - s.time * s.velocities).tolist()
         vels = s.velocities.tolist()
         speeds = np.hypot(s.velocities[:, 0], s.velocities[:, 1]).tolist()
-        return tuple(
-            Person.trusted(
-                tuple(centers[k]),
-                float(s.radii[k]),
-                tuple(vels[k]),
-                float(s.time),
-                widening(model, noise, int(s.windows[k]), T, speeds[k]),
-                int(s.ids[k]),
-            )
-            for k in range(len(s.ids))
-        )
+        radii, ids, windows, stamp = s.radii.tolist(), s.ids.tolist(), s.windows.tolist(), float(s.time)
+        # one widening per track length and speed: tracks of a full window share theirs (no speed in it)
+        rho = {}
+        out = []
+        for k in range(len(ids)):
+            key = (windows[k], speeds[k] if model.kind == "speed" else 0.0)
+            w = rho.get(key)
+            if w is None:
+                w = rho[key] = widening(model, noise, windows[k], T, speeds[k])
+            out.append(Person.trusted(tuple(centers[k]), radii[k], tuple(vels[k]), stamp, w, ids[k]))
+        return tuple(out)

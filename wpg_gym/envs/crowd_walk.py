@@ -251,7 +251,8 @@ class CrowdWalkEnv(SafeWalkEnv):
             raise ValueError(f"options['scene']: expected a CrowdScene, got {checks.got(scene)}")
         self.scene_drawn = scene
         child = np.random.default_rng(rng.integers(2**63))
-        self.sensor = Sensor(c.sensor(), np.random.default_rng(child.integers(2**63)))
+        # the people, the sensor and the model check on the numba kernels when the MPC's engine is compiled
+        self.sensor = Sensor(c.sensor(), np.random.default_rng(child.integers(2**63)), compiled=self._compiled)
         T = self.filter.mpc.T
         self.crowd = Crowd(
             scene.people,
@@ -262,12 +263,13 @@ class CrowdWalkEnv(SafeWalkEnv):
             scene.goal_sampler(),
             np.random.default_rng(child.integers(2**63)),
             time=-c.window * T,
+            compiled=self._compiled,
         )
         self.static_obstacles = (*scene.statics, *scene.walls)
         # a contact with a person is bodies touching (CrowdNav's collision); the filter keeps the safety margin too
         self.people_required = self.crowd.radii + self.robot.robot_radius
         N = self.filter.mpc.N
-        self.model_check = ModelCheck(len(self.crowd), memory=N * T)
+        self.model_check = ModelCheck(len(self.crowd), memory=N * T, compiled=self._compiled)
         self.filter.reset(obstacles=self.static_obstacles)
         still = np.zeros(2)
         self._sense(-c.window * T)

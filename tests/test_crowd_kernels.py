@@ -1,0 +1,173 @@
+"""The crowd's numba kernels (wpg_gym.compiled.crowd_kernels) against their numpy references."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import wpg_gym  # noqa: F401
+from wpg_gym.compiled import crowd_kernels as ck
+from wpg_gym.crowd.audit import ModelCheck
+from wpg_gym.crowd.people import Crowd, CrowdTruth, PersonSpec
+from wpg_gym.crowd.prediction import MotionModel
+from wpg_gym.crowd.sensing import Sensor, SensorConfig, in_view
+from wpg_gym.obstacles import Circle, Wall
+
+
+def _sf_crowd(rng: np.random.Generator, robot_visible: bool, accel: float | None) -> Crowd:
+    P = 12
+    specs = []
+    for i in range(P):
+        goals = () if i % 5 == 0 else ((float(rng.uniform(-4, 4)), float(rng.uniform(-4, 4))),)
+        specs.append(
+            PersonSpec(
+                position=(float(rng.uniform(-4, 4)), float(rng.uniform(-4, 4))),
+                velocity=(float(rng.uniform(-0.4, 0.4)), float(rng.uniform(-0.4, 0.4))),  # within the cap
+                radius=float(rng.uniform(0.2, 0.3)),
+                speed=float(rng.uniform(0.5, 1.5)),
+                behavior="SocialForce",
+                goals=goals,
+                sees_robot=bool(i % 3),
+                max_accel=accel,
+            )
+        )
+    statics = [Circle((1.0, -1.0), 0.4), Circle((-2.0, 2.5), 0.3)]
+    walls = [Wall((0.0, -5.0), (0.0, 1.0)), Wall((5.0, 0.0), (-1.0, 0.0))]
+    return Crowd(specs, statics, walls, robot_visible=robot_visible, rng=np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("robot_visible", [True, False])
+@pytest.mark.parametrize("accel", [None, 0.5])
+def test_social_force_kernel_equals_numpy(robot_visible: bool, accel: float | None) -> None:
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        crowd = _sf_crowd(rng, robot_visible, accel)
+        robot = rng.uniform(-3, 3, 2)
+        ref = crowd._social_force(0.1, robot, np.zeros(2))
+        got = crowd._social_force_compiled(0.1, robot, np.zeros(2))
+        assert got.shape == ref.shape == (12, 2)
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
+        if accel is not None:  # the acceleration bound holds in both
+            dv = np.hypot(*(got - crowd.velocities).T)
+            assert (dv <= accel * 0.1 + 1e-12).all()
+
+
+def test_compiled_crowd_steps_as_numpy() -> None:
+    """Two crowds, one on the kernels, walk the same 60 cycles (goals reached and redrawn included)."""
+    rng = np.random.default_rng(3)
+    specs = [
+        PersonSpec(
+            position=(float(rng.uniform(-3, 3)), float(rng.uniform(-3, 3))),
+            speed=1.0,
+            behavior="SocialForce",
+            goals=((float(rng.uniform(-3, 3)), float(rng.uniform(-3, 3))),),
+            on_arrival="new",
+            regoal_rate=0.2,
+        )
+        for _ in range(8)
+    ]
+
+    def sampler(r: np.random.Generator) -> tuple[float, float]:
+        return float(r.uniform(-3, 3)), float(r.uniform(-3, 3))
+
+    a = Crowd(specs, goal_sampler=sampler, rng=np.random.default_rng(1))
+    b = Crowd(specs, goal_sampler=sampler, rng=np.random.default_rng(1), compiled=True)
+    for k in range(60):
+        robot = np.array([0.01 * k, 0.0])
+        a.step(0.1, robot, np.array([0.1, 0.0]))
+        b.step(0.1, robot, np.array([0.1, 0.0]))
+    np.testing.assert_allclose(b.positions, a.positions, atol=1e-10)
+    np.testing.assert_array_equal(np.isnan(b.goals), np.isnan(a.goals))
+    assert (a._goal_index > 0).any()  # some arrived: the events were exercised
+
+
+@pytest.mark.parametrize("fov", [2 * math.pi, 1.5])
+def test_in_view_kernel_equals_numpy(fov: float) -> None:
+    rng = np.random.default_rng(11)
+    statics = (Circle((1.0, 0.5), 0.5), Circle((-1.5, -1.0), 0.3))
+    for occlusion in (False, True):
+        cfg = SensorConfig(range=4.0, fov=fov, occlusion=occlusion)
+        for _ in range(20):
+            pts = rng.uniform(-6, 6, (40, 2))
+            eye, heading = rng.uniform(-1, 1, 2), float(rng.uniform(-4, 4))
+            ref = in_view(pts, eye, heading, cfg, statics)
+            occ_c = np.array([c.center for c in statics]) if occlusion else np.zeros((0, 2))
+            occ_r = np.array([c.radius for c in statics]) if occlusion else np.zeros(0)
+            got = ck.in_view(pts, eye, heading, cfg.range, cfg.fov, occ_c, occ_r)
+            np.testing.assert_array_equal(got, ref)
+            assert 0 < ref.sum() < 40  # in view and out of it both met
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.05])
+def test_compiled_sensor_tracks_as_numpy(noise: float) -> None:
+    """Sensors on the numpy reference and on the kernels give the same estimates and beliefs."""
+    cfg = SensorConfig(range=3.0, fov=2.5, noise=noise, window=3, occlusion=True)
+    statics = (Circle((0.5, 0.5), 0.4),)
+    a = Sensor(cfg, np.random.default_rng(5))
+    b = Sensor(cfg, np.random.default_rng(5), compiled=True)
+    rng = np.random.default_rng(2)
+    pos = rng.uniform(-4, 4, (15, 2))
+    vel = rng.uniform(-1, 1, (15, 2))
+    radii = np.full(15, 0.25)
+    model = MotionModel("acceleration", 0.5)
+    seen_counts = set()
+    for k in range(40):
+        pos = pos + 0.1 * vel
+        truth = CrowdTruth(0.1 * k, pos.copy(), vel.copy(), radii)
+        sa = a.sense(truth, np.zeros(2), 0.3 * k, statics)
+        sb = b.sense(truth, np.zeros(2), 0.3 * k, statics)
+        np.testing.assert_array_equal(sb.ids, sa.ids)
+        np.testing.assert_array_equal(sb.windows, sa.windows)
+        np.testing.assert_allclose(sb.positions, sa.positions, atol=1e-15)
+        np.testing.assert_allclose(sb.velocities, sa.velocities, rtol=1e-12, atol=1e-12)
+        assert a.beliefs(model, 0.1) == b.beliefs(model, 0.1)
+        seen_counts.add(len(sa.ids))
+    assert len(seen_counts) > 2  # people came and went
+
+
+def test_compiled_model_check_as_numpy() -> None:
+    rng = np.random.default_rng(4)
+    P = 10
+    a, b = ModelCheck(P, memory=1.0), ModelCheck(P, memory=1.0, compiled=True)
+    sensor = Sensor(SensorConfig(range=3.0), np.random.default_rng(0))
+    model = MotionModel("acceleration", 0.3)
+    pos = rng.uniform(-3, 3, (P, 2))
+    vel = rng.uniform(-1, 1, (P, 2))
+    outside = 0
+    for k in range(50):
+        vel = vel + rng.uniform(-0.06, 0.06, (P, 2))  # some beyond a_max·T = 0.03
+        pos = pos + 0.1 * vel
+        truth = CrowdTruth(0.1 * k, pos.copy(), vel.copy(), np.full(P, 0.25))
+        ia, ib = a.check(truth), b.check(truth)
+        np.testing.assert_array_equal(ib, ia)
+        outside += int((~ia).sum())
+        sensor.sense(truth, np.zeros(2), 0.0)
+        beliefs = sensor.beliefs(model, 0.1)
+        a.record(beliefs, truth.time)
+        b.record(beliefs, truth.time)
+        np.testing.assert_array_equal(b.last_outside, a.last_outside)
+    assert outside > 0
+
+
+def test_crowd_level_rollout_same_on_kernels_and_numpy() -> None:
+    """SafeWalk4 (30 people, every behaviour) with the crowd on its kernels or on numpy: the same episode."""
+    envs = []
+    for compiled in (True, False):
+        env = gym.make("wpg_gym/SafeWalk4-v0", crowd={"density": 0.3})
+        env.reset(seed=5)
+        u = env.unwrapped
+        assert u.crowd.compiled and u.sensor.compiled and u.model_check.compiled  # the default with numba
+        u.crowd.compiled = u.sensor.compiled = u.model_check.compiled = compiled
+        env.action_space.seed(0)
+        envs.append(env)
+    acts = [envs[0].action_space.sample() for _ in range(12)]
+    for a in acts:
+        (oa, ra, ta, _, ia), (ob, rb, tb, _, ib) = (e.step(a) for e in envs)
+        np.testing.assert_allclose(oa, ob, atol=1e-9)
+        np.testing.assert_allclose(envs[0].unwrapped.crowd.positions, envs[1].unwrapped.crowd.positions, atol=1e-9)
+        assert ia["people_sensed"] == ib["people_sensed"] and ia["people_in_model"] == ib["people_in_model"]
+        if ta or tb:
+            break

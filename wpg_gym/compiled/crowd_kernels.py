@@ -1,0 +1,222 @@
+"""The crowd levels' per-cycle arithmetic in numba: the social force, the sensor's view and tracks, the model check.
+
+References (numpy, kept as the readable definitions): :meth:`wpg_gym.crowd.people.Crowd._social_force`,
+:func:`wpg_gym.crowd.sensing.in_view` and :meth:`~wpg_gym.crowd.sensing.Sensor.sense`,
+:meth:`wpg_gym.crowd.audit.ModelCheck.check`; ``tests/test_crowd_kernels.py`` compares each pair on
+random inputs and the crowd levels' rollouts. Each kernel takes plain arrays and floats, so a call costs
+microseconds where the numpy reference makes some thirty small array operations per cycle.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["social_force", "in_view", "track", "model_inside", "goal_events"]
+
+
+@njit(cache=True, nogil=True)
+def social_force(
+    pos: np.ndarray,
+    vel: np.ndarray,
+    radii: np.ndarray,
+    goals: np.ndarray,
+    speeds: np.ndarray,
+    accel: np.ndarray,
+    idx: np.ndarray,
+    sees: np.ndarray,
+    robot: np.ndarray,
+    robot_reach: float,
+    robot_in: bool,
+    static_c: np.ndarray,
+    static_r: np.ndarray,
+    wall_p: np.ndarray,
+    wall_n: np.ndarray,
+    dt: float,
+    A: float,
+    B: float,
+    lam: float,
+    AW: float,
+    BW: float,
+    tau: float,
+    max_factor: float,
+) -> np.ndarray:
+    """The new velocities (k, 2) of the social-force people idx (k,): Helbing and Molnár's forces over dt.
+
+    robot_in: the robot (at ``robot``, of radius ``robot_reach``) is a neighbour for the people whose
+    ``sees`` is True. A person without a goal (NaN) has no drive and slows to a stop."""
+    k = idx.shape[0]
+    P = pos.shape[0]
+    out = np.empty((k, 2))
+    for a in range(k):
+        i = idx[a]
+        px, py = pos[i, 0], pos[i, 1]
+        vx, vy = vel[i, 0], vel[i, 1]
+        tx, ty = goals[i, 0] - px, goals[i, 1] - py
+        if math.isnan(tx) or math.isnan(ty):
+            tx = ty = 0.0
+        d = math.hypot(tx, ty)
+        if d > 1e-9:
+            s = speeds[i] * min(1.0, d / 0.5) / max(d, 1e-9)
+        else:
+            s = 0.0
+        fx, fy = (tx * s - vx) / tau, (ty * s - vy) / tau
+        hv = max(math.hypot(vx, vy), 1e-9)
+        hx, hy = vx / hv, vy / hv
+        ri = radii[i]
+        n_others = P + 1 if robot_in else P
+        for j in range(n_others):
+            if j < P:
+                if j == i:
+                    continue
+                ox, oy, orad = pos[j, 0], pos[j, 1], radii[j]
+            else:
+                if not sees[a]:
+                    continue
+                ox, oy, orad = robot[0], robot[1], robot_reach
+            dx, dy = px - ox, py - oy
+            dist = math.hypot(dx, dy)
+            m = max(dist, 1e-9)
+            nx, ny = dx / m, dy / m
+            mag = A * math.exp((ri + orad - dist) / B)
+            cos_phi = -(hx * nx + hy * ny)
+            w = mag * (lam + (1.0 - lam) * 0.5 * (1.0 + cos_phi))
+            fx += w * nx
+            fy += w * ny
+        for s_ in range(static_r.shape[0]):
+            dx, dy = px - static_c[s_, 0], py - static_c[s_, 1]
+            dd = math.hypot(dx, dy)
+            mag = AW * math.exp((ri + static_r[s_] - dd) / BW) / max(dd, 1e-9)
+            fx += mag * dx
+            fy += mag * dy
+        for w_ in range(wall_n.shape[0]):
+            dd = (px - wall_p[w_, 0]) * wall_n[w_, 0] + (py - wall_p[w_, 1]) * wall_n[w_, 1]
+            mag = AW * math.exp((ri - dd) / BW)
+            fx += mag * wall_n[w_, 0]
+            fy += mag * wall_n[w_, 1]
+        dvx, dvy = dt * fx, dt * fy
+        lim = accel[i] * dt
+        n = math.hypot(dvx, dvy)
+        if n > lim:
+            c = lim / max(n, 1e-300)
+            dvx *= c
+            dvy *= c
+        nvx, nvy = vx + dvx, vy + dvy
+        sp = math.hypot(nvx, nvy)
+        cap = max_factor * speeds[i]
+        if sp > cap:
+            c = cap / max(sp, 1e-12)
+            nvx *= c
+            nvy *= c
+        out[a, 0] = nvx
+        out[a, 1] = nvy
+    return out
+
+
+@njit(cache=True, nogil=True)
+def in_view(
+    points: np.ndarray,
+    eye: np.ndarray,
+    heading: float,
+    rng: float,
+    fov: float,
+    occ_c: np.ndarray,
+    occ_r: np.ndarray,
+) -> np.ndarray:
+    """Which points (P, 2) are within rng of eye, inside the fov (rad, 2π: all) about heading, and not
+    hidden behind a disc (occ_c, occ_r: empty without occlusion)."""
+    P = points.shape[0]
+    seen = np.zeros(P, dtype=np.bool_)
+    narrow = fov < 2.0 * math.pi
+    for p in range(P):
+        dx, dy = points[p, 0] - eye[0], points[p, 1] - eye[1]
+        dist = math.hypot(dx, dy)
+        if not dist <= rng:
+            continue
+        if narrow:
+            ang = math.atan2(dy, dx) - heading
+            ang = (ang + math.pi) % (2.0 * math.pi) - math.pi
+            if not abs(ang) <= 0.5 * fov:
+                continue
+        hidden = False
+        for c in range(occ_r.shape[0]):
+            qx, qy = occ_c[c, 0] - eye[0], occ_c[c, 1] - eye[1]
+            s = (dx * qx + dy * qy) / max(dist * dist, 1e-12)
+            s = min(max(s, 0.0), 1.0)
+            gap = math.hypot(s * dx - qx, s * dy - qy)
+            if gap < occ_r[c] and math.hypot(qx, qy) < dist:
+                hidden = True
+                break
+        seen[p] = not hidden
+    return seen
+
+
+@njit(cache=True, nogil=True)
+def track(
+    hist: np.ndarray,
+    times: np.ndarray,
+    length: np.ndarray,
+    slot: int,
+    time: float,
+    seen: np.ndarray,
+    measured: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Extend the tracks in place at ``slot`` (the ring's new newest, at ``time``) with the measured
+    positions of the seen people (indices, in order); forget the others. Returns (velocities (S, 2), the
+    cycles each was estimated over (S,))."""
+    W1 = hist.shape[0]
+    times[slot] = time
+    S = seen.shape[0]
+    P = length.shape[0]
+    is_seen = np.zeros(P, dtype=np.bool_)
+    for s in range(S):
+        is_seen[seen[s]] = True
+        hist[slot, seen[s], 0] = measured[s, 0]
+        hist[slot, seen[s], 1] = measured[s, 1]
+    for p in range(P):
+        length[p] = min(length[p] + 1, W1) if is_seen[p] else 0
+    vel = np.zeros((S, 2))
+    windows = np.zeros(S, dtype=np.int64)
+    for s in range(S):
+        n = length[seen[s]]
+        windows[s] = n - 1
+        if n > 1:
+            old = (slot - (n - 1)) % W1
+            dt = time - times[old]
+            vel[s, 0] = (measured[s, 0] - hist[old, seen[s], 0]) / dt
+            vel[s, 1] = (measured[s, 1] - hist[old, seen[s], 1]) / dt
+    return vel, windows
+
+
+@njit(cache=True, nogil=True)
+def model_inside(rows: np.ndarray, t: float, positions: np.ndarray, tol: float) -> np.ndarray:
+    """Who (P,) lies inside every live prediction rows (R, P, 8: centre, velocity, ρ₀ ρ₁ ρ₂, stamp) at t
+    (a NaN row predicts nothing and is passed)."""
+    R, P = rows.shape[0], rows.shape[1]
+    inside = np.ones(P, dtype=np.bool_)
+    for r in range(R):
+        for p in range(P):
+            if not inside[p]:
+                continue
+            w = rows[r, p]
+            mx, my = w[0] + t * w[2], w[1] + t * w[3]
+            tau = max(t - w[7], 0.0)
+            rho = w[4] + tau * (w[5] + tau * w[6])
+            if math.hypot(positions[p, 0] - mx, positions[p, 1] - my) > rho + tol:
+                inside[p] = False
+    return inside
+
+
+@njit(cache=True, nogil=True)
+def goal_events(positions: np.ndarray, goals: np.ndarray, tasked: np.ndarray, tol: float) -> tuple[np.ndarray, bool]:
+    """(arrived (P,), whether any arrived): the tasked people within tol of their goal (NaN: none)."""
+    P = positions.shape[0]
+    arrived = np.zeros(P, dtype=np.bool_)
+    anyone = False
+    for p in range(P):
+        if tasked[p] and math.hypot(positions[p, 0] - goals[p, 0], positions[p, 1] - goals[p, 1]) < tol:
+            arrived[p] = True
+            anyone = True
+    return arrived, anyone
