@@ -432,9 +432,13 @@ class WalkingMPC:
         support of feet that are not side by side).
         """
         if self.both_feet_down():
-            r = self.config.robot
-            half = np.array([r.foot_length / 2, r.foot_width / 2])
-            return project_to_polygon(z, convex_hull(feet_corners(self.feet, half)))
+            key = (*self.feet.left.tolist(), *self.feet.right.tolist())
+            kept = self.__dict__.get("_support_hull")
+            if kept is None or kept[0] != key:  # the hull of the feet as they are (a standing robot keeps them)
+                r = self.config.robot
+                half = np.array([r.foot_length / 2, r.foot_width / 2])
+                kept = self._support_hull = (key, convex_hull(feet_corners(self.feet, half)))
+            return project_to_polygon(z, kept[1])
         c, yaw, half = self.support_rectangle()
         R = rot(yaw)
         local = np.clip(R.T @ (np.asarray(z) - c), -half, half)
