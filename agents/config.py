@@ -111,6 +111,10 @@ class NormalizeConfig:
         return cls(**value)
 
 
+#: train.vec_env's choices
+VEC_ENVS = ("dummy", "subproc", "native")
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """One training run. Env steps count over all ``n_envs`` (as SB3's ``num_timesteps``)."""
@@ -121,6 +125,8 @@ class TrainConfig:
     policy: str = "MlpPolicy"
     total_timesteps: int = 200_000
     n_envs: int = 2
+    #: "subproc" (SB3's, a process per env), "dummy" (one process), "native" (wpg_gym's vector env: the envs
+    #: in one object, sharded over one worker process per core; agents.vec)
     vec_env: str = "subproc"
     seed: int = 0
     max_episode_steps: int = wpg_gym.MAX_EPISODE_STEPS
@@ -151,7 +157,12 @@ class TrainConfig:
         checks.choice("train.env_id", self.env_id, wpg_gym.ENV_IDS, err=ConfigError)
         checks.choice("train.safety_filter", self.safety_filter, FILTER_NAMES, err=ConfigError)
         checks.choice("train.algo", self.algo, ALGOS, err=ConfigError)
-        checks.choice("train.vec_env", self.vec_env, ("dummy", "subproc"), err=ConfigError)
+        checks.choice("train.vec_env", self.vec_env, VEC_ENVS, err=ConfigError)
+        if self.vec_env == "native" and self.prior is not None:
+            raise ConfigError(
+                f"train.vec_env: 'native' does not compose a prior's action (train.prior={self.prior!r}); "
+                "use 'subproc' or 'dummy'"
+            )
         for name, lo in (
             ("total_timesteps", 1),
             ("n_envs", 1),

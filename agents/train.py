@@ -99,12 +99,17 @@ def init_source(cfg: TrainConfig) -> Path | None:
 def make_env(cfg: TrainConfig, seed: int, vec_normalize: Path | None = None):
     """The training VecEnv: ``n_envs`` Monitor-wrapped SafeWalk envs, with VecNormalize if configured."""
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     vec_cls = SubprocVecEnv if cfg.vec_env == "subproc" and cfg.n_envs > 1 else DummyVecEnv
     env_kwargs: dict[str, Any] = {"safety_filter": cfg.safety_filter, "max_episode_steps": cfg.max_episode_steps}
     if cfg.env_config:
         env_kwargs["config"] = dict(cfg.env_config)
+    if cfg.vec_env == "native":  # the envs in one object, sharded over a worker process per core
+        from .vec import make_native
+
+        env = make_native(cfg.env_id, cfg.n_envs, seed, **env_kwargs)
+        return _normalized(cfg, env, vec_normalize)
     # "wpg_gym:" makes every worker import wpg_gym (which registers the ids), whatever its start method
     wrapper: dict[str, Any] = {}
     if cfg.prior is not None:  # a residual policy: each worker's env composes the prior's action
@@ -114,6 +119,13 @@ def make_env(cfg: TrainConfig, seed: int, vec_normalize: Path | None = None):
     env = make_vec_env(
         "wpg_gym:" + cfg.env_id, n_envs=cfg.n_envs, seed=seed, vec_env_cls=vec_cls, env_kwargs=env_kwargs, **wrapper
     )
+    return _normalized(cfg, env, vec_normalize)
+
+
+def _normalized(cfg: TrainConfig, env, vec_normalize: Path | None):
+    """env under VecNormalize: the saved statistics when given, else the config's settings (or env as it is)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
     if vec_normalize is not None and vec_normalize.is_file():
         env = VecNormalize.load(str(vec_normalize), env)
         env.training = True

@@ -51,7 +51,15 @@ def _register() -> None:
     }
     for env_id, (entry, kwargs, steps) in envs.items():
         if env_id not in registry:
-            register(id=env_id, entry_point="wpg_gym.envs." + entry, kwargs=kwargs, max_episode_steps=steps)
+            # gym.make_vec(env_id, N) gives the native vector env (wpg_gym.envs.vector): N robots, one object
+            vector = "wpg_gym.envs.vector:" + ("crowd_walk_vector" if entry.startswith("crowd") else "safe_walk_vector")
+            register(
+                id=env_id,
+                entry_point="wpg_gym.envs." + entry,
+                vector_entry_point=vector,
+                kwargs=kwargs,
+                max_episode_steps=steps,
+            )
 
 
 _register()

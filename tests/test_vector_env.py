@@ -1,0 +1,167 @@
+"""The native vector env (wpg_gym.envs.vector) and its stable-baselines3 adapter (agents.vec).
+
+Each is compared with the reference it stands in for, on seeded rollouts: gym.make_vec's
+SyncVectorEnv over gym.make envs, and SB3's DummyVecEnv (make_vec_env)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import wpg_gym  # noqa: F401
+from wpg_gym.envs.vector import WalkVectorEnv
+
+
+def _same(a, b, path="info") -> None:
+    """Batched infos equal: the same keys, masks and values (NaN equal to NaN, object arrays element-wise)."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and set(a) == set(b), f"{path}: keys {set(a) ^ set(b)}"
+        for k in a:
+            _same(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, np.ndarray) and a.dtype == object:
+        assert isinstance(b, np.ndarray) and a.shape == b.shape, path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _same(x, y, f"{path}[{i}]")
+    elif isinstance(a, (np.ndarray, list, tuple, float, int, bool, np.number)):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b), err_msg=path)
+    else:
+        assert a == b, path
+
+
+def _pair(env_id: str, n: int, mode: AutoresetMode, steps: int, **kwargs):
+    native = gym.make_vec(
+        env_id, n, vectorization_mode="vector_entry_point", max_episode_steps=steps, autoreset_mode=mode, **kwargs
+    )
+    sync = gym.make_vec(
+        env_id, n, vectorization_mode="sync", max_episode_steps=steps, vector_kwargs={"autoreset_mode": mode}, **kwargs
+    )
+    return native, sync
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_native_vector_env_equals_sync_vector_env(mode: AutoresetMode) -> None:
+    """Seeded random actions, episodes cut at 4 steps so every robot autoresets: the same rollouts."""
+    native, sync = _pair("wpg_gym/SafeWalk1-v0", 3, mode, 4)
+    assert isinstance(native, WalkVectorEnv) and native.metadata["autoreset_mode"] == mode
+    assert native.observation_space == sync.observation_space and native.action_space == sync.action_space
+    oa, ia = native.reset(seed=3)
+    ob, ib = sync.reset(seed=3)
+    np.testing.assert_array_equal(oa, ob)
+    _same(ia, ib)
+    rng = np.random.default_rng(0)
+    ended = 0
+    for _ in range(11):
+        act = rng.uniform(-1, 1, (3, 3)).astype(np.float32)
+        ra, rb = native.step(act), sync.step(act)
+        for x, y in zip(ra[:4], rb[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        _same(ra[4], rb[4])
+        ended += int(ra[3].sum() + ra[2].sum())
+    assert ended >= 6  # every robot's episode ended at least twice
+    native.close()
+    sync.close()
+
+
+def test_native_vector_env_default_for_make_vec_and_crowd_levels() -> None:
+    """make_vec with no mode gives the native env, on a crowd level too, and it equals the sync one."""
+    env = gym.make_vec("wpg_gym/SafeWalk0-v0", 2)
+    assert isinstance(env, WalkVectorEnv) and env.max_episode_steps == wpg_gym.MAX_EPISODE_STEPS
+    env.close()
+    native, sync = _pair("wpg_gym/SafeWalk3-v0", 2, AutoresetMode.NEXT_STEP, 3)
+    oa, _ = native.reset(seed=1)
+    ob, _ = sync.reset(seed=1)
+    np.testing.assert_array_equal(oa, ob)
+    for k in range(4):
+        act = np.full((2, 3), 0.2 * k - 0.3, dtype=np.float32)
+        ra, rb = native.step(act), sync.step(act)
+        for x, y in zip(ra[:4], rb[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        _same(ra[4], rb[4])
+
+
+def test_workers_shard_the_robots_and_give_the_same_rollout() -> None:
+    """Three robots over two worker processes step as three in one process (reset_mask and calls too)."""
+    one = gym.make_vec("wpg_gym/SafeWalk1-v0", 3, max_episode_steps=3)
+    two = gym.make_vec("wpg_gym/SafeWalk1-v0", 3, max_episode_steps=3, workers=2)
+    try:
+        oa, _ = one.reset(seed=8)
+        ob, _ = two.reset(seed=8)
+        np.testing.assert_array_equal(oa, ob)
+        rng = np.random.default_rng(1)
+        for _ in range(5):
+            act = rng.uniform(-1, 1, (3, 3)).astype(np.float32)
+            ra, rb = one.step(act), two.step(act)
+            for x, y in zip(ra[:4], rb[:4], strict=True):
+                np.testing.assert_array_equal(x, y)
+            _same(ra[4], rb[4])
+        mask = np.array([False, True, True])
+        oa, ia = one.reset(seed=[None, 20, 21], options={"reset_mask": mask})
+        ob, ib = two.reset(seed=[None, 20, 21], options={"reset_mask": mask})
+        np.testing.assert_array_equal(oa, ob)
+        _same(ia, ib)
+        assert list(ia["_goal"]) == [False, True, True]
+        assert two.get_attr("scene") == ("static",) * 3
+        assert two.call("_goal_distance", indices=[2]) == one.call("_goal_distance", indices=[2])
+        two.set_attr("render_view", [1.0, 2.0], indices=[0, 2])
+        assert two.get_attr("render_view") == (1.0, 1.3, 2.0)
+    finally:
+        one.close()
+        two.close()
+
+
+def test_bad_settings_are_refused_by_name() -> None:
+    with pytest.raises(ValueError, match="num_envs"):
+        gym.make_vec("wpg_gym/SafeWalk1-v0", 0)
+    with pytest.raises(ValueError, match="workers: at most num_envs=2"):
+        gym.make_vec("wpg_gym/SafeWalk1-v0", 2, workers=3)
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        gym.make_vec("wpg_gym/SafeWalk1-v0", 2, autoreset_mode="sometimes")
+    with pytest.raises(ValueError, match="safety_filter"):
+        gym.make_vec("wpg_gym/SafeWalk1-v0", 2, safety_filter="magic")
+    env = gym.make_vec("wpg_gym/SafeWalk1-v0", 2)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"actions: expected shape \(2, 3\)"):
+        env.step(np.zeros((3, 3), dtype=np.float32))
+    with pytest.raises(ValueError, match="seed: a list of num_envs=2"):
+        env.reset(seed=[1, 2, 3])
+    env.close()
+
+
+def test_sb3_adapter_steps_as_dummy_vec_env() -> None:
+    """agents.vec.NativeVecEnv (with workers) against SB3's DummyVecEnv: obs, rewards, dones, terminal obs."""
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from agents.vec import make_native
+
+    kwargs = {"safety_filter": "mpc", "max_episode_steps": 3}
+    ref = make_vec_env("wpg_gym:wpg_gym/SafeWalk1-v0", n_envs=2, seed=5, vec_env_cls=DummyVecEnv, env_kwargs=kwargs)
+    nat = make_native("wpg_gym/SafeWalk1-v0", 2, 5, workers=2, **kwargs)
+    try:
+        np.testing.assert_array_equal(nat.reset(), ref.reset())
+        rng = np.random.default_rng(2)
+        dones = 0
+        for _ in range(7):
+            act = rng.uniform(-1, 1, (2, 3)).astype(np.float32)
+            oa, ra, da, ia = nat.step(act)
+            ob, rb, db, ib = ref.step(act)
+            np.testing.assert_array_equal(oa, ob)
+            np.testing.assert_array_equal(ra, rb)
+            np.testing.assert_array_equal(da, db)
+            for x, y in zip(ia, ib, strict=True):
+                assert x["TimeLimit.truncated"] == y["TimeLimit.truncated"]
+                assert ("terminal_observation" in x) == ("terminal_observation" in y)
+                if "terminal_observation" in x:
+                    np.testing.assert_array_equal(x["terminal_observation"], y["terminal_observation"])
+                    assert x["episode"]["r"] == pytest.approx(y["episode"]["r"], abs=1e-6)  # Monitor rounds to 1e-6
+                    assert x["episode"]["l"] == y["episode"]["l"]
+                assert x["filter"] == y["filter"]
+            dones += int(da.sum())
+        assert dones >= 4
+        assert nat.env_method("_goal_distance", indices=1) == ref.env_method("_goal_distance", indices=1)
+    finally:
+        nat.close()
+        ref.close()
