@@ -80,6 +80,8 @@ def test_a_typo_names_the_key_and_the_accepted_ones(tmp_path, data, named, accep
         ({"tensorboard": "yes"}, "train.tensorboard"),
         ({"zoo": "zoo/ppo.yml", "env_id": "wpg_gym/SafeWalk9-v0"}, "SafeWalk9"),
         ({"zoo": "zoo/nope.yml"}, "zoo/nope.yml"),
+        ({"vec_env": "threads"}, "train.vec_env"),
+        ({"vec_env": "native", "prior": "gap"}, "train.vec_env"),
     ],
 )
 def test_bad_values_name_the_field(tmp_path, data, field):
@@ -280,6 +282,29 @@ def test_the_same_seed_gives_the_same_run(tmp_path):
     a = curve("a", 0)
     assert curve("b", 0) == a
     assert curve("c", 1) != a
+
+
+def test_the_native_vector_env_trains_as_the_dummy_one(tmp_path):
+    """train.vec_env native (two worker processes) collects the rollouts DummyVecEnv does: the same run."""
+    from agents.train import train
+
+    def run(name: str, vec_env: str) -> tuple[list[list[str]], dict]:
+        cfg = TrainConfig(
+            **{
+                **TINY,
+                "total_timesteps": 128,
+                "eval_freq": 64,
+                "checkpoint_freq": 0,
+                "tensorboard": False,
+                "vec_env": vec_env,
+                "out": str(tmp_path / name),
+            }
+        )
+        res = train(cfg)
+        rows = [[v for k, v in row.items() if k != "wall_seconds"] for row in _rows(tmp_path / name / "evals.csv")]
+        return rows, res.tally
+
+    assert run("native", "native") == run("dummy", "dummy")
 
 
 def test_ctrl_c_saves_a_checkpoint_to_resume_from(tmp_path, monkeypatch, capsys):
