@@ -53,7 +53,9 @@ def _policy_arguments(p: argparse.ArgumentParser, episodes: int) -> None:
         help="which model of a run folder: final (model.zip), best (best_model.zip), latest checkpoint",
     )
     p.add_argument("--algo", help="the model's SB3 algorithm (default: the run's config, else PPO)")
-    p.add_argument("--env", choices=list(wpg_gym.ENV_IDS), help="default: the env the model was trained on")
+    p.add_argument(
+        "--env", choices=[*wpg_gym.ENV_IDS, *wpg_gym.CROWD_ENV_IDS], help="default: the env the model was trained on"
+    )
     p.add_argument("--episodes", type=int, default=episodes, help=f"seeded episodes (default {episodes})")
     p.add_argument(
         "--seed0",

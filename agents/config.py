@@ -111,6 +111,11 @@ class NormalizeConfig:
         return cls(**value)
 
 
+#: policy_kwargs.features_extractor_class's names (agents.sets.EXTRACTORS, which needs torch)
+EXTRACTOR_NAMES = ("sets",)
+#: the set extractor's settings (agents.sets.SetExtractor) and its poolings
+SET_KWARGS = ("pooling", "hidden", "features_dim")
+SET_POOLINGS = ("attention", "mean")
 #: train.vec_env's choices
 VEC_ENVS = ("dummy", "subproc", "native")
 
@@ -154,7 +159,7 @@ class TrainConfig:
     init_from: str | None = None
 
     def __post_init__(self) -> None:
-        checks.choice("train.env_id", self.env_id, wpg_gym.ENV_IDS, err=ConfigError)
+        checks.choice("train.env_id", self.env_id, (*wpg_gym.ENV_IDS, *wpg_gym.CROWD_ENV_IDS), err=ConfigError)
         checks.choice("train.safety_filter", self.safety_filter, FILTER_NAMES, err=ConfigError)
         checks.choice("train.algo", self.algo, ALGOS, err=ConfigError)
         checks.choice("train.vec_env", self.vec_env, VEC_ENVS, err=ConfigError)
@@ -212,10 +217,13 @@ class TrainConfig:
     def env_settings(self):
         """The training envs' :class:`~wpg_gym.envs.safe_walk.EnvConfig` (the scene's, updated by env_config)."""
         from wpg_gym.config import section
+        from wpg_gym.envs.crowd_walk import CROWD_ENV_FIELDS
         from wpg_gym.envs.safe_walk import SCENES, EnvConfig
 
+        # a crowd level walks SafeWalk's "empty" scene with its own fields; its people come from its crowd config
+        base = SCENES[self.scene] if self.scene in SCENES else {**SCENES["empty"], **CROWD_ENV_FIELDS}
         try:
-            return section(EnvConfig, "train.env_config", {**SCENES[self.scene], **self.env_config})
+            return section(EnvConfig, "train.env_config", {**base, **self.env_config})
         except ConfigError as exc:  # EnvConfig names its fields env.<field>: here they are train.env_config.<field>
             msg = str(exc)
             raise ConfigError("train.env_config." + msg[4:] if msg.startswith("env.") else msg) from None
@@ -281,6 +289,23 @@ def check_hyperparameters(algo: str, policy: str, hp: Mapping[str, Any]) -> None
         if n not in ("self", "observation_space", "action_space", "lr_schedule")
     ]
     _refuse_unknown(f"train.hyperparameters.policy_kwargs ({algo}'s {policy}, {policy_cls.__name__})", pk, accepted)
+    fx = pk.get("features_extractor_class")
+    if fx is not None and fx not in EXTRACTOR_NAMES:
+        raise ConfigError(
+            f"train.hyperparameters.policy_kwargs.features_extractor_class: one of {list(EXTRACTOR_NAMES)}, got {fx!r}"
+        )
+    fk = _mapping("train.hyperparameters.policy_kwargs.features_extractor_kwargs", pk.get("features_extractor_kwargs"))
+    if fk:
+        if fx is None:
+            raise ConfigError(
+                "train.hyperparameters.policy_kwargs.features_extractor_kwargs: given without features_extractor_class"
+            )
+        _refuse_unknown("train.hyperparameters.policy_kwargs.features_extractor_kwargs", fk, list(SET_KWARGS))
+        if "pooling" in fk:
+            checks.choice("features_extractor_kwargs.pooling", fk["pooling"], SET_POOLINGS, err=ConfigError)
+        for k in ("hidden", "features_dim"):
+            if k in fk:
+                checks.integer(f"features_extractor_kwargs.{k}", fk[k], 4, 4096, err=ConfigError)
     act = pk.get("activation_fn")
     if act is not None and act not in ACTIVATIONS:
         raise ConfigError(f"train.hyperparameters.policy_kwargs.activation_fn: one of {list(ACTIVATIONS)}, got {act!r}")
@@ -322,6 +347,10 @@ def model_kwargs(cfg: TrainConfig) -> dict[str, Any]:
         names = {"relu": nn.ReLU, "tanh": nn.Tanh, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU, "gelu": nn.GELU}
         if "activation_fn" in pk:
             pk["activation_fn"] = names[pk["activation_fn"]]
+        if "features_extractor_class" in pk:  # a name (agents.sets.EXTRACTORS): the class
+            from .sets import EXTRACTORS
+
+            pk["features_extractor_class"] = EXTRACTORS[pk["features_extractor_class"]]
         hp["policy_kwargs"] = pk
     noise_type, noise_std = hp.pop("noise_type", None), float(hp.pop("noise_std", 0.1))
     if noise_type is not None:
@@ -408,7 +437,7 @@ def load_train_config(spec: str | Path | None, **overrides: Any) -> TrainConfig:
     if zoo:
         env_id = overrides.get("env_id", data.get("env_id", TrainConfig.env_id))
         # the env first: an unknown id is this config's mistake, not the zoo file's missing entry
-        checks.choice("train.env_id", env_id, wpg_gym.ENV_IDS, err=ConfigError)
+        checks.choice("train.env_id", env_id, (*wpg_gym.ENV_IDS, *wpg_gym.CROWD_ENV_IDS), err=ConfigError)
         merged = load_zoo_entry(zoo, env_id)
     for layer in (data, overrides):
         for k, v in layer.items():

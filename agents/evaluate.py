@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--policy", choices=sorted(BASELINES), default="goal")
     ap.add_argument("--model", help="a stable-baselines3 model (.zip) to evaluate instead of a baseline")
     ap.add_argument("--algo", default=None, help="the model's SB3 algorithm class (default: its run's, else PPO)")
-    ap.add_argument("--env", default="wpg_gym/SafeWalk1-v0", choices=list(wpg_gym.ENV_IDS))
+    ap.add_argument("--env", default="wpg_gym/SafeWalk1-v0", choices=[*wpg_gym.ENV_IDS, *wpg_gym.CROWD_ENV_IDS])
     ap.add_argument("--filter", default="mpc", choices=list(wpg_gym.filter.FILTER_NAMES))
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--max-steps", type=int, default=None)

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+import wpg_gym
 from agents.config import TrainConfig, load_train_config, load_zoo_entry
 from conftest import interrupt_training_at
 from wpg_gym.cli import main
@@ -81,6 +82,29 @@ def test_a_typo_names_the_key_and_the_accepted_ones(tmp_path, data, named, accep
         ({"zoo": "zoo/ppo.yml", "env_id": "wpg_gym/SafeWalk9-v0"}, "SafeWalk9"),
         ({"zoo": "zoo/nope.yml"}, "zoo/nope.yml"),
         ({"vec_env": "threads"}, "train.vec_env"),
+        (
+            {"hyperparameters": {"policy_kwargs": {"features_extractor_class": "transformer"}}},
+            "features_extractor_class",
+        ),
+        (
+            {
+                "hyperparameters": {
+                    "policy_kwargs": {"features_extractor_class": "sets", "features_extractor_kwargs": {"pool": 1}}
+                }
+            },
+            "features_extractor_kwargs",
+        ),
+        (
+            {
+                "hyperparameters": {
+                    "policy_kwargs": {
+                        "features_extractor_class": "sets",
+                        "features_extractor_kwargs": {"pooling": "max"},
+                    }
+                }
+            },
+            "features_extractor_kwargs.pooling",
+        ),
         ({"vec_env": "native", "prior": "gap"}, "train.vec_env"),
     ],
 )
@@ -121,7 +145,8 @@ def test_every_experiment_config_is_valid(path):
 def test_every_zoo_entry_is_valid_for_its_algorithm(zoo):
     algo = Path(zoo).name.upper()
     data = yaml.safe_load(find_config(zoo).read_text())
-    assert set(data) == {"wpg_gym/SafeWalk0-v0", "wpg_gym/SafeWalk1-v0", "wpg_gym/SafeWalk2-v0"}
+    base = {"wpg_gym/SafeWalk0-v0", "wpg_gym/SafeWalk1-v0", "wpg_gym/SafeWalk2-v0"}
+    assert base <= set(data) <= base | set(wpg_gym.CROWD_ENV_IDS)  # PPO's also has the crowd levels
     for env_id in data:
         fields = load_zoo_entry(zoo, env_id)
         TrainConfig(env_id=env_id, algo=algo, **{k: v for k, v in fields.items() if k != "zoo"})

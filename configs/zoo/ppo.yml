@@ -22,3 +22,10 @@ wpg_gym/SafeWalk2-v0:
 wpg_gym/SafeWalk0-v0:
   <<: *ppo
   n_timesteps: !!float 5e4
+# the crowd levels: the same settings; a policy that sees the crowd as a set is the config's (ppo_safewalk4_sets)
+wpg_gym/SafeWalk3-v0:
+  <<: *ppo
+  n_timesteps: !!float 3e5
+wpg_gym/SafeWalk4-v0:
+  <<: *ppo
+  n_timesteps: !!float 3e5

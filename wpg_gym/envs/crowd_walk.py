@@ -52,7 +52,7 @@ from .crowd_scenes import SCENE_KINDS, CrowdScene, draw_scene
 from .observation import ObservationLayout
 from .safe_walk import START, SafeWalkEnv, StepResult
 
-__all__ = ["CrowdConfig", "CrowdWalkEnv", "DENSITIES"]
+__all__ = ["CrowdConfig", "CrowdWalkEnv", "DENSITIES", "CROWD_ENV_FIELDS"]
 
 #: the room's density presets (people per m²)
 DENSITIES = {"sparse": 0.05, "medium": 0.1, "dense": 0.2, "packed": 0.3}
@@ -183,6 +183,10 @@ def _nearest_on_wall(w: Wall, c: np.ndarray) -> Circle:
     return Circle((float(q[0]), float(q[1])), 0.0)
 
 
+#: the SafeWalk settings (EnvConfig fields over the "empty" scene's) of every crowd level
+CROWD_ENV_FIELDS = {"goal_distance": (3.0, 15.0), "n_obs_obstacles": 6}
+
+
 class CrowdWalkEnv(SafeWalkEnv):
     """SafeWalk in a crowd: see the module docstring for what differs, SafeWalkEnv for the rest.
 
@@ -215,7 +219,7 @@ class CrowdWalkEnv(SafeWalkEnv):
         filter_config: FilterConfig | Mapping[str, Any] | None = None,
     ) -> None:
         self.crowd_cfg = _crowd_config(scene, crowd)
-        env_fields = {"goal_distance": (3.0, 15.0), "n_obs_obstacles": 6, **dict(config or {})}
+        env_fields = {**CROWD_ENV_FIELDS, **dict(config or {})}
         super().__init__("empty", safety_filter, render_mode, env_fields, robot, mpc, avoidance, filter_config)
         # SafeWalk's layout, its slots holding the nearest static discs, walls' points and sensed people together
         self.layout = ObservationLayout(self.cfg.n_obs_obstacles + self.crowd_cfg.n_obs_people)
