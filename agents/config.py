@@ -347,10 +347,6 @@ def model_kwargs(cfg: TrainConfig) -> dict[str, Any]:
         names = {"relu": nn.ReLU, "tanh": nn.Tanh, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU, "gelu": nn.GELU}
         if "activation_fn" in pk:
             pk["activation_fn"] = names[pk["activation_fn"]]
-        if "features_extractor_class" in pk:  # a name (agents.sets.EXTRACTORS): the class
-            from .sets import EXTRACTORS
-
-            pk["features_extractor_class"] = EXTRACTORS[pk["features_extractor_class"]]
         hp["policy_kwargs"] = pk
     noise_type, noise_std = hp.pop("noise_type", None), float(hp.pop("noise_std", 0.1))
     if noise_type is not None:

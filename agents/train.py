@@ -122,6 +122,19 @@ def make_env(cfg: TrainConfig, seed: int, vec_normalize: Path | None = None):
     return _normalized(cfg, env, vec_normalize)
 
 
+def _with_classes(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The model's arguments with a features extractor's name (agents.sets.EXTRACTORS) made its class."""
+    pk = kwargs.get("policy_kwargs")
+    if pk and isinstance(pk.get("features_extractor_class"), str):
+        from .sets import EXTRACTORS
+
+        kwargs = {
+            **kwargs,
+            "policy_kwargs": {**pk, "features_extractor_class": EXTRACTORS[pk["features_extractor_class"]]},
+        }
+    return kwargs
+
+
 def _normalized(cfg: TrainConfig, env, vec_normalize: Path | None):
     """env under VecNormalize: the saved statistics when given, else the config's settings (or env as it is)."""
     from stable_baselines3.common.vec_env import VecNormalize
@@ -195,7 +208,9 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
         model, env, tally = _load(cfg, checkpoint, start_steps)
     else:
         env = make_env(cfg, cfg.seed, None if source is None else companion(source, "vecnormalize", ".pkl"))
-        model = getattr(sb3, cfg.algo)(cfg.policy, env, seed=cfg.seed, device="cpu", verbose=0, **model_kwargs(cfg))
+        model = getattr(sb3, cfg.algo)(
+            cfg.policy, env, seed=cfg.seed, device="cpu", verbose=0, **_with_classes(model_kwargs(cfg))
+        )
         if source is not None:  # the weights (and optimiser state) of the source; this config's settings
             model.set_parameters(str(source), exact_match=True, device="cpu")
         tally = TrainTally()
