@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import datetime
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from .episodes import EpisodeResult
+from .journal import Journal, run_identity
 from .metrics import RowMetrics, aggregate
 from .report import RunInfo, machine_description, markdown, write_csv, write_episodes_csv
 from .runner import BenchConfig, draw_layouts, make_tasks, run_tasks
@@ -31,9 +33,14 @@ def run_benchmark(
 ) -> BenchOutput:
     """Run every (level, policy, filter) on the same seeded layouts and write the tables and figures to ``out``."""
     t0 = time.perf_counter()
+    journal = Journal(out, run_identity(cfg))  # what an interrupted run of this command made (see journal.py)
     layouts = {level: draw_layouts(level, cfg.episodes, cfg.seed) for level in cfg.levels}
     tasks = make_tasks(cfg, layouts)
-    results = run_tasks(tasks, cfg.workers, cfg.ray_address, progress)
+    todo = journal.missing(tasks)
+    if len(todo) < len(tasks):
+        print(f"resuming from {journal.path}: {len(tasks) - len(todo)} of {len(tasks)} episodes done", file=sys.stderr)
+    run_tasks(todo, cfg.workers, cfg.ray_address, progress, on_result=journal.add)
+    results = journal.results(tasks)
     rows = aggregate(results, cfg.filters if "none" in cfg.filters else ("none", *cfg.filters))
     out.mkdir(parents=True, exist_ok=True)
     files = [out / "results.csv", out / "episodes.csv"]
@@ -66,4 +73,5 @@ def run_benchmark(
             figures.append("gallery.png")
         write_markdown(figures)
     files = [out / "results.md", *files, *(out / f for f in figures)]
+    journal.close()  # the run is whole: its tables are written, the journal is not needed to resume
     return BenchOutput(rows, results, files, time.perf_counter() - t0)

@@ -257,8 +257,20 @@ def cmd_bench(a: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     from .bench import run_benchmark
+    from .journal import JOURNAL_NAME
 
     command = command_line(a)
-    out = run_benchmark(cfg, Path(a.out), command, progress=not a.no_progress, plots=not a.no_plots)
+    try:
+        out = run_benchmark(cfg, Path(a.out), command, progress=not a.no_progress, plots=not a.no_plots)
+    except ValueError as exc:  # the folder's journal is another run's
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(
+            f"\ninterrupted: the finished episodes are kept in {Path(a.out) / JOURNAL_NAME}; "
+            "the same command resumes the run",
+            file=sys.stderr,
+        )
+        return 130
     print(f"{len(out.results)} episodes in {out.wall_s / 60:.1f} min; wrote " + ", ".join(map(str, out.files)))
     return 0

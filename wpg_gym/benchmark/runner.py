@@ -213,9 +213,14 @@ def _import_roots() -> list[str]:
 
 
 def run_tasks(
-    tasks: Sequence[EpisodeTask], workers: int = 1, ray_address: str | None = None, progress: bool = True
+    tasks: Sequence[EpisodeTask],
+    workers: int = 1,
+    ray_address: str | None = None,
+    progress: bool = True,
+    on_result: Callable[[EpisodeResult], None] | None = None,
 ) -> list[EpisodeResult]:
-    """Every task's result (in the tasks' order), on Ray, a local pool, or this process."""
+    """Every task's result (in the tasks' order), on Ray, a local pool, or this process; ``on_result`` is
+    called with each as it finishes (the journal's append)."""
     bar = Progress(len(tasks)) if progress else None
 
     def tick() -> None:
@@ -223,10 +228,15 @@ def run_tasks(
             bar.update()
 
     if ray_address is not None:
-        results = list(_ray(tasks, ray_address, workers, tick))
+        stream = _ray(tasks, ray_address, workers, tick)
     elif workers > 1 and len(tasks) > 1:
-        results = list(_local_pool(tasks, workers, tick))
+        stream = _local_pool(tasks, workers, tick)
     else:
-        results = list(_in_process(tasks, tick))
+        stream = _in_process(tasks, tick)
+    results = []
+    for r in stream:
+        if on_result is not None:
+            on_result(r)
+        results.append(r)
     rank = {(t.layout.level, t.layout.index, t.policy.name, t.filter): i for i, t in enumerate(tasks)}
     return sorted(results, key=lambda r: rank[(r.level, r.index, r.policy, r.filter)])
