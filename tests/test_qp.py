@@ -639,3 +639,34 @@ def test_daqp_kept_factor_gives_the_cold_answer():
         if cold.ok:
             np.testing.assert_allclose(kept.x, cold.x, rtol=1e-10, atol=1e-12)
     assert 1 <= len(be._workspaces) <= 3  # one per size of this H
+
+
+# --------------------------------------------------------------------------- soak: kept workspaces, cycling
+def test_kept_workspace_lives_no_longer_than_its_hessian():
+    """A kept DAQP workspace holds its H weakly: once the caller's caches drop H, the workspace goes too.
+
+    It used to hold H itself, so every Hessian the compiled engine's memos had let go stayed alive with its
+    workspace (the filter's never repeat): resident memory grew by ~0.7 MB per 10,000 env steps."""
+    import gc
+
+    be = DaqpBackend()
+    rng = np.random.default_rng(0)
+    n, mA = 6, 3
+    A = rng.normal(size=(mA, n))
+    bl, bu = np.full(n + mA, -1.0), np.full(n + mA, 1.0)
+    hessians = [np.eye(n) * (2.0 + k) for k in range(5)]
+    for H in hessians:
+        for _ in range(2):  # set up, then updated on the kept factor
+            r = be.solve_prepared(H, rng.normal(size=n), A, bl, bu, None, lambda x: 0.0, keep_factor=True)
+            assert r.ok
+    assert len(be._workspaces) == 5
+    kept = hessians[2]
+    del H, r
+    hessians.clear()
+    gc.collect()
+    assert [k[0] for k in be._workspaces] == [id(kept)]
+    g = rng.normal(size=n)
+    warm = be.solve_prepared(kept, g, A, bl, bu, None, lambda x: 0.0, keep_factor=True)
+    cold = be.solve_prepared(kept, g, A, bl, bu, None, lambda x: 0.0)
+    np.testing.assert_array_equal(warm.x, cold.x)  # the kept factor is a cold call's
+

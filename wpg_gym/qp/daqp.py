@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import collections
 import time
+import weakref
 from collections.abc import Callable
 
 import numpy as np
@@ -155,20 +156,27 @@ class DaqpBackend(Backend):
     KEPT_WORKSPACES = 128
 
     def _solve_kept(self, H, g, A, bl, bu, sense) -> tuple[np.ndarray, int, int]:
-        """Solve on a kept DAQP workspace of this H (see solve_prepared): (x, exit flag, iterations)."""
+        """Solve on a kept DAQP workspace of this H (see solve_prepared): (x, exit flag, iterations).
+
+        A workspace lives as long as its H: it holds a weak reference to H (DAQP's model is set up on a
+        copy, since it keeps its arrays), and is dropped when the caller's caches release H. Holding H
+        itself kept every Hessian the compiled engine's memos had let go (a filter's, never repeating),
+        with its DAQP workspace, until KEPT_WORKSPACES of them were held: resident memory grew by about
+        0.7 MB per 10,000 env steps.
+        """
         n, mA, m = H.shape[0], A.shape[0], bu.shape[0]
         if sense is None:
             sense = np.zeros(m, dtype=np.intc)
         # DAQP's update ignores an array of another size without a word: every size is part of the key
         key = (id(H), n, mA, m)
         kept = self._workspaces.get(key)
-        if kept is None or kept[0] is not H:
+        if kept is None or kept[0]() is not H:
             model = self._daqp_model()
             model.settings = self.settings
-            flag, _ = model.setup(H, g, A, bu, bl, sense)
+            flag, _ = model.setup(H.copy(), g, A, bu, bl, sense)
             if flag < 0:
                 return np.full(n, np.nan), int(flag), 0
-            self._workspaces[key] = (H, model)
+            self._workspaces[key] = (weakref.ref(H, _dropper(self._workspaces, key)), model)
             if len(self._workspaces) > self.KEPT_WORKSPACES:
                 self._workspaces.popitem(last=False)
         else:
@@ -182,3 +190,14 @@ class DaqpBackend(Backend):
                 return np.full(n, np.nan), int(flag), 0
         x, _fval, flag, info = model.solve()
         return x, int(flag), info["iterations"]
+
+
+def _dropper(workspaces: collections.OrderedDict, key: tuple) -> Callable:
+    """The weak reference's callback: drops the workspace of a Hessian nothing holds any more."""
+
+    def drop(ref: weakref.ref) -> None:
+        kept = workspaces.get(key)
+        if kept is not None and kept[0] is ref:
+            del workspaces[key]
+
+    return drop
