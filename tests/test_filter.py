@@ -326,12 +326,14 @@ def test_fallback_when_the_solver_fails(monkeypatch, measure_fails):
     assert r.fallback and r.status == "infeasible" and r.standing
     assert np.isnan(r.certified).all() and r.swing_foot is None
     if measure_fails:
-        # the phase-1 QP failed as well: the slack is unknown
-        assert math.isnan(r.phase1_slack)
+        # the phase-1 QP failed as well: no figure (never NaN), and the status says why
+        assert r.phase1_slack is None and r.phase1_status == "failed: infeasible (forced by the test)"
+        assert r.as_dict()["phase1_slack"] is None
     else:
         # the forced failure hid a feasible QP: the measured slack is (about) zero
         assert fake.calls >= 2  # the certifying QP, then the phase-1 QP
         assert math.isfinite(r.phase1_slack) and 0.0 <= r.phase1_slack < 1e-6
+        assert r.phase1_status == "measured"
     np.testing.assert_array_equal(o.cop, committed.cop[1:9])
     assert f.support == support
     # the next step starts from standing, with the alternation's foot (nothing is in the way)
@@ -511,3 +513,41 @@ def test_standing_gain_reaches_the_controller():
     target = xi + np.array([0.01, 0.0])
     z = f.mpc.standing_cop(target)
     np.testing.assert_allclose(z, f.mpc.clip_to_support(xi + 2.5 * (xi - target)), atol=1e-15)
+
+
+def _nan_paths(d, path=""):
+    """Where a NaN sits in a nested dict / list of an env's info."""
+    if isinstance(d, dict):
+        for k, v in d.items():
+            yield from _nan_paths(v, f"{path}.{k}")
+    elif isinstance(d, (list, tuple, np.ndarray)):
+        for v in d:
+            yield from _nan_paths(v, f"{path}[]")
+    elif isinstance(d, (float, np.floating)) and math.isnan(d):
+        yield path
+
+
+def test_fast_robot_reports_figures_or_explained_statuses():
+    """A faster robot (step_x_max 0.6) on SafeWalk1, seed 4, goal-seeking: from step 7 on most steps are
+    infeasible; every report's phase-1 slack is then a measured, finite figure, and no figure of the info is
+    NaN (the certified step alone is NaN, documented, when nothing lands)."""
+    import gymnasium as gym
+
+    import wpg_gym  # noqa: F401
+
+    env = gym.make("wpg_gym/SafeWalk1-v0", robot={"step_x_max": 0.6})
+    obs, _ = env.reset(seed=4)
+    infeasible = 0
+    for _ in range(12):
+        gx, gy = float(obs[0]), float(obs[1])
+        ang = math.atan2(gy, gx)
+        obs, _, term, trunc, info = env.step(np.array([max(0.0, math.cos(ang)), -1.0, np.clip(ang / 0.4, -1, 1)]))
+        f = info["filter"]
+        assert [p for p in _nan_paths(info) if p != ".filter.certified[]"] == []
+        if f["status"] == "infeasible":
+            infeasible += 1
+            assert f["phase1_status"] == "measured" and math.isfinite(f["phase1_slack"]) and f["phase1_slack"] > 0
+        else:
+            assert f["phase1_slack"] is not None and math.isfinite(f["phase1_slack"])
+        assert not (term or trunc)
+    assert infeasible >= 4

@@ -312,11 +312,11 @@ class _AlwaysInfeasible(DaqpBackend):
         return QPResult(None, "infeasible", False, 0, 0.0, INF, self.name, "forced by the test")
 
 
-def test_failed_phase1_measurement_is_nan():
+def test_failed_phase1_measurement_is_none_and_explained():
     hard = (np.array([[1.0, 0.0]]), np.array([0.0]), np.array([1.0]))
     res = solve_hierarchy(2, [hard], None, None, [[Objective(np.eye(2), np.zeros(2))]], _AlwaysInfeasible())
     assert res.status == "infeasible" and not res.ok
-    assert isinstance(res.phase1_slack, float) and np.isnan(res.phase1_slack)
+    assert res.phase1_slack is None and res.phase1_status == "failed: infeasible (forced by the test)"
     assert res.phase1_per_row.shape == (1,) and np.isnan(res.phase1_per_row).all()
 
 

@@ -112,7 +112,10 @@ class FilterReport:
     phase1_slack: by how much the hard rows failed (when infeasible, the
     largest over the step's cycles): the least t (m) such that every row
     relaxed by t holds, i.e. the worst row's violation at the best point
-    (``phase1_slack(norm="linf")``); fallback: the committed plan was
+    (``phase1_slack(norm="linf")``), None when no failed cycle of the step
+    was measured; phase1_status: "measured", or why a failed cycle has no
+    measure (the first such cycle's: "not measured ...", "failed: <the
+    phase-1 QP's status>"), "" when nothing failed; fallback: the committed plan was
     followed (at the step's start or inside it); standing: the robot ends
     the step in standing mode — both feet down, on its stop plan or held by
     capture-point feedback (the CoM may still be settling); the next step
@@ -131,7 +134,8 @@ class FilterReport:
     status: str = ""
     solve_time: float = 0.0
     step_solve_time: float = 0.0
-    phase1_slack: float = 0.0
+    phase1_slack: float | None = 0.0
+    phase1_status: str = ""
     fallback: bool = False
     standing: bool = False
     started_from_standing: bool = False
@@ -427,20 +431,20 @@ class SafetyFilter:
         report = FilterReport(proposal=prop.copy(), certified=np.full(3, np.nan), started_from_standing=start)
         total = 0.0
         chosen = None
-        first_status, first_slack = "", 0.0
+        first_status, first_slack, first_measure = "", 0.0, ""
         for support, p in self._options(prop):
             pending, clipped = self._try(support, p, start)
             res = pending.result
             total += res.solve_time
             if not first_status:
-                first_status, first_slack = res.status, float(res.phase1_slack)
+                first_status, first_slack, first_measure = res.status, res.phase1_slack, res.phase1_status
             if res.ok:
                 chosen = (support, clipped, pending)
                 break
         report.solve_time = total
         if chosen is None:
             report.status = first_status
-            report.phase1_slack = first_slack
+            report.phase1_slack, report.phase1_status = first_slack, first_measure
             report.fallback = True
             report.intervened = True
             if not self.certifies:
@@ -505,6 +509,7 @@ class SafetyFilter:
         landed = False
         infeasible = 0
         fallback = False
+        measures: list[tuple[float | None, str]] = []  # the failed cycles' phase-1 (slack, status)
         # a step lands after at most start DS + TDS + SS cycles; the cap only guards the loop
         cap = c.start_ds_cycles + c.tds_cycles + c.ss_cycles + 1
         while not landed and len(records) < cap:
@@ -519,12 +524,17 @@ class SafetyFilter:
                 if not fallback:
                     report.status = rec.status
                 fallback = True
-                report.phase1_slack = max(report.phase1_slack, float(rec.phase1_slack))
+                measures.append((rec.phase1_slack, rec.phase1_status))
                 if not self.certifies:
                     report.fell = True
                     break
             landed = rec.landed is not None
         report.infeasible_cycles = infeasible
+        if measures:
+            figures = [s for s, _ in measures if s is not None]
+            missing = [st for s, st in measures if s is None]
+            report.phase1_slack = max(figures) if figures else None
+            report.phase1_status = missing[0] if missing else next((st for _, st in measures if st), "")
         if any(r.fallen for r in records):  # a stop plan that cannot be held: never expected with the filter
             report.fell = True
         report.fallback = report.fallback or fallback

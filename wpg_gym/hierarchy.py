@@ -59,6 +59,7 @@ simple bounds, ``backend``, ``phase1_slack``) with the per-level results added.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -188,8 +189,8 @@ class HierarchyResult(QPResult):
     simple bounds at ``x`` (``inf`` if ``x`` is ``None``), ``backend`` the
     backend's name and ``raw_status`` the raw status of the last QP solved
     (the failing one on failure).  ``phase1_slack`` is the minimal total
-    violation of the hard rows when the first level is infeasible (``NaN`` if
-    that measurement failed) and ``0.0`` otherwise; ``phase1_per_row`` its
+    violation of the hard rows when the first level is infeasible (``None`` if
+    that measurement failed, ``phase1_status`` then saying why) and ``0.0`` otherwise; ``phase1_per_row`` its
     split per row, ``None`` unless measured.  ``level_results`` holds one
     :class:`LevelResult` per level reached.
     """
@@ -427,9 +428,14 @@ def solve_hierarchy(
             LevelResult(k, status, res.ok, res.iterations, res.solve_time, _level_value(objs, res.x), added, res, note)
         )
         if not res.ok:
-            slack, per_row = 0.0, None
+            slack, per_row, measured = 0.0, None, ""
             if j == 0 and status == "infeasible":
-                slack, per_row = phase1_slack(A_h, lb_h, ub_h, lb_x, ub_x, be, norm=phase1_norm)
+                why: list[str] = []
+                slack, per_row = phase1_slack(A_h, lb_h, ub_h, lb_x, ub_x, be, norm=phase1_norm, why=why)
+                if math.isnan(slack):  # no figure: None, and the phase-1 QP's status says why
+                    slack, measured = None, f"failed: {why[0] if why else 'no point'}"
+                else:
+                    measured = "empty box" if math.isinf(slack) else "measured"
             return HierarchyResult(
                 x,
                 status,
@@ -439,7 +445,8 @@ def solve_hierarchy(
                 max_violation(first_qp, x),
                 be.name,
                 raw,
-                float(slack),
+                slack if slack is None else float(slack),
+                measured,
                 level_results=results,
                 phase1_per_row=per_row,
             )

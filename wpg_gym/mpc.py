@@ -321,7 +321,8 @@ class WalkingMPC:
             iterations=int(res.iterations),
             form_time=pending.form_time,
             solve_time=res.solve_time,
-            phase1_slack=float(res.phase1_slack),
+            phase1_slack=res.phase1_slack,
+            phase1_status=res.phase1_status,
         )
 
     def _apply(self, pending: PendingCycle) -> CycleRecord:

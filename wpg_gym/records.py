@@ -60,9 +60,11 @@ class CycleRecord:
     # wall-clock seconds forming and solving
     form_time: float = 0.0
     solve_time: float = 0.0
-    # the committed plan followed (no new plan), and by how much the hard rows failed (the worst row, m)
+    # the committed plan followed (no new plan), and by how much the hard rows failed (the worst row, m; None
+    # when not measured, phase1_status saying why: see QPResult)
     fallback: bool = False
-    phase1_slack: float = 0.0
+    phase1_slack: float | None = 0.0
+    phase1_status: str = ""
     # what happened
     landed: str | None = None
     standing: bool = False

@@ -15,10 +15,16 @@ import numpy as np
 
 from .forming import QPProblem
 from .hierarchy import solve_hierarchy, solve_qp_level
-from .qp import Backend, QPResult, phase1_slack
+from .qp import Backend, QPResult, phase1_measure
 from .tasks import Rows
 
-__all__ = ["solve_problem", "phase1_of"]
+__all__ = ["solve_problem", "phase1_of", "measure_failure"]
+
+#: the phase-1 status of a failed cycle the backend was told not to measure (Backend.measure_infeasible)
+NOT_MEASURED = "not measured (Backend.measure_infeasible is off)"
+#: the failed statuses measured by phase 1: a numerical error may hide an infeasible problem (DAQP reports
+#: some badly scaled infeasible QPs as cycling), and the measure tells the two apart
+MEASURED_STATUSES = ("infeasible", "numerical_error")
 
 #: how an infeasible cycle is measured (qp.phase1_slack): the worst row's violation, one shared slack
 PHASE1_NORM = "linf"
@@ -69,21 +75,29 @@ def solve_problem(problem: QPProblem, backend: Backend) -> QPResult:
         total += res.solve_time
         iters += res.iterations
     res.solve_time, res.iterations = total, iters
-    if not res.ok and not res.phase1_slack and res.status == "infeasible":
-        res.phase1_slack = phase1_of(problem, lazy, backend) if backend.measure_infeasible else float("nan")
+    if not res.ok and not res.phase1_status:
+        measure_failure(res, problem, lazy, backend)
     return res
 
 
-def phase1_of(problem: QPProblem, lazy: list[Rows], backend: Backend) -> float:
+def measure_failure(res: QPResult, problem: QPProblem, lazy: list[Rows], backend: Backend) -> None:
+    """Set ``phase1_slack`` and ``phase1_status`` of a failed result (:data:`MEASURED_STATUSES`): the measure
+    (:func:`phase1_of`), or None and why not (never NaN). Other failures keep slack 0.0 and status ""."""
+    if res.status not in MEASURED_STATUSES:
+        return
+    if not backend.measure_infeasible:
+        res.phase1_slack, res.phase1_status = None, NOT_MEASURED
+    else:
+        res.phase1_slack, res.phase1_status = phase1_of(problem, lazy, backend)
+
+
+def phase1_of(problem: QPProblem, lazy: list[Rows], backend: Backend) -> tuple[float | None, str]:
     """By how much the hard rows of an infeasible problem (and its lazy rows) fail: the least amount t by
     which relaxing every row makes them hold (the worst row's violation, L∞, ``phase1_slack(norm="linf")``:
     a QP of n + 1 variables; the L1 total, a slack per row, cost 15 ms per failed cycle with obstacles, half
-    of an env step's time on SafeWalk2 with a greedy policy). NaN if that fails too."""
+    of an env step's time on SafeWalk2 with a greedy policy). (slack, status) as
+    :func:`~wpg_gym.qp.phase1_measure` gives them: None and why, if that fails too."""
     A_all = np.vstack([problem.A] + [r.A for r in lazy]) if lazy else problem.A
     lb_all = np.concatenate([problem.lb] + [r.lb for r in lazy]) if lazy else problem.lb
     ub_all = np.concatenate([problem.ub] + [r.ub for r in lazy]) if lazy else problem.ub
-    try:
-        slack, _ = phase1_slack(A_all, lb_all, ub_all, problem.lb_x, problem.ub_x, backend, norm=PHASE1_NORM)
-    except Exception:  # measuring must never break the loop
-        slack = float("nan")
-    return slack
+    return phase1_measure(A_all, lb_all, ub_all, problem.lb_x, problem.ub_x, backend, norm=PHASE1_NORM)

@@ -12,7 +12,7 @@ from ..gait import Horizon
 from ..geometry import feet_corners, hull_halfplanes
 from ..qp import Backend, OsqpBackend, QPResult
 from ..qp.osqp_sparse import SparseOsqpSolver, SparseQP, SparseSolution
-from ..solving import phase1_of, solve_problem
+from ..solving import measure_failure, solve_problem
 from . import kernels
 from .engine import CompiledEngine
 from .sparse_kernels import active_rows, cholesky, condensed_polish, sparse_cycle
@@ -149,7 +149,7 @@ class SparseEngine(CompiledEngine):
             self._keep(res.x, sol)
             return res
         if res.status == "infeasible":
-            res.phase1_slack = phase1_of(problem, lazy, backend) if backend.measure_infeasible else float("nan")
+            measure_failure(res, problem, lazy, backend)
             return res
         self.failures += 1
         fallback = solve_problem(problem, backend)

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from .daqp import DAQP_INF, DaqpBackend
 from .osqp import OsqpBackend
-from .phase1 import phase1_slack
+from .phase1 import phase1_measure, phase1_slack
 from .problem import FEAS_TOL, QP, STATUSES, Backend, QPResult, max_violation
 
 __all__ = [
@@ -39,6 +39,7 @@ __all__ = [
     "make_backend",
     "max_violation",
     "phase1_slack",
+    "phase1_measure",
     "BACKENDS",
     "DAQP_INF",
 ]

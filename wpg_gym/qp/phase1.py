@@ -8,10 +8,12 @@ import numpy as np
 
 from .problem import QP, Backend
 
-__all__ = ["phase1_slack"]
+__all__ = ["phase1_slack", "phase1_measure"]
 
 
-def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-6, prox_steps: int = 2, norm: str = "l1"):
+def phase1_slack(
+    A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-6, prox_steps: int = 2, norm: str = "l1", why=None
+):
     """Minimum total (L1) violation needed to make ``lb <= A x <= ub`` feasible (``norm="l1"``), or the
     minimum worst-row violation (``norm="linf"``: the least t such that every row relaxed by t holds).
 
@@ -45,7 +47,7 @@ def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-6, pro
     taken at the phase-1 point clipped to the box; an ``"inaccurate"`` phase-1
     answer (e.g. OSQP's polishing failing on this degenerate, LP-like problem)
     is still used, since any box point gives an upper bound that is tight up
-    to the solver's accuracy.
+    to the solver's accuracy. ``why``: a list, given the phase-1 QP's status when it fails.
     """
     A = np.atleast_2d(np.asarray(A, dtype=np.float64))
     m, n = A.shape
@@ -88,6 +90,8 @@ def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-6, pro
         g = c if z is None else c - eps * z
         res = backend.solve(QP(H, g, Ap, plb, pub, zlb, zub))
         if res.x is None or res.status not in ("solved", "inaccurate"):
+            if why is not None:
+                why.append(f"{res.status} ({res.raw_status})" if res.raw_status else res.status)
             break
         z = res.x
         # The phase-1 QP is LP-like and often degenerate (OSQP's polishing may
@@ -105,3 +109,19 @@ def phase1_slack(A, lb, ub, lb_x, ub_x, backend: Backend, eps: float = 1e-6, pro
     if best is None:
         return math.nan, np.full(m, np.nan)
     return best
+
+
+def phase1_measure(A, lb, ub, lb_x, ub_x, backend: Backend, norm: str = "l1") -> tuple[float | None, str]:
+    """(slack, status) of :func:`phase1_slack`: a figure, or None and why there is none (never NaN).
+
+    status: ``"measured"``; ``"empty box"`` (slack inf: ``lb_x > ub_x``); ``"failed: <the phase-1 QP's
+    status> (<the solver's wording>)"``, or ``"failed: <exception>"`` (it never raises).
+    """
+    why: list[str] = []
+    try:
+        slack, _ = phase1_slack(A, lb, ub, lb_x, ub_x, backend, norm=norm, why=why)
+    except Exception as e:  # measuring must never break a caller's loop
+        return None, f"failed: {type(e).__name__}: {e}"
+    if math.isnan(slack):
+        return None, f"failed: {why[0] if why else 'no point'}"
+    return float(slack), "empty box" if math.isinf(slack) else "measured"

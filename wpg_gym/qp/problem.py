@@ -163,9 +163,11 @@ class QPResult:
     (:func:`~wpg_gym.qp.phase1_slack`: the minimal total violation from
     :func:`wpg_gym.hierarchy.solve_hierarchy` by default, the minimal worst-row
     violation in the MPC's cycles) when the problem was infeasible and a caller
-    measured it; ``0.0`` otherwise, ``NaN`` if the measurement itself failed.  A
-    backend never measures it.  Every field is a plain attribute, present on
-    every result (no ``getattr`` with a default needed).
+    measured it; ``0.0`` otherwise. ``None`` (never NaN) when it was not measured, and then
+    ``phase1_status`` says why: ``"not measured"`` (``Backend.measure_infeasible`` off) or
+    ``"failed: ..."`` (the phase-1 QP's own status); ``"measured"`` or ``"empty box"`` with a
+    figure; ``""`` when nothing was to be measured.  A backend never measures it.  Every
+    field is a plain attribute, present on every result (no ``getattr`` with a default needed).
     """
 
     x: np.ndarray | None
@@ -176,7 +178,8 @@ class QPResult:
     max_violation: float
     backend: str
     raw_status: str = ""
-    phase1_slack: float = 0.0
+    phase1_slack: float | None = 0.0
+    phase1_status: str = ""
 
     @classmethod
     def skipped(cls, backend: str = "none") -> QPResult:
@@ -302,7 +305,8 @@ class Backend(abc.ABC):
     name: str = "backend"
     feas_tol: float = FEAS_TOL
     #: whether the MPC measures an infeasible cycle by phase 1 (``phase1_slack``; a QP as large again, the
-    #: cost of a failed cycle in a crowd): set False on an instance to leave it NaN (not measured)
+    #: cost of a failed cycle in a crowd): set False on an instance to leave it unmeasured (``phase1_slack``
+    #: None, ``phase1_status`` "not measured")
     measure_infeasible: bool = True
 
     def solve(self, qp: QP) -> QPResult:
