@@ -670,3 +670,51 @@ def test_kept_workspace_lives_no_longer_than_its_hessian():
     cold = be.solve_prepared(kept, g, A, bl, bu, None, lambda x: 0.0)
     np.testing.assert_array_equal(warm.x, cold.x)  # the kept factor is a cold call's
 
+
+def _cycling_qp() -> QP:
+    """A QP DAQP cycles on (exit flag -2): a cycle of SafeWalk2 with step_x_max 0.6, infeasible (its worst row
+    off by 54 in its units), H up to 1.6e6 and rows of norm up to 2500 (tests/data/daqp_cycling_qp.npz)."""
+    from pathlib import Path
+
+    d = np.load(Path(__file__).parent / "data" / "daqp_cycling_qp.npz")
+    H, g, A, bl, bu = d["H"], d["g"], d["A"], d["bl"], d["bu"]
+    n = H.shape[0]
+    lb, ub = bl[n:].copy(), bu[n:].copy()
+    lb[lb <= -1e30], ub[ub >= 1e30] = -np.inf, np.inf
+    return QP(H, g, A, lb, ub, bl[:n], bu[:n])
+
+
+def test_daqp_cycling_is_solved_again_rescaled():
+    """DAQP's cycling on a badly scaled QP is answered by the same QP with H and g divided by max diag H:
+    this one is then reported infeasible (what it is), its raw status saying how it was found."""
+    import daqp
+
+    from wpg_gym.qp.daqp import DAQP_INF
+
+    qp = _cycling_qp()
+    bu = np.concatenate([qp.ub_x, np.minimum(qp.ub, DAQP_INF)])
+    bl = np.concatenate([qp.lb_x, np.maximum(qp.lb, -DAQP_INF)])
+    sense = np.where(bl == bu, 5, 0).astype(np.intc)
+    assert daqp.solve(qp.H, qp.g, qp.A, bu, bl, sense, primal_tol=1e-9, eps_prox=0.0)[2] == -2  # DAQP cycles
+    r = DaqpBackend().solve(qp)
+    assert r.status == "infeasible" and r.raw_status == "cycling; rescaled: infeasible" and r.x is None
+
+
+def test_failed_cycle_measure_is_a_figure_or_an_explained_status():
+    """solve_problem measures an infeasible (or numerically failed) cycle by phase 1: a finite figure with
+    status "measured"; with measuring off, None and "not measured (...)"; never NaN."""
+    from wpg_gym.forming import QPProblem
+    from wpg_gym.solving import NOT_MEASURED, solve_problem
+
+    qp = _cycling_qp()
+
+    def problem():
+        return QPProblem(qp.A, qp.lb, qp.ub, qp.lb_x, qp.ub_x, [], [], qp.H, qp.g)
+
+    be = DaqpBackend()
+    r = solve_problem(problem(), be)
+    assert r.status == "infeasible" and r.phase1_status == "measured"
+    assert np.isfinite(r.phase1_slack) and r.phase1_slack == pytest.approx(54.083, abs=1e-3)
+    be.measure_infeasible = False
+    r = solve_problem(problem(), be)
+    assert r.phase1_slack is None and r.phase1_status == NOT_MEASURED

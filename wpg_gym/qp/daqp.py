@@ -127,6 +127,11 @@ class DaqpBackend(Backend):
         next call with the same ``H`` object and the same sizes only updates the
         gradient, the rows, the bounds and the senses. The answer is DAQP's on
         the same data: the factor is the one a cold call computes.
+
+        Cycling (exit flag -2) is answered by one more cold call on the same QP with H and g divided by
+        max diag H (the same minimiser): DAQP was seen to cycle on badly scaled infeasible QPs (a faster
+        robot's, ``step_x_max`` 0.6: H up to 1.6e6, rows of norm 2500) that it then reports infeasible.
+        The raw status says so ("cycling; rescaled: infeasible").
         """
         t0 = _perf_counter()
         if keep_factor:
@@ -134,8 +139,16 @@ class DaqpBackend(Backend):
         else:
             x, _fval, flag, info = self._daqp_solve(H, g, A, bu, bl, sense, **self.settings)
             iters = info["iterations"]
+        note = ""
+        if flag == -2:
+            scale = float(np.max(np.diag(H)))
+            if 0.0 < scale < np.inf and scale != 1.0:
+                x, _fval, flag, info = self._daqp_solve(H / scale, g / scale, A, bu, bl, sense, **self.settings)
+                iters += info["iterations"]
+                note = "cycling; rescaled: "
         dt = _perf_counter() - t0
         status, raw = _DAQP_STATUS.get(flag, ("numerical_error", f"exitflag {flag}"))
+        raw = note + raw
         iters = int(iters)
         if status == "solved":
             viol = float(measure(x))
