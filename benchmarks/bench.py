@@ -6,6 +6,7 @@
     python benchmarks/bench.py startup    # import, first step cold / cached, a subprocess env
     python benchmarks/bench.py engines --episodes 200   # compiled vs numpy: success, collision, fallback rates
     python benchmarks/bench.py soak --steps 100000   # resident memory over one long episode and many short ones
+    python benchmarks/bench.py soak --layout ring --engine numpy   # ... trapped in a ring of circles, either engine
     python benchmarks/bench.py osqp       # DAQP vs OSQP condensed vs OSQP sparse: walks, scenarios, env, safety
     python benchmarks/bench.py osqp --episodes 200   # ... with the env's 200-episode random-action safety run
     python benchmarks/bench.py quick      # one line: default walk warm, walks never seen, SafeWalk1 steps/s
@@ -400,20 +401,47 @@ def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # peak, kB on Linux
 
 
-def _soak_run(env, steps: int, every: int, one_episode: bool) -> tuple[float, float]:
-    """Random actions for ``steps`` env steps; prints RSS every ``every`` steps; returns (first, last) RSS."""
+#: the soak's trapped layout (``--layout ring``): 8 circles of radius 0.3 m, centres 1.2 m from the start
+RING = [{"center": (1.2 * np.cos(2 * np.pi * k / 8), 1.2 * np.sin(2 * np.pi * k / 8)), "radius": 0.3} for k in range(8)]
+
+
+def _soak_policy(layout: str):
+    """The soak's proposals: random (``drawn``); in the ring, 200 steps each of hostile (at the nearest
+    circle), random and stop-and-go (5 steps forward, 5 in place), in turn."""
     rng = np.random.default_rng(0)
-    env.reset(seed=0)
+    if layout != "ring":
+        return lambda n, obs: rng.uniform(-1, 1, 3).astype(np.float32)
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # agents, from this checkout
+    from agents.baselines import hostile_policy
+
+    hostile = hostile_policy()
+
+    def act(n: int, obs: np.ndarray) -> np.ndarray:
+        mode = (n // 200) % 3
+        if mode == 0:
+            return hostile(obs)
+        if mode == 1:
+            return rng.uniform(-1, 1, 3).astype(np.float32)
+        return np.array([1.0 if (n // 5) % 2 else 0.0, 0.0, 0.0], dtype=np.float32)
+
+    return act
+
+
+def _soak_run(env, steps: int, every: int, one_episode: bool, layout: str) -> tuple[float, float]:
+    """``steps`` env steps of the soak's proposals; prints RSS every ``every`` steps; returns (first, last) RSS."""
+    act = _soak_policy(layout)
+    options = {"obstacles": RING, "goal": (3.0, 0.0)} if layout == "ring" else None
+    obs, _ = env.reset(seed=0, options=options)
     episodes = ended = 0
     first = last = _rss_mb()
     t0 = time.perf_counter()
     for n in range(1, steps + 1):
-        _, _, term, trunc, _ = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
+        obs, _, term, trunc, _ = env.step(act(n, obs))
         if term or trunc:
             ended += 1
             if not one_episode:  # one episode: step on past a goal or a (standing) collision
                 episodes += 1
-                env.reset()
+                obs, _ = env.reset(options=options)
         if n % every == 0:
             last = _rss_mb()
             if n == every:
@@ -427,22 +455,26 @@ def _soak_run(env, steps: int, every: int, one_episode: bool) -> tuple[float, fl
     return first, last
 
 
-def bench_soak(env_id: str, steps: int, every: int) -> None:
+def bench_soak(env_id: str, steps: int, every: int, engine: str = "auto", layout: str = "drawn") -> None:
     import gymnasium as gym
 
     import wpg_gym  # noqa: F401  (registers the ids)
 
     every = max(1, min(every, steps))
+    kwargs = {} if engine == "auto" else {"mpc": {"engine": engine}}
     for one_episode in (True, False):
         # one episode: no time limit (max_episode_steps=-1 drops the registered TimeLimit)
-        env = gym.make(env_id, max_episode_steps=-1) if one_episode else gym.make(env_id)
+        env = gym.make(env_id, max_episode_steps=-1, **kwargs) if one_episode else gym.make(env_id, **kwargs)
         label = "one episode, no time limit" if one_episode else f"episodes of up to {wpg_gym.MAX_EPISODE_STEPS} steps"
-        print(f"== soak {env_id}: {steps} steps, {label}, random actions; RSS every {every} steps")
-        first, last = _soak_run(env, steps, every, one_episode)
+        ring = "hostile, random and stop-and-go proposals in a ring of 8 circles"
+        proposals = ring if layout == "ring" else "random actions"
+        eng = "compiled" if env.unwrapped.filter.mpc.engine is not None else "numpy"
+        print(f"== soak {env_id} ({eng} engine): {steps} steps, {label}, {proposals}; RSS every {every} steps")
+        first, last = _soak_run(env, steps, every, one_episode, layout)
         growth = (last - first) / max(1, steps - every) * 10_000
         print(
             f"  RSS {first:.1f} MB after {every} steps -> {last:.1f} MB after {steps}: "
-            f"{growth:+.2f} MB per 10,000 steps"
+            f"{last - first:+.1f} MB, {growth:+.2f} MB per 10,000 steps"
         )
         env.close()
 
@@ -542,6 +574,14 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=1, help="quick: measure this many times, print median and best")
     ap.add_argument("--every", type=int, default=5000, help="soak: print the RSS every this many steps")
     ap.add_argument("--env", default="wpg_gym/SafeWalk2-v0", help="soak: the env id")
+    ap.add_argument("--engine", default="auto", choices=["auto", "compiled", "numpy"], help="soak: the MPC engine")
+    ap.add_argument(
+        "--layout",
+        default="drawn",
+        choices=["drawn", "ring"],
+        help="soak: the env's drawn layouts and random actions, or a ring of 8 circles around the start "
+        "with hostile, random and stop-and-go proposals",
+    )
     ap.add_argument(
         "--episodes",
         type=int,
@@ -563,7 +603,7 @@ def main() -> int:
     if a.what == "osqp":
         bench_osqp(max(1, a.reps // 10), a.steps or 600, a.episodes or 0)
     if a.what == "soak":
-        bench_soak(a.env, a.steps or 100_000, a.every)
+        bench_soak(a.env, a.steps or 100_000, a.every, a.engine, a.layout)
     if a.what == "policies":
         bench_policies(a.episodes or 40)
     if a.what == "quick":
