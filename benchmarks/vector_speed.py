@@ -5,8 +5,9 @@
 Blocks of the same work alternate between the settings (ABBA), in one run: each block is ``steps``
 vector steps of seeded random actions, so ``envs x steps`` env steps. Prints each setting's median env
 steps/s and the median of the paired ratios. Settings: ``workers=1`` (the robots stepped in this
-process), ``workers=K`` (K = the cores this process may use), and SB3's SubprocVecEnv with one process
-per env when stable-baselines3 is installed (what ``train.vec_env: subproc`` runs).
+process), ``workers=K`` (K = the cores this process may use), and, when stable-baselines3 is installed,
+its VecEnv protocol on the native env with K workers (``train.vec_env: native``) and SB3's SubprocVecEnv
+with one process per env (``train.vec_env: subproc``).
 """
 
 from __future__ import annotations
@@ -29,6 +30,22 @@ import wpg_gym  # noqa: E402, F401
 def _native(env_id: str, n: int, workers: int):
     env = gym.make_vec(env_id, n, workers=workers)
     env.reset(seed=0)
+    rng = np.random.default_rng(0)
+
+    def block(steps: int) -> float:
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            env.step(rng.uniform(-1, 1, (n, 3)).astype(np.float32))
+        return n * steps / (time.perf_counter() - t0)
+
+    return env, block
+
+
+def _native_sb3(env_id: str, n: int, workers: int):
+    from agents.vec import make_native
+
+    env = make_native(env_id, n, 0, workers=workers)
+    env.reset()
     rng = np.random.default_rng(0)
 
     def block(steps: int) -> float:
@@ -69,6 +86,10 @@ def main() -> int:
     settings = {"native, workers=1": _native(a.id, a.envs, 1)}
     if cores > 1:
         settings[f"native, workers={cores}"] = _native(a.id, a.envs, cores)
+    try:
+        settings[f"SB3 NativeVecEnv, workers={cores}"] = _native_sb3(a.id, a.envs, cores)
+    except ImportError:
+        pass
     if not a.no_subproc:
         try:
             settings[f"SB3 SubprocVecEnv, {a.envs} processes"] = _subproc(a.id, a.envs)
@@ -77,7 +98,7 @@ def main() -> int:
     names = list(settings)
     rates: dict[str, list[float]] = {k: [] for k in names}
     for _, block in settings.values():
-        block(max(2, a.steps // 4))  # warm-up: kernels loaded, caches filled
+        block(max(10, a.steps))  # warm-up: kernels loaded in every worker, caches filled
     for b in range(a.blocks):
         for k in names if b % 2 == 0 else names[::-1]:
             rates[k].append(settings[k][1](a.steps))

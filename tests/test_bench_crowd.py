@@ -82,7 +82,22 @@ def test_the_crowd_columns_on_hand_made_episodes():
         if name == "chattering":  # no pair of corrections: the rate's 0 by convention, its interval undefined
             assert math.isnan(lo) and math.isnan(hi)
             continue
+        if name == "disturbance":  # no people's paths measured (SafeWalk3's people do not see the robot)
+            assert math.isnan(r.disturbance) and math.isnan(lo) and math.isnan(hi)
+            continue
         assert lo <= getattr(r, name) <= hi, name
+
+
+def test_the_people_s_disturbance_on_hand_made_episodes():
+    """Σ(path − alone) / Σ alone over the measured episodes: detours count up, being slowed counts down."""
+    task = EpisodeTask(Layout(4, 0, 0, (2.0, 0.0), ()), PolicySpec("goal"), "mpc", 200)
+    steps = [StepRecord(0.0, duration=0.8)]
+    eps = [summarize_episode(task, steps, False, 1.0, people=p) for p in ((11.0, 10.0), (9.0, 10.0), (13.0, 10.0))]
+    eps.append(summarize_episode(task, steps, False, 1.0))  # not measured: left out
+    r = row_metrics(eps)
+    assert r.disturbance == pytest.approx(3.0 / 30.0)
+    assert r.disturbance_lo <= r.disturbance <= r.disturbance_hi
+    assert r.disturbance_lo == pytest.approx(-0.1, abs=1e-9) and r.disturbance_hi == pytest.approx(0.3, abs=1e-9)
 
 
 def test_discomfort_is_strictly_within_0_2_m():
@@ -126,6 +141,9 @@ def test_a_tiny_crowd_run_has_the_crowd_columns(crowd_run):
         assert r.timeout_rate == pytest.approx(np.mean([e.timeout for e in mine]))
         assert r.discomfort == pytest.approx(sum(e.discomfort_steps for e in mine) / sum(e.length for e in mine))
         assert all(e.time > 0 and e.path_length >= 0 and e.straight > 0 for e in mine)
+        # the people's disturbance where they see the robot (SafeWalk4), and only there
+        assert all(math.isfinite(e.people_path) == (r.level == 4) for e in mine)
+        assert math.isfinite(r.disturbance) == (r.level == 4)
     goals = {(e.level, e.index): set() for e in res.results}
     for e in res.results:
         goals[(e.level, e.index)].add(e.straight)

@@ -171,3 +171,27 @@ def test_crowd_level_rollout_same_on_kernels_and_numpy() -> None:
         assert ia["people_sensed"] == ib["people_sensed"] and ia["people_in_model"] == ib["people_in_model"]
         if ta or tb:
             break
+
+
+def test_the_disturbance_twin_changes_nothing_and_measures_a_visible_robot() -> None:
+    """measure_disturbance walks a twin crowd: the episode is the same; people who do not see the robot
+    walk exactly the twin's paths; people who see it (SafeWalk4's default) walk other paths."""
+    acts = np.random.default_rng(0).uniform(-1, 1, (10, 3)).astype(np.float32)
+
+    def run(crowd: dict) -> tuple[list, dict]:
+        env = gym.make("wpg_gym/SafeWalk4-v0", crowd={"density": 0.3, **crowd})
+        obs = [env.reset(seed=2)[0]]
+        info = {}
+        for a in acts:
+            o, _, term, trunc, info = env.step(a)
+            obs.append(o)
+            if term or trunc:
+                break
+        return obs, info
+
+    plain, _ = run({})
+    measured, info = run({"measure_disturbance": True})
+    assert len(plain) == len(measured) and all(np.array_equal(a, b) for a, b in zip(plain, measured, strict=True))
+    assert info["people_path"] > 0 and info["people_path"] != info["people_path_alone"]
+    _, blind = run({"measure_disturbance": True, "robot_visible": False})
+    assert blind["people_path"] == blind["people_path_alone"] > 0

@@ -57,6 +57,10 @@ CORRECTION_TOLERANCE = 0.01
 Policy = Callable[[np.ndarray], np.ndarray]
 
 
+#: the level whose people see the robot (SafeWalk4): its episodes measure the people's disturbance
+DISTURBANCE_LEVEL = 4
+
+
 def level_max_steps(level: int) -> int:
     """The level's registered time limit (policy steps): 120 for SafeWalk0–2, 200 for the crowd levels."""
     from .. import CROWD_EPISODE_STEPS, MAX_EPISODE_STEPS
@@ -219,6 +223,8 @@ class EpisodeResult:
     discomfort_steps: int = 0  # steps with a person within DISCOMFORT_DISTANCE of the required distance
     standing_time: float = 0.0  # s, of steps the robot stood through
     min_person_clearance: float = math.inf
+    people_path: float = math.nan  # m, every person's path over the episode (SafeWalk4: the robot visible)
+    people_path_alone: float = math.nan  # m, the same people's without the robot (the same draws)
 
 
 def sign_changes(vectors: Sequence[tuple[float, float] | None], tol: float = CORRECTION_TOLERANCE) -> tuple[int, int]:
@@ -243,6 +249,7 @@ def summarize_episode(
     wall: float,
     trace: EpisodeTrace | None = None,
     straight: float = math.nan,
+    people: tuple[float, float] = (math.nan, math.nan),
 ) -> EpisodeResult:
     """The episode's totals from its per-step records (``straight``: m, start to the goal disc's edge)."""
     lay = task.layout
@@ -282,6 +289,8 @@ def summarize_episode(
         discomfort_steps=sum(s.person_clearance < DISCOMFORT_DISTANCE for s in steps),
         standing_time=float(sum(s.duration for s in steps if s.standing)),
         min_person_clearance=float(min((s.person_clearance for s in steps), default=math.inf)),
+        people_path=float(people[0]),
+        people_path_alone=float(people[1]),
     )
 
 
@@ -354,7 +363,12 @@ def _env(level: int, safety_filter: str, max_steps: int) -> Any:
 
         import wpg_gym  # noqa: F401  (registers the environments)
 
-        _ENVS[key] = gym.make(ENV_IDS_BY_LEVEL[level], safety_filter=safety_filter, max_episode_steps=max_steps)
+        kwargs: dict[str, Any] = {}
+        if level == DISTURBANCE_LEVEL:  # the people see the robot: their disturbance is measured (a twin crowd)
+            kwargs["crowd"] = {"measure_disturbance": True}
+        _ENVS[key] = gym.make(
+            ENV_IDS_BY_LEVEL[level], safety_filter=safety_filter, max_episode_steps=max_steps, **kwargs
+        )
     return _ENVS[key]
 
 
@@ -411,4 +425,5 @@ def run_episode(task: EpisodeTask) -> EpisodeResult:
             float(f.time),
             bool(info["is_success"]),
         )
-    return summarize_episode(task, steps, bool(info["is_success"]), wall, trace, straight)
+    people = (info.get("people_path", math.nan), info.get("people_path_alone", math.nan))
+    return summarize_episode(task, steps, bool(info["is_success"]), wall, trace, straight, people)

@@ -35,6 +35,10 @@ crowd levels' tables):
   (crowd levels: between the bodies, ``info["min_person_clearance"]``; SafeWalk0–2: ``min_clearance``).
 - ``min_person_distance``: the least such clearance (m) over the row's episodes.
 - ``standing_share``: the share of the simulated time in steps the robot stood through.
+- ``disturbance`` (SafeWalk4, where people see the robot): the people's path length over the episode
+  against the same people's without the robot (a twin crowd that does not see it, the same draws), as
+  Σ(path − alone) / Σ alone: positive when the robot makes them detour, negative when it slows or stops
+  them. NaN on the levels that do not measure it.
 
 Every rate X has a 95% seeded bootstrap interval ``X_lo``, ``X_hi`` (:func:`bootstrap_interval`, episodes
 resampled :data:`BOOTSTRAP_RESAMPLES` times; a per-step rate resamples whole episodes, so a ratio of sums).
@@ -111,6 +115,7 @@ class RowMetrics:
     discomfort: float = 0.0
     min_person_distance: float = math.inf
     standing_share: float = 0.0
+    disturbance: float = math.nan
     # 95% bootstrap intervals of the rates (RATE_FIELDS)
     success_rate_lo: float = math.nan
     success_rate_hi: float = math.nan
@@ -138,6 +143,8 @@ class RowMetrics:
     discomfort_hi: float = math.nan
     standing_share_lo: float = math.nan
     standing_share_hi: float = math.nan
+    disturbance_lo: float = math.nan
+    disturbance_hi: float = math.nan
 
 
 #: every column, in order (the CSV's header)
@@ -210,6 +217,8 @@ def row_metrics(results: Sequence[EpisodeResult]) -> RowMetrics:
     def mean_or_nan(values: Sequence[float]) -> float:
         return float(np.mean(values)) if values else math.nan
 
+    # the episodes whose people's paths were measured with the robot and without it (SafeWalk4)
+    measured = [r for r in results if math.isfinite(r.people_path) and r.people_path_alone > 0]
     usable = [r for r in won if r.straight > 0]  # a start inside the goal disc has no straight line
     rates = {
         "success_rate": per_episode([float(r.success) for r in results]),
@@ -225,6 +234,11 @@ def row_metrics(results: Sequence[EpisodeResult]) -> RowMetrics:
         "chattering": ratio([r.sign_changes for r in results], [r.correction_pairs for r in results]),
         "discomfort": ratio([r.discomfort_steps for r in results], [r.length for r in results]),
         "standing_share": ratio([r.standing_time for r in results], [r.time for r in results]),
+        "disturbance": ratio(
+            [r.people_path - r.people_path_alone for r in measured], [r.people_path_alone for r in measured]
+        )
+        if measured
+        else (math.nan, (math.nan, math.nan)),
     }
     if set(rates) != set(RATE_FIELDS):  # pragma: no cover - a rate added to one and not the other
         raise AssertionError(f"row_metrics: rates {sorted(rates)} against the interval fields {sorted(RATE_FIELDS)}")
@@ -268,6 +282,7 @@ def row_metrics(results: Sequence[EpisodeResult]) -> RowMetrics:
         discomfort=rates["discomfort"][0],
         min_person_distance=min(r.min_person_clearance for r in results),
         standing_share=_per(sum(r.standing_time for r in results), sim_time),
+        disturbance=rates["disturbance"][0],
         **intervals,
     )
 

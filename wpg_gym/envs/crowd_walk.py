@@ -75,7 +75,9 @@ class CrowdConfig:
     People see the robot: ``robot_visible``.
     Sensing: ``sensor_range`` (m), ``fov`` (rad), ``noise`` (m, a bound),
     ``window`` (cycles), ``occlusion``. Model: ``model`` (MODELS), ``a_max``
-    (m/s²), ``v_max`` (m/s). Observation: ``n_obs_people``.
+    (m/s²), ``v_max`` (m/s). Observation: ``n_obs_people``. ``measure_disturbance``:
+    also walk the same people without the robot (a twin crowd that does not see it, the same
+    draws), for the people's extra path (``info["people_path"]`` against ``["people_path_alone"]``).
     """
 
     scene: str = "room"
@@ -107,6 +109,7 @@ class CrowdConfig:
     a_max: float = 0.25
     v_max: float = 2.0
     n_obs_people: int = 8
+    measure_disturbance: bool = False
 
     def __post_init__(self) -> None:
         def put(name: str, v: Any) -> None:
@@ -147,6 +150,7 @@ class CrowdConfig:
             )
         put("robot_visible", checks.flag("crowd.robot_visible", self.robot_visible, err=ConfigError))
         put("n_obs_people", checks.integer("crowd.n_obs_people", self.n_obs_people, 0, 64, err=ConfigError))
+        put("measure_disturbance", checks.flag("crowd.measure_disturbance", self.measure_disturbance, err=ConfigError))
         try:
             self.sensor()
             self.motion_model()
@@ -229,6 +233,7 @@ class CrowdWalkEnv(SafeWalkEnv):
         self.filter.mpc.backend.measure_infeasible = False
         self.model = self.crowd_cfg.motion_model()
         self.crowd: Crowd | None = None
+        self.crowd_alone: Crowd | None = None  # the disturbance's twin crowd (measure_disturbance)
         self.sensor = Sensor(self.crowd_cfg.sensor())
         self.beliefs: tuple = ()
         self.model_check: ModelCheck | None = None
@@ -258,17 +263,26 @@ class CrowdWalkEnv(SafeWalkEnv):
         # the people, the sensor and the model check on the numba kernels when the MPC's engine is compiled
         self.sensor = Sensor(c.sensor(), np.random.default_rng(child.integers(2**63)), compiled=self._compiled)
         T = self.filter.mpc.T
-        self.crowd = Crowd(
-            scene.people,
-            scene.statics,
-            scene.walls,
-            c.robot_visible,
-            self.robot.robot_radius,
-            scene.goal_sampler(),
-            np.random.default_rng(child.integers(2**63)),
-            time=-c.window * T,
-            compiled=self._compiled,
-        )
+        people_seed = int(child.integers(2**63))
+
+        def crowd(visible: bool) -> Crowd:
+            return Crowd(
+                scene.people,
+                scene.statics,
+                scene.walls,
+                visible,
+                self.robot.robot_radius,
+                scene.goal_sampler(),
+                np.random.default_rng(people_seed),
+                time=-c.window * T,
+                compiled=self._compiled,
+            )
+
+        self.crowd = crowd(c.robot_visible)
+        # the disturbance's reference: the same people, the same draws, walking as if the robot were not there
+        self.crowd_alone = crowd(False) if c.measure_disturbance else None
+        self.people_path = np.zeros(len(self.crowd))
+        self.people_path_alone = np.zeros(len(self.crowd))
         self.static_obstacles = (*scene.statics, *scene.walls)
         # a contact with a person is bodies touching (CrowdNav's collision); the filter keeps the safety margin too
         self.people_required = self.crowd.radii + self.robot.robot_radius
@@ -279,6 +293,8 @@ class CrowdWalkEnv(SafeWalkEnv):
         self._sense(-c.window * T)
         for k in range(c.window):  # the people walk before t = 0: the first estimates have velocities
             self.crowd.step(T, START, still)
+            if self.crowd_alone is not None:
+                self.crowd_alone.step(T, START, still)
             self._sense((k + 1 - c.window) * T)
         self._crowd_step = {"outside": False, "sensed": len(self.beliefs), "in_model": len(self.crowd)}
         obs, _ = self._start_episode(np.asarray(scene.goal, dtype=float), self.static_obstacles)
@@ -310,6 +326,11 @@ class CrowdWalkEnv(SafeWalkEnv):
         before = self.crowd.positions
         c0 = np.asarray(rec.com, dtype=float)
         self.crowd.step(self.filter.mpc.T, c0[[0, 3]], c0[[1, 4]])
+        if self.crowd_alone is not None:
+            alone = self.crowd_alone.positions
+            self.crowd_alone.step(self.filter.mpc.T, START, np.zeros(2))
+            self.people_path += np.hypot(*(self.crowd.positions - before).T)
+            self.people_path_alone += np.hypot(*(self.crowd_alone.positions - alone).T)
         self._cycle_truth.append((before, self.crowd.positions))
         self._sense(float(self.filter.time))
         self._cycle_outside.append(self.model_check.outside_recently(float(self.filter.time)))
@@ -362,6 +383,9 @@ class CrowdWalkEnv(SafeWalkEnv):
         info["people_sensed"] = int(cs["sensed"])
         info["people_in_model"] = int(cs["in_model"])
         info["min_person_clearance"] = float(cs["person_clearance"])
+        if self.crowd_alone is not None:  # the episode's totals so far (m), over every person
+            info["people_path"] = float(self.people_path.sum())
+            info["people_path_alone"] = float(self.people_path_alone.sum())
         return info
 
     # ------------------------------------------------------------------ observation
