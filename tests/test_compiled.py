@@ -20,6 +20,7 @@ import pytest
 
 import wpg_gym  # noqa: F401
 from tests.conftest import CONFIGS, random_rollouts
+from wpg_gym.avoidance import path_anchor
 from wpg_gym.compiled.engine import CompiledEngine, supports
 from wpg_gym.config import MPCConfig, load_config
 from wpg_gym.mpc import WalkingMPC
@@ -57,6 +58,10 @@ class CycleChecker:
             ctx = m.context(h, p0)
             ref = m.former.form(ctx)
             got, data = self.engine.form(m, h, p0)
+            # the engine's path anchor and side point: path_anchor's, as the same floats
+            anchor, side = path_anchor(h, m.feet, m.targets)
+            pts = [(True, float(p[0]), float(p[1])) if p is not None else (False, 0.0, 0.0) for p in (anchor, side)]
+            assert self.engine.options(m, h)[-6:] == (*pts[0], *pts[1])
             for name in ("H", "g", "lb_x", "ub_x", "A", "lb", "ub"):
                 assert_close(getattr(ref, name), getattr(got, name), name)
             assert len(ref.lazy) == len(got.lazy)

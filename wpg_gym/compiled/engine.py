@@ -24,6 +24,7 @@ row for row, and the same plan; tests compare both on identical inputs.
 
 from __future__ import annotations
 
+import math
 from time import perf_counter
 from typing import TYPE_CHECKING
 
@@ -31,7 +32,7 @@ import numpy as np
 
 from .. import caching
 from .. import tasks as T
-from ..avoidance import CollisionAvoidance, path_anchor
+from ..avoidance import CollisionAvoidance
 from ..forming import QPProblem
 from ..gait import Horizon
 from ..geometry import feet_corners, hull_halfplanes
@@ -65,6 +66,7 @@ _ZERO2 = np.zeros(2)
 _NO_HULL = np.zeros(0, dtype=np.int64)
 _NO_OFFS = np.zeros(0)
 _NO_ROWS = np.zeros((0, 0))
+_NO_PLAN = np.zeros((0, 6))
 _INFS = [np.zeros(0)]  # read-only +inf, sliced for the lazy rows' upper bounds (grown on demand)
 
 
@@ -185,13 +187,30 @@ class CompiledEngine:
         self._fused = _fused_module() if state["_fused"] else None
 
     def options(self, mpc: WalkingMPC, h: Horizon) -> tuple:
-        """The kernels' avoidance options: the engine's settings and this cycle's path anchor."""
-        anchor, side = path_anchor(h, mpc.feet, mpc.targets)
-        return (
-            *self.avoid_options,
-            *((True, float(anchor[0]), float(anchor[1])) if anchor is not None else (False, 0.0, 0.0)),
-            *((True, float(side[0]), float(side[1])) if side is not None else (False, 0.0, 0.0)),
-        )
+        """The kernels' avoidance options: the engine's settings and this cycle's path anchor.
+
+        The anchor and the side point of :func:`~wpg_gym.avoidance.path_anchor`, computed as floats (the same
+        arithmetic, without its arrays)."""
+        feet = mpc.feet
+        lands = None
+        if feet is not None:
+            for f in reversed(h.step_foot):  # the foot that lands last in the horizon
+                if f == "left" or f == "right":
+                    lands = f
+                    break
+        if lands is None:
+            return (*self.avoid_options, False, 0.0, 0.0, False, 0.0, 0.0)
+        foot, sup = (feet.left, feet.right) if lands == "left" else (feet.right, feet.left)
+        targets = mpc.targets
+        prop = targets.proposal if targets is not None else None
+        if prop is None:
+            return (*self.avoid_options, True, float(foot[0]), float(foot[1]), False, 0.0, 0.0)
+        th = float(sup[2])
+        c, s = math.cos(th), math.sin(th)
+        px, py = float(prop[0]), float(prop[1])
+        sx, sy = float(sup[0]), float(sup[1])
+        side = (True, sx + c * px - s * py, sy + s * px + c * py)
+        return (*self.avoid_options, True, float(foot[0]), float(foot[1]), *side)
 
     # ------------------------------------------------------------------ obstacles
     def accepts(self, obstacles: tuple) -> bool:
@@ -277,7 +296,7 @@ class CompiledEngine:
             _ZERO2 if fix is None else fix,
             fix is not None,
             rows_on,
-            plan.com if plan is not None else _EMPTY2.reshape(0, 6),
+            plan.com if plan is not None else _NO_PLAN,
             plan is not None,
             off,
             float(mpc.time),
@@ -290,8 +309,9 @@ class CompiledEngine:
 
     def _keep_structure(self, h: Horizon, S: np.ndarray, H: np.ndarray) -> None:
         """Keep a new horizon's S and H (it may come again) and a new H for its shape and relative yaws."""
-        if caching.enabled() and "compiled" not in h.cache:
-            h.cache["compiled"] = (S, H)  # structural: reused when this horizon comes again
+        cache = h.cache
+        if "compiled" not in cache and caching.enabled():
+            cache["compiled"] = (S, H)  # structural: reused when this horizon comes again
             if self._known_H is None:
                 self._hessians.put(h.rotation_signature(), [H, 0])
 
