@@ -336,7 +336,7 @@ class Schedule:
     slices it, hashed in C).
     """
 
-    __slots__ = ("stances", "durations", "ends", "patterns", "yaws", "yaw_array", "velocities", "keys", "_relative")
+    __slots__ = ("stances", "durations", "ends", "patterns", "yaws", "yaw_array", "velocities", "keys", "_windows")
 
     def __init__(self, stances: Sequence[Stance]) -> None:
         self.stances = list(stances)
@@ -357,16 +357,28 @@ class Schedule:
         self.yaw_array = np.array(yaws, dtype=float)
         self.velocities = np.array(velocities, dtype=float).reshape(-1, 2)
         self.keys = tuple(keys)
-        self._relative: dict[tuple[int, int], tuple[float, ...]] = {}
+        #: per window of stances (index, end): what every preview over it reads (see _window)
+        self._windows: dict[tuple[int, int], tuple] = {}
 
-    def relative_yaws(self, index: int, end: int) -> tuple[float, ...]:
-        """The yaws of stances index..end−1 relative to the first, rounded to 1e-12 (computed once)."""
-        v = self._relative.get((index, end))
+    def _window(self, index: int, end: int) -> tuple:
+        """(patterns, yaws as a tuple, yaws as an array, velocities, relative yaws) of stances index..end−1,
+        sliced once per window (a schedule's previews cover a few windows, one per elapsed sample)."""
+        v = self._windows.get((index, end))
         if v is None:
             y = self.yaws
             y0 = y[index]
-            v = self._relative[(index, end)] = tuple([round(y[i] - y0, 12) for i in range(index, end)])
+            v = self._windows[(index, end)] = (
+                self.patterns[index:end],
+                tuple(y[index:end]),
+                self.yaw_array[index:end],
+                self.velocities[index:end],
+                tuple([round(y[i] - y0, 12) for i in range(index, end)]),
+            )
         return v
+
+    def relative_yaws(self, index: int, end: int) -> tuple[float, ...]:
+        """The yaws of stances index..end−1 relative to the first, rounded to 1e-12 (computed once)."""
+        return self._window(index, end)[4]
 
     def key_at(self, index: int, elapsed: int, end: int) -> tuple:
         """:func:`structure_key` with the end of the covered stances known."""
@@ -401,29 +413,28 @@ def preview(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int, 
 
 def preview_covered(sched: Schedule, index: int, elapsed: int, end: int, N: int, robot: StepLimits) -> Horizon:
     """:func:`preview` with the end of the covered stances known (``sched.covered(index, elapsed, N)``)."""
-    key = (N, elapsed, robot, sched.patterns[index:end])
-    sk = _SKELETONS.get(key, lambda: _skeleton(sched.stances[index:end], elapsed, N, robot))
-    yaw_t = tuple(sched.yaws[index:end])
-    yaws = sched.yaw_array[index:end]
+    w = sched._windows.get((index, end))
+    pats, yaw_t, yaws, velocities, rel = w if w is not None else sched._window(index, end)
+    sk = _SKELETONS.get((N, elapsed, robot, pats), lambda: _skeleton(sched.stances[index:end], elapsed, N, robot))
+    skc = sk.cache
     owner = sk.owner
-    yaw = yaws[owner]
-    vref_local = sched.velocities[index:end][owner]
-    step_lb, step_ub = sk.step_lb, sk.step_ub
-    fixed = sk.cache["fixed"]
+    h = object.__new__(Horizon)  # a shallow copy: it shares the skeleton's structural arrays
+    d = h.__dict__
+    d.update(sk.__dict__)
+    fixed = skc["fixed"]
     if fixed:
-        step_lb, step_ub = step_lb.copy(), step_ub.copy()
+        step_lb, step_ub = sk.step_lb.copy(), sk.step_ub.copy()
         for jj in fixed:
             step_lb[jj] = step_ub[jj] = sched.stances[index + sk.step_owner[jj]].fixed
-    h = object.__new__(Horizon)  # a shallow copy: it shares the skeleton's structural arrays
-    h.__dict__.update(sk.__dict__)
-    h.yaw, h.vref_local = yaw, vref_local
-    h.step_frame_yaw = yaws[sk.step_prev_owner]
-    h.step_lb, h.step_ub = step_lb, step_ub
-    h.yaw0 = yaw_t[sk.owner0]
-    h.key = (sk.cache["serial"], yaw_t)
-    rel = sched.relative_yaws(index, end)
+        d["step_lb"], d["step_ub"] = step_lb, step_ub
+    d["yaw"] = yaws[owner]
+    d["vref_local"] = velocities.take(owner, axis=0)  # velocities[owner], without fancy indexing's overhead
+    d["step_frame_yaw"] = yaws[sk.step_prev_owner]
+    d["yaw0"] = yaw_t[sk.owner0]
+    serial = skc["serial"]
+    d["key"] = (serial, yaw_t)
     #: relsig: see Horizon.relative_signature; rotation: the same with the skeleton's side-free shape
-    h.cache = {"relsig": (sk.cache["serial"], rel), "rotation": (sk.cache["shape"], rel)}
+    d["cache"] = {"relsig": (serial, rel), "rotation": (skc["shape"], rel)}
     return h
 
 
