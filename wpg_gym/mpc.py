@@ -207,12 +207,13 @@ class WalkingMPC:
 
     def support_position(self, owner: int | None = None) -> np.ndarray:
         """p0: SS → the support foot; DS → the feet midpoint; TDS → its owner's support."""
+        stances = self.schedule.stances
         if owner is None:
-            owner = self.index + 1 if self.stance.type == StanceType.TDS else self.index
-        st = self.stances[owner]
-        if st.type == StanceType.LSS:
+            owner = self.index + 1 if stances[self.index].type == StanceType.TDS else self.index
+        typ = stances[owner].type
+        if typ == StanceType.LSS:
             return self.feet.left[:2].copy()
-        if st.type == StanceType.RSS:
+        if typ == StanceType.RSS:
             return self.feet.right[:2].copy()
         return self.feet.midpoint()[0]
 
@@ -296,26 +297,28 @@ class WalkingMPC:
         pending = self.prepare(force_fallback)
         return None if pending is None else self.commit(pending)
 
-    def _record(self, pending: PendingCycle) -> CycleRecord:
-        h, res, st = pending.horizon, pending.result, self.stance
+    def _record(self, pending: PendingCycle, M: int) -> CycleRecord:
+        h, res, sched, i, T = pending.horizon, pending.result, self.schedule, self.index, self.T
+        feet = self.feet
+        # the stance's type value and duration as the schedule gathered them (st.type.value, st.duration)
         return CycleRecord(
-            iteration=self.cycle,
-            time=self.time,
-            stance=st.type.value,
-            stance_elapsed_ms=int(round(self.elapsed * self.T * 1000)),
-            stance_duration_ms=int(round(st.duration * self.T * 1000)),
-            nvar=h.nvar,
-            n_var_steps=h.M,
-            var_step_intervals=h.step_start_list,
-            com=self.com.copy(),
-            cop=_NAN2,
-            cop_local=_NAN2,
-            step1=_NAN2,
-            step1_rel=_NAN2,
-            step2=_NAN2,
-            p0=pending.p0,
-            lfoot=self.feet.left,
-            rfoot=self.feet.right,
+            self.cycle,
+            self.time,
+            sched.patterns[i][0],
+            int(round(self.elapsed * T * 1000)),
+            int(round(sched.durations[i] * T * 1000)),
+            2 * h.N + 2 * M,
+            M,
+            h.step_start_list,
+            self.com.copy(),
+            _NAN2,
+            _NAN2,
+            _NAN2,
+            _NAN2,
+            _NAN2,
+            pending.p0,
+            feet.left,
+            feet.right,
             status=res.status,
             ok=bool(res.ok),
             iterations=int(res.iterations),
@@ -327,8 +330,8 @@ class WalkingMPC:
 
     def _apply(self, pending: PendingCycle) -> CycleRecord:
         h, res = pending.horizon, pending.result
-        N = h.N
-        rec = self._record(pending)
+        N, M = h.N, len(h.step_start)
+        rec = self._record(pending, M)
         x = res.x if res.ok else None
         if x is not None and not math.isfinite(float(x.sum())):  # NaN or inf anywhere (or an absurd overflow)
             x, rec.ok, rec.status = None, False, "nonfinite_solution"
@@ -340,12 +343,12 @@ class WalkingMPC:
             rec.plan = plan
             z1 = plan.cop[0]
             rec.cop_local = x[0:2]
-            if h.M >= 1:
-                rec.step1 = plan.steps[0]
+            if M >= 1:
+                steps = plan.steps
+                rec.step1 = landing = steps[0]
                 rec.step1_rel = x[2 * N : 2 * N + 2]
-                landing = plan.steps[0]
-            if h.M >= 2:
-                rec.step2 = plan.steps[1]
+                if M >= 2:
+                    rec.step2 = steps[1]
             # the backend measured the worst violation of every hard bound and row on x
             rec.max_bound_violation = float(res.max_violation)
         else:
@@ -365,30 +368,33 @@ class WalkingMPC:
             c[3:6] = A @ c[3:6] + B * z1[1]
         rec.landed = self._advance(landing)
         rec.com_next = c.copy()
-        if self.index < len(self.stances):
-            rec.stance_next = self.stance.type.value
+        sched = self.schedule
+        if self.index < len(sched.stances):
+            rec.stance_next = sched.patterns[self.index][0]
             rec.p0_next = self.support_position()
         else:
             rec.p0_next = _NAN2
-        rec.lfoot_next = self.feet.left
-        rec.rfoot_next = self.feet.right
+        feet = self.feet
+        rec.lfoot_next = feet.left
+        rec.rfoot_next = feet.right
         return rec
 
     def _advance(self, landing: np.ndarray | None) -> str | None:
         """Shift time by one sample; returns the foot that landed, if any."""
-        prev = self.stance
+        stances = self.schedule.stances
+        prev = stances[self.index]
         self.cycle += 1
         self.time = self.cycle * self.T
-        if self.standing:  # the stance sequence waits while the robot stands
+        if self.fallback.state.standing:  # the stance sequence waits while the robot stands
             return None
         self.elapsed += 1
         if self.elapsed < prev.duration:
             return None
         self.index += 1
         self.elapsed = 0
-        if self.index >= len(self.stances):
+        if self.index >= len(stances):
             return None
-        new = self.stance
+        new = stances[self.index]
         if prev.type.is_ss and new.type == StanceType.TDS:
             owner = self.stances[self.index + 1]
             swing = "right" if prev.type == StanceType.LSS else "left"
