@@ -255,7 +255,7 @@ class CompiledEngine:
         targets = mpc.targets
         hull_k = h.hull_intervals if self.hull is not None else _NO_HULL
         if len(hull_k):
-            normals, offs = hull_halfplanes(feet_corners(mpc.feet, self.hull.half))
+            normals, offs = self._hull_rows(mpc.feet)
         else:
             normals, offs = _EMPTY2, _NO_OFFS
         plan = mpc.plan
@@ -306,6 +306,18 @@ class CompiledEngine:
             DAQP_INF,
             *self._structure(h),
         )
+
+    def _hull_rows(self, feet) -> tuple[np.ndarray, np.ndarray]:
+        """The half-planes of both feet's hull (DoubleSupportHull's), kept while the feet stay where they are
+        (a start from standing forms them on each of its double-support cycles)."""
+        half = np.asarray(self.hull.half, dtype=float)
+        left, right = np.asarray(feet.left, dtype=float), np.asarray(feet.right, dtype=float)
+        key = (left.tobytes(), right.tobytes(), half.tobytes())
+        kept = self.__dict__.get("_hull_kept")
+        if kept is None or kept[0] != key:
+            normals, offs = hull_halfplanes(feet_corners(feet, half))  # writeable: numba types a read-only array apart
+            kept = self._hull_kept = (key, normals, offs)
+        return kept[1], kept[2]
 
     def _keep_structure(self, h: Horizon, S: np.ndarray, H: np.ndarray) -> None:
         """Keep a new horizon's S and H (it may come again) and a new H for its shape and relative yaws."""
