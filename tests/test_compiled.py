@@ -248,3 +248,20 @@ def test_the_engine_is_chosen_above_the_loop():
     compiled = dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, engine="compiled"))
     with pytest.raises(ValueError, match="'compiled' needs the compiled engine"):
         WalkingMPC(compiled, engine_factory=engines.numpy_only)
+
+
+def test_the_engine_vouches_only_for_its_fused_solution():
+    """The MPC skips its finiteness check (x.sum()) only for the solution the fused call accepted this cycle."""
+    cfg = load_config(CONFIGS / "humoto_default.yaml")
+    mpc = WalkingMPC(cfg)
+    eng = mpc.engine
+    if eng._fused is None:
+        pytest.skip("the fused cycle needs DAQP's C layout")
+    pending = mpc.prepare()
+    x = pending.result.x
+    assert pending.problem is None and pending.result.ok
+    assert eng.finite_solution(x)
+    assert not eng.finite_solution(x.copy())
+    mpc.commit(pending)
+    mpc.prepare()
+    assert not eng.finite_solution(x)  # the next cycle's call: only its own solution is vouched for

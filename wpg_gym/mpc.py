@@ -333,7 +333,9 @@ class WalkingMPC:
         N, M = h.N, len(h.step_start)
         rec = self._record(pending, M)
         x = res.x if res.ok else None
-        if x is not None and not math.isfinite(float(x.sum())):  # NaN or inf anywhere (or an absurd overflow)
+        # NaN or inf anywhere (or an absurd overflow); an engine may vouch for a solution it measured itself
+        vouched = x is not None and getattr(self.engine, "finite_solution", None)
+        if x is not None and not (vouched and vouched(x)) and not math.isfinite(float(x.sum())):
             x, rec.ok, rec.status = None, False, "nonfinite_solution"
         landing: np.ndarray | None = None
         if x is not None:

@@ -391,7 +391,7 @@ class CompiledEngine:
         The result's solve time is DAQP's own measure of its setup and solve.
         """
         t0 = perf_counter()
-        self._accepted = None
+        self._accepted = self._fused_x = None
         args = self._form_args(mpc, h, p0)
         settings = self._fused_settings(backend)
         if settings is not None:
@@ -401,11 +401,18 @@ class CompiledEngine:
             if ok:
                 solve_time = t_setup + t_solve
                 self._accepted = (x, com, cop, steps)
+                self._fused_x = x
                 res = QPResult(x, "solved", True, int(iters), solve_time, float(viol), backend.name, _RAW[flag])
                 return None, (mpc.com.copy(), p0), res, perf_counter() - t0 - solve_time
         problem, data = self.form(mpc, h, p0, args)  # the same arguments: the same QP
         t1 = perf_counter()
         return problem, data, self.solve(problem, backend), t1 - t0
+
+    def finite_solution(self, x: np.ndarray) -> bool:
+        """x is the solution the fused call of this cycle accepted: its kernel found every entry finite and
+        within its simple bounds to the feasibility tolerance (the CoP and step boxes, clipped to DAQP's
+        infinity, 1e30), so x needs no other finiteness check (its sum cannot overflow)."""
+        return x is self.__dict__.get("_fused_x")
 
     def _fused_settings(self, backend: Backend) -> np.ndarray | None:
         """The DAQPSettings struct of this backend when the fused cycle can serve it, else None."""
