@@ -199,6 +199,11 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
         """
         return self._arrays(obstacles, T)[1]
 
+    def distances(self, obstacles: tuple, T: float) -> tuple[np.ndarray, np.ndarray]:
+        """(required distance d (K,), margin δ (K,)) of each obstacle: :meth:`required` and :meth:`margins`."""
+        d, delta, _ = self._arrays(obstacles, T)
+        return d, delta
+
     def _arrays(self, obstacles: tuple, T: float) -> tuple:
         """(required d, margin δ, groups of indices by kind), for the current obstacle set."""
         cached = getattr(self, "_cache", None)

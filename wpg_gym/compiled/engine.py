@@ -232,18 +232,30 @@ class CompiledEngine:
         if obstacles is not self._obstacles:
             av = self.avoid
             K = len(obstacles)
-            kind = np.array([1 if isinstance(o, Wall) else 0 for o in obstacles], dtype=np.int64)
-            center = np.array([o.center for o in obstacles], dtype=float).reshape(K, 2)
-            vel = np.array([o.velocity for o in obstacles], dtype=float).reshape(K, 2)
-            normal = np.array(
-                [o.normal if isinstance(o, Wall) else (0.0, 0.0) for o in obstacles], dtype=float
-            ).reshape(K, 2)
-            d = np.array([av.required(o) for o in obstacles], dtype=float) if av else np.zeros(K)
-            delta = np.asarray(av.margins(obstacles, self.T), dtype=float) if (av and K) else np.zeros(K)
-            widen = np.array(
-                [(o.stamp, *o.widening) if isinstance(o, Person) else (0.0, 0.0, 0.0, 0.0) for o in obstacles],
-                dtype=float,
-            ).reshape(K, 4)
+            # one row per obstacle, one pass (a crowd's people change every cycle): kind, centre, velocity,
+            # wall normal, (stamp, widening); the columns are copied out contiguous
+            rows = []
+            for o in obstacles:
+                c, v = o.center, o.velocity
+                if isinstance(o, Wall):
+                    nx, ny = o.normal
+                    rows.append((1.0, c[0], c[1], v[0], v[1], nx, ny, 0.0, 0.0, 0.0, 0.0))
+                elif isinstance(o, Person):
+                    w0, w1, w2 = o.widening
+                    rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, o.stamp, w0, w1, w2))
+                else:
+                    rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+            a = np.array(rows, dtype=float).reshape(K, 11)
+            kind = a[:, 0].astype(np.int64)
+            center = np.ascontiguousarray(a[:, 1:3])
+            vel = np.ascontiguousarray(a[:, 3:5])
+            normal = np.ascontiguousarray(a[:, 5:7])
+            widen = np.ascontiguousarray(a[:, 7:11])
+            if av and K:  # the task's required distances and margins (computed together, kept for these obstacles)
+                d, delta = (np.asarray(v, dtype=float) for v in av.distances(obstacles, self.T))
+            else:
+                d = np.zeros(K) if not av else np.array([], dtype=float)
+                delta = np.zeros(K)
             self._arrays = (kind, center, vel, normal, d, delta, widen)
             self._obstacles = obstacles
         return self._arrays
