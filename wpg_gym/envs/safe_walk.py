@@ -567,7 +567,8 @@ class SafeWalkEnv(gym.Env):
         return env_kernels
 
     def _goal_distance(self) -> float:
-        return float(np.hypot(*(self.filter.com[[0, 3]] - self.goal)))
+        c, g = self.filter.com, self.goal
+        return float(np.hypot(c[0] - g[0], c[3] - g[1]))
 
     def step(self, action):
         if not hasattr(self, "_totals"):
