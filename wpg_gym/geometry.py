@@ -19,6 +19,7 @@ __all__ = [
     "convex_hull",
     "hull_halfplanes",
     "project_to_polygon",
+    "polygon_edges",
     "capture_point",
     "required_distance",
 ]
@@ -72,17 +73,23 @@ def hull_halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return normals, offs
 
 
-def project_to_polygon(z: np.ndarray, vertices: np.ndarray) -> np.ndarray:
-    """The point of a convex polygon (CCW vertices) nearest to z."""
+def project_to_polygon(z: np.ndarray, vertices: np.ndarray, edges: np.ndarray | None = None) -> np.ndarray:
+    """The point of a convex polygon (CCW vertices) nearest to z.
+
+    edges: the polygon's edge vectors when kept (:func:`polygon_edges` of the vertices)."""
     z = np.asarray(z, dtype=float)
     a = vertices
-    b = np.roll(vertices, -1, axis=0)
-    e = b - a
+    e = polygon_edges(vertices) if edges is None else edges
     if np.all(e[:, 0] * (z[1] - a[:, 1]) - e[:, 1] * (z[0] - a[:, 0]) >= 0):
         return z.copy()  # inside (left of every edge)
     t = np.clip(np.einsum("ij,ij->i", z - a, e) / np.maximum(np.einsum("ij,ij->i", e, e), 1e-300), 0.0, 1.0)
     q = a + t[:, None] * e
     return q[int(np.argmin(np.einsum("ij,ij->i", q - z, q - z)))]
+
+
+def polygon_edges(vertices: np.ndarray) -> np.ndarray:
+    """The edge vectors (K, 2) of a polygon, vertex i to vertex i + 1 (the last to the first)."""
+    return np.roll(vertices, -1, axis=0) - vertices
 
 
 def capture_point(c6: np.ndarray, w: float) -> np.ndarray:

@@ -37,7 +37,7 @@ from .config import WalkRunConfig
 from .engines import EngineFactory, default_factory
 from .forming import Former, QPProblem
 from .gait import Feet, Horizon, Schedule, Stance, StanceType, preview_covered, walk_stances
-from .geometry import convex_hull, feet_corners, project_to_polygon, rot
+from .geometry import convex_hull, feet_corners, polygon_edges, project_to_polygon, rot
 from .model import omega
 from .obstacles import Obstacle, from_spec
 from .plan import Plan, plan_from
@@ -446,8 +446,9 @@ class WalkingMPC:
             if kept is None or kept[0] != key:  # the hull of the feet as they are (a standing robot keeps them)
                 r = self.config.robot
                 half = np.array([r.foot_length / 2, r.foot_width / 2])
-                kept = self._support_hull = (key, convex_hull(feet_corners(self.feet, half)))
-            return project_to_polygon(z, kept[1])
+                hull = convex_hull(feet_corners(self.feet, half))
+                kept = self._support_hull = (key, hull, polygon_edges(hull))
+            return project_to_polygon(z, kept[1], kept[2])
         c, yaw, half = self.support_rectangle()
         R = rot(yaw)
         local = np.clip(R.T @ (np.asarray(z) - c), -half, half)
