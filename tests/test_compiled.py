@@ -20,6 +20,7 @@ import pytest
 
 import wpg_gym  # noqa: F401
 from tests.conftest import CONFIGS, random_rollouts
+from wpg_gym.avoidance import path_anchor
 from wpg_gym.compiled.engine import CompiledEngine, supports
 from wpg_gym.config import MPCConfig, load_config
 from wpg_gym.mpc import WalkingMPC
@@ -57,6 +58,10 @@ class CycleChecker:
             ctx = m.context(h, p0)
             ref = m.former.form(ctx)
             got, data = self.engine.form(m, h, p0)
+            # the engine's path anchor and side point: path_anchor's, as the same floats
+            anchor, side = path_anchor(h, m.feet, m.targets)
+            pts = [(True, float(p[0]), float(p[1])) if p is not None else (False, 0.0, 0.0) for p in (anchor, side)]
+            assert self.engine.options(m, h)[-6:] == (*pts[0], *pts[1])
             for name in ("H", "g", "lb_x", "ub_x", "A", "lb", "ub"):
                 assert_close(getattr(ref, name), getattr(got, name), name)
             assert len(ref.lazy) == len(got.lazy)
@@ -243,3 +248,20 @@ def test_the_engine_is_chosen_above_the_loop():
     compiled = dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, engine="compiled"))
     with pytest.raises(ValueError, match="'compiled' needs the compiled engine"):
         WalkingMPC(compiled, engine_factory=engines.numpy_only)
+
+
+def test_the_engine_vouches_only_for_its_fused_solution():
+    """The MPC skips its finiteness check (x.sum()) only for the solution the fused call accepted this cycle."""
+    cfg = load_config(CONFIGS / "humoto_default.yaml")
+    mpc = WalkingMPC(cfg)
+    eng = mpc.engine
+    if eng._fused is None:
+        pytest.skip("the fused cycle needs DAQP's C layout")
+    pending = mpc.prepare()
+    x = pending.result.x
+    assert pending.problem is None and pending.result.ok
+    assert eng.finite_solution(x)
+    assert not eng.finite_solution(x.copy())
+    mpc.commit(pending)
+    mpc.prepare()
+    assert not eng.finite_solution(x)  # the next cycle's call: only its own solution is vouched for

@@ -24,6 +24,7 @@ row for row, and the same plan; tests compare both on identical inputs.
 
 from __future__ import annotations
 
+import math
 from time import perf_counter
 from typing import TYPE_CHECKING
 
@@ -31,7 +32,7 @@ import numpy as np
 
 from .. import caching
 from .. import tasks as T
-from ..avoidance import CollisionAvoidance, path_anchor
+from ..avoidance import CollisionAvoidance
 from ..forming import QPProblem
 from ..gait import Horizon
 from ..geometry import feet_corners, hull_halfplanes
@@ -65,6 +66,7 @@ _ZERO2 = np.zeros(2)
 _NO_HULL = np.zeros(0, dtype=np.int64)
 _NO_OFFS = np.zeros(0)
 _NO_ROWS = np.zeros((0, 0))
+_NO_PLAN = np.zeros((0, 6))
 _INFS = [np.zeros(0)]  # read-only +inf, sliced for the lazy rows' upper bounds (grown on demand)
 
 
@@ -185,13 +187,30 @@ class CompiledEngine:
         self._fused = _fused_module() if state["_fused"] else None
 
     def options(self, mpc: WalkingMPC, h: Horizon) -> tuple:
-        """The kernels' avoidance options: the engine's settings and this cycle's path anchor."""
-        anchor, side = path_anchor(h, mpc.feet, mpc.targets)
-        return (
-            *self.avoid_options,
-            *((True, float(anchor[0]), float(anchor[1])) if anchor is not None else (False, 0.0, 0.0)),
-            *((True, float(side[0]), float(side[1])) if side is not None else (False, 0.0, 0.0)),
-        )
+        """The kernels' avoidance options: the engine's settings and this cycle's path anchor.
+
+        The anchor and the side point of :func:`~wpg_gym.avoidance.path_anchor`, computed as floats (the same
+        arithmetic, without its arrays)."""
+        feet = mpc.feet
+        lands = None
+        if feet is not None:
+            for f in reversed(h.step_foot):  # the foot that lands last in the horizon
+                if f == "left" or f == "right":
+                    lands = f
+                    break
+        if lands is None:
+            return (*self.avoid_options, False, 0.0, 0.0, False, 0.0, 0.0)
+        foot, sup = (feet.left, feet.right) if lands == "left" else (feet.right, feet.left)
+        targets = mpc.targets
+        prop = targets.proposal if targets is not None else None
+        if prop is None:
+            return (*self.avoid_options, True, float(foot[0]), float(foot[1]), False, 0.0, 0.0)
+        th = float(sup[2])
+        c, s = math.cos(th), math.sin(th)
+        px, py = float(prop[0]), float(prop[1])
+        sx, sy = float(sup[0]), float(sup[1])
+        side = (True, sx + c * px - s * py, sy + s * px + c * py)
+        return (*self.avoid_options, True, float(foot[0]), float(foot[1]), *side)
 
     # ------------------------------------------------------------------ obstacles
     def accepts(self, obstacles: tuple) -> bool:
@@ -213,18 +232,30 @@ class CompiledEngine:
         if obstacles is not self._obstacles:
             av = self.avoid
             K = len(obstacles)
-            kind = np.array([1 if isinstance(o, Wall) else 0 for o in obstacles], dtype=np.int64)
-            center = np.array([o.center for o in obstacles], dtype=float).reshape(K, 2)
-            vel = np.array([o.velocity for o in obstacles], dtype=float).reshape(K, 2)
-            normal = np.array(
-                [o.normal if isinstance(o, Wall) else (0.0, 0.0) for o in obstacles], dtype=float
-            ).reshape(K, 2)
-            d = np.array([av.required(o) for o in obstacles], dtype=float) if av else np.zeros(K)
-            delta = np.asarray(av.margins(obstacles, self.T), dtype=float) if (av and K) else np.zeros(K)
-            widen = np.array(
-                [(o.stamp, *o.widening) if isinstance(o, Person) else (0.0, 0.0, 0.0, 0.0) for o in obstacles],
-                dtype=float,
-            ).reshape(K, 4)
+            # one row per obstacle, one pass (a crowd's people change every cycle): kind, centre, velocity,
+            # wall normal, (stamp, widening); the columns are copied out contiguous
+            rows = []
+            for o in obstacles:
+                c, v = o.center, o.velocity
+                if isinstance(o, Wall):
+                    nx, ny = o.normal
+                    rows.append((1.0, c[0], c[1], v[0], v[1], nx, ny, 0.0, 0.0, 0.0, 0.0))
+                elif isinstance(o, Person):
+                    w0, w1, w2 = o.widening
+                    rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, o.stamp, w0, w1, w2))
+                else:
+                    rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+            a = np.array(rows, dtype=float).reshape(K, 11)
+            kind = a[:, 0].astype(np.int64)
+            center = np.ascontiguousarray(a[:, 1:3])
+            vel = np.ascontiguousarray(a[:, 3:5])
+            normal = np.ascontiguousarray(a[:, 5:7])
+            widen = np.ascontiguousarray(a[:, 7:11])
+            if av and K:  # the task's required distances and margins (computed together, kept for these obstacles)
+                d, delta = (np.asarray(v, dtype=float) for v in av.distances(obstacles, self.T))
+            else:
+                d = np.zeros(K) if not av else np.array([], dtype=float)
+                delta = np.zeros(K)
             self._arrays = (kind, center, vel, normal, d, delta, widen)
             self._obstacles = obstacles
         return self._arrays
@@ -236,7 +267,7 @@ class CompiledEngine:
         targets = mpc.targets
         hull_k = h.hull_intervals if self.hull is not None else _NO_HULL
         if len(hull_k):
-            normals, offs = hull_halfplanes(feet_corners(mpc.feet, self.hull.half))
+            normals, offs = self._hull_rows(mpc.feet)
         else:
             normals, offs = _EMPTY2, _NO_OFFS
         plan = mpc.plan
@@ -277,7 +308,7 @@ class CompiledEngine:
             _ZERO2 if fix is None else fix,
             fix is not None,
             rows_on,
-            plan.com if plan is not None else _EMPTY2.reshape(0, 6),
+            plan.com if plan is not None else _NO_PLAN,
             plan is not None,
             off,
             float(mpc.time),
@@ -288,10 +319,23 @@ class CompiledEngine:
             *self._structure(h),
         )
 
+    def _hull_rows(self, feet) -> tuple[np.ndarray, np.ndarray]:
+        """The half-planes of both feet's hull (DoubleSupportHull's), kept while the feet stay where they are
+        (a start from standing forms them on each of its double-support cycles)."""
+        half = np.asarray(self.hull.half, dtype=float)
+        left, right = np.asarray(feet.left, dtype=float), np.asarray(feet.right, dtype=float)
+        key = (left.tobytes(), right.tobytes(), half.tobytes())
+        kept = self.__dict__.get("_hull_kept")
+        if kept is None or kept[0] != key:
+            normals, offs = hull_halfplanes(feet_corners(feet, half))  # writeable: numba types a read-only array apart
+            kept = self._hull_kept = (key, normals, offs)
+        return kept[1], kept[2]
+
     def _keep_structure(self, h: Horizon, S: np.ndarray, H: np.ndarray) -> None:
         """Keep a new horizon's S and H (it may come again) and a new H for its shape and relative yaws."""
-        if caching.enabled() and "compiled" not in h.cache:
-            h.cache["compiled"] = (S, H)  # structural: reused when this horizon comes again
+        cache = h.cache
+        if "compiled" not in cache and caching.enabled():
+            cache["compiled"] = (S, H)  # structural: reused when this horizon comes again
             if self._known_H is None:
                 self._hessians.put(h.rotation_signature(), [H, 0])
 
@@ -359,7 +403,7 @@ class CompiledEngine:
         The result's solve time is DAQP's own measure of its setup and solve.
         """
         t0 = perf_counter()
-        self._accepted = None
+        self._accepted = self._fused_x = None
         args = self._form_args(mpc, h, p0)
         settings = self._fused_settings(backend)
         if settings is not None:
@@ -369,11 +413,18 @@ class CompiledEngine:
             if ok:
                 solve_time = t_setup + t_solve
                 self._accepted = (x, com, cop, steps)
+                self._fused_x = x
                 res = QPResult(x, "solved", True, int(iters), solve_time, float(viol), backend.name, _RAW[flag])
                 return None, (mpc.com.copy(), p0), res, perf_counter() - t0 - solve_time
         problem, data = self.form(mpc, h, p0, args)  # the same arguments: the same QP
         t1 = perf_counter()
         return problem, data, self.solve(problem, backend), t1 - t0
+
+    def finite_solution(self, x: np.ndarray) -> bool:
+        """x is the solution the fused call of this cycle accepted: its kernel found every entry finite and
+        within its simple bounds to the feasibility tolerance (the CoP and step boxes, clipped to DAQP's
+        infinity, 1e30), so x needs no other finiteness check (its sum cannot overflow)."""
+        return x is self.__dict__.get("_fused_x")
 
     def _fused_settings(self, backend: Backend) -> np.ndarray | None:
         """The DAQPSettings struct of this backend when the fused cycle can serve it, else None."""
