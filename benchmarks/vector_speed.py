@@ -5,7 +5,7 @@
 Blocks of the same work alternate between the settings (ABBA), in one run: each block is ``steps``
 vector steps of seeded random actions, so ``envs x steps`` env steps. Prints each setting's median env
 steps/s and the median of the paired ratios. Settings: ``workers=1`` (the robots stepped in this
-process), ``workers=K`` (K = the cores this process may use), and, when stable-baselines3 is installed,
+process), ``workers=K`` (K = the cores this process may use), ``threads=K``, and, when stable-baselines3 is installed,
 its VecEnv protocol on the native env with K workers (``train.vec_env: native``) and SB3's SubprocVecEnv
 with one process per env (``train.vec_env: subproc``).
 """
@@ -27,8 +27,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import wpg_gym  # noqa: E402, F401
 
 
-def _native(env_id: str, n: int, workers: int):
-    env = gym.make_vec(env_id, n, workers=workers)
+def _native(env_id: str, n: int, workers: int, threads: int = 1):
+    env = gym.make_vec(env_id, n, workers=workers, threads=threads)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
 
@@ -86,6 +86,7 @@ def main() -> int:
     settings = {"native, workers=1": _native(a.id, a.envs, 1)}
     if cores > 1:
         settings[f"native, workers={cores}"] = _native(a.id, a.envs, cores)
+        settings[f"native, threads={cores}"] = _native(a.id, a.envs, 1, cores)
     try:
         settings[f"SB3 NativeVecEnv, workers={cores}"] = _native_sb3(a.id, a.envs, cores)
     except ImportError:

@@ -81,10 +81,11 @@ def test_native_vector_env_default_for_make_vec_and_crowd_levels() -> None:
         _same(ra[4], rb[4])
 
 
-def test_workers_shard_the_robots_and_give_the_same_rollout() -> None:
-    """Three robots over two worker processes step as three in one process (reset_mask and calls too)."""
+@pytest.mark.parametrize("shards", [{"workers": 2}, {"threads": 2}])
+def test_workers_and_threads_shard_the_robots_and_give_the_same_rollout(shards: dict) -> None:
+    """Three robots over two worker processes, or two threads, step as three in one (reset_mask, calls)."""
     one = gym.make_vec("wpg_gym/SafeWalk1-v0", 3, max_episode_steps=3)
-    two = gym.make_vec("wpg_gym/SafeWalk1-v0", 3, max_episode_steps=3, workers=2)
+    two = gym.make_vec("wpg_gym/SafeWalk1-v0", 3, max_episode_steps=3, **shards)
     try:
         oa, _ = one.reset(seed=8)
         ob, _ = two.reset(seed=8)
@@ -116,6 +117,8 @@ def test_bad_settings_are_refused_by_name() -> None:
         gym.make_vec("wpg_gym/SafeWalk1-v0", 0)
     with pytest.raises(ValueError, match="workers: at most num_envs=2"):
         gym.make_vec("wpg_gym/SafeWalk1-v0", 2, workers=3)
+    with pytest.raises(ValueError, match="threads: with workers=2 processes"):
+        gym.make_vec("wpg_gym/SafeWalk1-v0", 4, workers=2, threads=2)
     with pytest.raises(ValueError, match="autoreset_mode"):
         gym.make_vec("wpg_gym/SafeWalk1-v0", 2, autoreset_mode="sometimes")
     with pytest.raises(ValueError, match="safety_filter"):

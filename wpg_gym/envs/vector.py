@@ -11,13 +11,16 @@ disabled), ``info`` as a dict of arrays with ``_key`` masks; ``tests/test_vector
 rollouts equal. Env keyword arguments (``safety_filter``, ``config``, ``crowd``, ...) go to every robot.
 
 ``workers`` (default 1) shards the robots over that many worker processes, each stepping its share
-serially: one message per worker per step, whatever N. Until a policy step is one compiled call, a step
-spends most of its time in Python, which threads cannot run in parallel; processes, one per core, can.
+serially: one message per worker per step, whatever N. ``threads`` (default 1) shards them over threads
+of this process instead: no process, no pickling, and the compiled cycle (about half of a step) releases
+the GIL, so two threads overlap one robot's QP with another's Python; the rest of a step is Python,
+which only processes run in parallel. The rollouts are the same either way (the tests).
 :class:`~agents.vec.NativeVecEnv` (``train.vec_env: native``) gives it to stable-baselines3.
 """
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import multiprocessing as mp
 import traceback
 from collections.abc import Mapping, Sequence
@@ -212,21 +215,24 @@ class WalkVectorEnv(VectorEnv):
         max_episode_steps: int | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         workers: int = 1,
+        threads: int = 1,
         start_method: str | None = None,
         copy: bool = True,
     ) -> None:
         self.num_envs = checks.integer("num_envs", num_envs, 1, 4096)
         workers = checks.integer("workers", workers, 1, 256)
-        if workers > self.num_envs:
-            raise ValueError(
-                f"workers: at most num_envs={self.num_envs} (each worker steps some robots), got {workers}"
-            )
+        threads = checks.integer("threads", threads, 1, 256)
+        for name, v in (("workers", workers), ("threads", threads)):
+            if v > self.num_envs:
+                raise ValueError(f"{name}: at most num_envs={self.num_envs} (each steps some robots), got {v}")
+        if workers > 1 and threads > 1:
+            raise ValueError(f"threads: with workers={workers} processes, threads must be 1, got {threads}")
         if max_episode_steps is not None and max_episode_steps != -1:
             max_episode_steps = checks.integer("max_episode_steps", max_episode_steps, 1, 10**9)
         self.max_episode_steps = None if max_episode_steps in (None, -1) else max_episode_steps
         self.autoreset_mode = _autoreset_mode(autoreset_mode)
         self.copy = bool(copy)
-        self.workers = workers
+        self.workers, self.threads = workers, threads
         kwargs = dict(env_kwargs or {})
         probe = make(**kwargs)  # the spaces and metadata, and bad settings refused here, before any worker starts
         self.single_observation_space = probe.observation_space
@@ -235,19 +241,19 @@ class WalkVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.metadata = {**probe.metadata, "autoreset_mode": self.autoreset_mode}
         self.render_mode = probe.render_mode
-        sizes = [len(c) for c in np.array_split(np.arange(self.num_envs), workers)]
+        sizes = [len(c) for c in np.array_split(np.arange(self.num_envs), max(workers, threads))]
         self._sizes = sizes
-        if workers == 1:
-            probe.close()
-            self._local: _Share | None = _Share(
-                make, kwargs, self.num_envs, self.max_episode_steps, self.autoreset_mode
-            )
+        probe.close()
+        self._pool: cf.ThreadPoolExecutor | None = None
+        if workers == 1:  # in this process: one share, or one per thread
+            self._locals = [_Share(make, kwargs, n, self.max_episode_steps, self.autoreset_mode) for n in sizes]
             self._remotes: list[_Remote] = []
+            if threads > 1:
+                self._pool = cf.ThreadPoolExecutor(threads, thread_name_prefix="wpg_gym-vector")
         else:
-            probe.close()
             method = start_method or ("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
             ctx = mp.get_context(method)
-            self._local = None
+            self._locals = []
             self._remotes = [_Remote(ctx, make, kwargs, n, self.max_episode_steps, self.autoreset_mode) for n in sizes]
             for r in self._remotes:
                 r.receive()  # built
@@ -258,8 +264,12 @@ class WalkVectorEnv(VectorEnv):
     # ------------------------------------------------------------------ the shares
     def _all(self, cmd: str, per_share: list[tuple]) -> list:
         """Run cmd on every share with its own arguments; their results, concatenated in robot order."""
-        if self._local is not None:
-            return list(getattr(self._local, cmd)(*per_share[0]))
+        if self._locals:
+            if self._pool is None:
+                got = [getattr(sh, cmd)(*args) for sh, args in zip(self._locals, per_share, strict=True)]
+            else:  # each thread steps its share; the compiled cycle releases the GIL for the others
+                got = list(self._pool.map(lambda sa: getattr(sa[0], cmd)(*sa[1]), zip(self._locals, per_share)))
+            return [x for res in got if res is not None for x in res]
         for r, args in zip(self._remotes, per_share, strict=True):
             r.send(cmd, *args)
         out: list = []
@@ -354,8 +364,10 @@ class WalkVectorEnv(VectorEnv):
         """cmd on the robots ``indices`` (all: None), their results in the order of ``indices``."""
         parts = self._which(indices)
         results = [None] * sum(len(p[1]) for p in parts)
-        if self._local is not None:
-            got = [getattr(self._local, cmd)(*make_args(parts[0][0], parts[0][1]))]
+        if self._locals:  # attribute calls run in this thread, share by share
+            got = [
+                getattr(sh, cmd)(*make_args(local, pos)) for sh, (local, pos) in zip(self._locals, parts, strict=True)
+            ]
         else:
             for r, (local, pos) in zip(self._remotes, parts, strict=True):
                 r.send(cmd, *make_args(local, pos))
@@ -387,8 +399,10 @@ class WalkVectorEnv(VectorEnv):
         if self._closed:
             return
         self._closed = True
-        if self._local is not None:
-            self._local.close()
+        for sh in self._locals:
+            sh.close()
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
         for r in self._remotes:
             r.close()
 
@@ -400,7 +414,7 @@ class WalkVectorEnv(VectorEnv):
 
 
 def _vector(make: Any, num_envs: int, kwargs: dict[str, Any]) -> WalkVectorEnv:
-    names = ("max_episode_steps", "autoreset_mode", "workers", "start_method", "copy")
+    names = ("max_episode_steps", "autoreset_mode", "workers", "threads", "start_method", "copy")
     opts = {k: kwargs.pop(k) for k in names if k in kwargs}
     return WalkVectorEnv(num_envs, make, kwargs, **opts)
 
