@@ -120,6 +120,18 @@ def test_bad_options_name_the_option(argv, field, capsys):
     assert field in capsys.readouterr().err
 
 
+def test_the_gallery_shows_goal_or_else_the_first_policy():
+    from wpg_gym.benchmark.cli import config_from_args
+    from wpg_gym.cli import build_parser
+
+    def gallery(*argv: str) -> str:
+        return config_from_args(build_parser().parse_args(["bench", *argv])).gallery_policy
+
+    assert gallery() == "goal"
+    assert gallery("--policies", "sidestep,random") == "sidestep"  # no goal: no need to name one
+    assert gallery("--policies", "sidestep,random", "--gallery-policy", "random") == "random"
+
+
 def test_the_progress_bar():
     buf = io.StringIO()
     bar = Progress(4, stream=buf, width=8)

@@ -170,7 +170,12 @@ def add_bench_command(sub: Any) -> argparse.ArgumentParser:
         metavar="ADDR",
         help="run the episodes on Ray: a cluster address, 'auto', or 'local' (a local instance)",
     )
-    b.add_argument("--gallery-policy", default="goal", metavar="P", help="the policy the gallery shows (default goal)")
+    b.add_argument(
+        "--gallery-policy",
+        default=None,
+        metavar="P",
+        help="the policy the gallery shows (default goal, else the run's first policy)",
+    )
     b.add_argument("--no-progress", action="store_true", help="no progress bar")
     b.add_argument("--no-plots", action="store_true", help="tables only")
     b.set_defaults(func=cmd_bench)
@@ -192,8 +197,9 @@ def config_from_args(a: argparse.Namespace) -> BenchConfig:
     names = [p.name for p in policies]
     if len(set(names)) != len(names):
         raise _UsageError(f"--checkpoint: two policies share a name ({names}); name them NAME=PATH")
-    if a.gallery_policy not in names:
-        raise _UsageError(f"--gallery-policy: must be one of the run's policies {names}, got {a.gallery_policy!r}")
+    gallery = a.gallery_policy or ("goal" if "goal" in names else names[0])
+    if gallery not in names:
+        raise _UsageError(f"--gallery-policy: must be one of the run's policies {names}, got {gallery!r}")
     return BenchConfig(
         episodes=episodes,
         levels=_flat_levels(a.levels),
@@ -203,7 +209,7 @@ def config_from_args(a: argparse.Namespace) -> BenchConfig:
         seed=a.seed,
         workers=a.workers,
         ray_address=a.ray_address,
-        gallery_policy=a.gallery_policy,
+        gallery_policy=gallery,
     )
 
 
@@ -239,7 +245,7 @@ def command_line(a: argparse.Namespace) -> str:
         ("--seed", a.seed, 0),
         ("--ray-address", a.ray_address, None),
         ("--out", a.out, "bench_results"),
-        ("--gallery-policy", a.gallery_policy, "goal"),
+        ("--gallery-policy", a.gallery_policy, None),
     ):
         if value != default:
             parts += [opt, str(value)]
