@@ -168,3 +168,36 @@ def test_sb3_adapter_steps_as_dummy_vec_env() -> None:
     finally:
         nat.close()
         ref.close()
+
+
+@pytest.mark.parametrize("shards", [{}, {"workers": 2}])
+def test_errors_are_the_same_whatever_the_sharding_and_leave_the_env_usable(shards: dict) -> None:
+    """A bad action is refused, naming the robot, before any robot steps; step before reset, a disabled
+    autoreset and a closed env are refused alike with and without worker processes."""
+    ref = gym.make_vec("wpg_gym/SafeWalk1-v0", 4)
+    env = gym.make_vec("wpg_gym/SafeWalk1-v0", 4, **shards)
+    try:
+        with pytest.raises(gym.error.ResetNeeded):
+            env.step(np.zeros((4, 3), dtype=np.float32))
+        np.testing.assert_array_equal(env.reset(seed=2)[0], ref.reset(seed=2)[0])
+        bad = np.zeros((4, 3), dtype=np.float32)
+        bad[3, 1] = np.nan
+        with pytest.raises(ValueError, match=r"robot 3: action\[1\]"):
+            env.step(bad)
+        act = np.full((4, 3), 0.3, dtype=np.float32)
+        for _ in range(2):  # no robot stepped on the refused action: the rollouts still agree
+            np.testing.assert_array_equal(env.step(act)[0], ref.step(act)[0])
+    finally:
+        env.close()
+        ref.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        env.step(act)
+    env = gym.make_vec("wpg_gym/SafeWalk1-v0", 4, autoreset_mode="disabled", max_episode_steps=1, **shards)
+    try:
+        env.reset(seed=0)
+        env.step(act)  # every episode ends (the time limit)
+        env.reset(options={"reset_mask": np.array([True, True, False, True])})
+        with pytest.raises(RuntimeError, match="robot 2: it ended its episode"):
+            env.step(act)
+    finally:
+        env.close()

@@ -39,8 +39,11 @@ __all__ = ["WalkVectorEnv", "safe_walk_vector", "crowd_walk_vector"]
 class _Share:
     """Some of the robots, stepped in order, with their time limits and autoreset flags (in a worker or not)."""
 
-    def __init__(self, make: Any, kwargs: dict[str, Any], n: int, max_steps: int | None, mode: AutoresetMode):
+    def __init__(
+        self, make: Any, kwargs: dict[str, Any], n: int, max_steps: int | None, mode: AutoresetMode, offset: int = 0
+    ):
         self.envs = [make(**kwargs) for _ in range(n)]
+        self.offset = offset  # the index of this share's first robot in the vector env
         self.max_steps = max_steps
         self.mode = mode
         self.elapsed = [0] * n
@@ -56,55 +59,65 @@ class _Share:
             self.elapsed[i] = 0
             self.autoreset[i] = False
             opt = options[i] if isinstance(options, list) else options
-            out.append(env.reset(seed=seeds[i], options=opt))
+            out.append(self._robot(i, self._reset_one, env, seeds[i], opt))
         return out
+
+    @staticmethod
+    def _reset_one(env: Any, seed: int | None, options: Any) -> tuple:
+        return env.reset(seed=seed, options=options)
 
     def step_sb3(self, actions: Sequence[np.ndarray]) -> list:
         """(obs, reward, done, info, reset info or None) of each robot, as stable-baselines3's VecEnvs step:
         an ended episode's robot is reset at once, its last observation in ``terminal_observation``."""
-        out = []
-        for i, (env, action) in enumerate(zip(self.envs, actions, strict=True)):
-            obs, reward, term, trunc, info = env.step(action)
-            self.elapsed[i] += 1
-            if self.max_steps is not None and self.elapsed[i] >= self.max_steps:
-                trunc = True
-            info["TimeLimit.truncated"] = bool(trunc and not term)
-            reset_info = None
-            if term or trunc:
-                info["terminal_observation"] = obs
-                obs, reset_info = env.reset()
-                self.elapsed[i] = 0
-            out.append((obs, float(reward), bool(term or trunc), info, reset_info))
-        return out
+        return [self._robot(i, self._step_sb3_one, i, a) for i, a in enumerate(actions)]
+
+    def _step_sb3_one(self, i: int, action: np.ndarray) -> tuple:
+        env = self.envs[i]
+        obs, reward, term, trunc, info = env.step(action)
+        self.elapsed[i] += 1
+        if self.max_steps is not None and self.elapsed[i] >= self.max_steps:
+            trunc = True
+        info["TimeLimit.truncated"] = bool(trunc and not term)
+        reset_info = None
+        if term or trunc:
+            info["terminal_observation"] = obs
+            obs, reset_info = env.reset()
+            self.elapsed[i] = 0
+        return (obs, float(reward), bool(term or trunc), info, reset_info)
+
+    def _robot(self, i: int, f, *args):
+        """f(*args) for robot i, an error named by the robot's index in the vector env (its type kept)."""
+        try:
+            return f(*args)
+        except Exception as exc:
+            raise _named(exc, self.offset + i) from exc
 
     def step(self, actions: Sequence[np.ndarray]) -> list:
         """(obs, reward, terminated, truncated, info) of each robot, autoreset as SyncVectorEnv does."""
-        out = []
-        for i, (env, action) in enumerate(zip(self.envs, actions, strict=True)):
-            if self.mode == AutoresetMode.NEXT_STEP and self.autoreset[i]:
-                obs, info = env.reset()
-                self.elapsed[i] = 0
-                self.autoreset[i] = False
-                out.append((obs, 0.0, False, False, info))
-                continue
-            if self.mode == AutoresetMode.DISABLED and self.autoreset[i]:
-                raise RuntimeError(
-                    f"robot {i} ended its episode: with autoreset_mode DISABLED, reset it (options reset_mask)"
-                )
-            obs, reward, term, trunc, info = env.step(action)
-            self.elapsed[i] += 1
-            if self.max_steps is not None and self.elapsed[i] >= self.max_steps:
-                trunc = True
-            done = bool(term or trunc)
-            if self.mode == AutoresetMode.SAME_STEP and done:
-                final = {"final_obs": obs, "final_info": info}
-                obs, info = env.reset()
-                self.elapsed[i] = 0
-                info = {**final, **info}  # in SyncVectorEnv's order of merging: final first
-                done = False
-            self.autoreset[i] = done
-            out.append((obs, float(reward), bool(term), bool(trunc), info))
-        return out
+        return [self._robot(i, self._step_one, i, a) for i, a in enumerate(actions)]
+
+    def _step_one(self, i: int, action: np.ndarray) -> tuple:
+        env = self.envs[i]
+        if self.mode == AutoresetMode.NEXT_STEP and self.autoreset[i]:
+            obs, info = env.reset()
+            self.elapsed[i] = 0
+            self.autoreset[i] = False
+            return (obs, 0.0, False, False, info)
+        if self.mode == AutoresetMode.DISABLED and self.autoreset[i]:
+            raise RuntimeError("it ended its episode: with autoreset_mode DISABLED, reset it (options reset_mask)")
+        obs, reward, term, trunc, info = env.step(action)
+        self.elapsed[i] += 1
+        if self.max_steps is not None and self.elapsed[i] >= self.max_steps:
+            trunc = True
+        done = bool(term or trunc)
+        if self.mode == AutoresetMode.SAME_STEP and done:
+            final = {"final_obs": obs, "final_info": info}
+            obs, info = env.reset()
+            self.elapsed[i] = 0
+            info = {**final, **info}  # in SyncVectorEnv's order of merging: final first
+            done = False
+        self.autoreset[i] = done
+        return (obs, float(reward), bool(term), bool(trunc), info)
 
     def call(self, name: str, args: tuple, kwargs: dict, which: Sequence[int] | None = None) -> list:
         """name(*args, **kwargs) on each robot (or its attribute), or on the robots ``which`` only."""
@@ -127,11 +140,37 @@ class _Share:
             env.close()
 
 
-def _worker(conn, make: Any, kwargs: dict[str, Any], n: int, max_steps: int | None, mode: AutoresetMode) -> None:
+def _named(exc: Exception, robot: int) -> Exception:
+    """exc with "robot i: " before its message, of the same type when that type takes a message."""
+    msg = f"robot {robot}: {exc}"
+    try:
+        named = type(exc)(msg)
+    except Exception:
+        named = RuntimeError(msg)
+    return named
+
+
+def _error(exc: Exception) -> tuple:
+    """What a worker sends of an error: the exception when it pickles, else its type name and message."""
+    import pickle
+
+    try:
+        pickle.loads(pickle.dumps(exc))
+        return (exc, traceback.format_exc())
+    except Exception:
+        return (RuntimeError(f"{type(exc).__name__}: {exc}"), traceback.format_exc())
+
+
+def _worker(
+    conn, make: Any, kwargs: dict[str, Any], n: int, max_steps: int | None, mode: AutoresetMode, offset: int
+) -> None:
     """A worker process: builds its share, then answers (command, payload) messages until "close"."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle: it closes the workers
     share = None
     try:
-        share = _Share(make, kwargs, n, max_steps, mode)
+        share = _Share(make, kwargs, n, max_steps, mode, offset)
         conn.send(("ok", None))
         while True:
             cmd, payload = conn.recv()
@@ -142,12 +181,12 @@ def _worker(conn, make: Any, kwargs: dict[str, Any], n: int, max_steps: int | No
             try:
                 result = getattr(share, cmd)(*payload)
                 conn.send(("ok", result))
-            except Exception as exc:  # reported in the parent, where the call was made
-                conn.send(("error", (type(exc).__name__, str(exc), traceback.format_exc())))
+            except Exception as exc:  # raised again in the parent, where the call was made
+                conn.send(("error", _error(exc)))
     except (EOFError, KeyboardInterrupt):
         return
     except Exception as exc:
-        conn.send(("error", (type(exc).__name__, str(exc), traceback.format_exc())))
+        conn.send(("error", _error(exc)))
     finally:
         conn.close()
 
@@ -155,9 +194,12 @@ def _worker(conn, make: Any, kwargs: dict[str, Any], n: int, max_steps: int | No
 class _Remote:
     """A share of the robots in a worker process (the parent's end of its pipe)."""
 
-    def __init__(self, ctx, make: Any, kwargs: dict[str, Any], n: int, max_steps: int | None, mode: AutoresetMode):
+    def __init__(
+        self, ctx, make: Any, kwargs: dict[str, Any], n: int, max_steps: int | None, mode: AutoresetMode, offset: int
+    ):
         self.conn, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_worker, args=(child, make, kwargs, n, max_steps, mode), daemon=True)
+        args = (child, make, kwargs, n, max_steps, mode, offset)
+        self.proc = ctx.Process(target=_worker, args=args, daemon=True)
         self.proc.start()
         child.close()
         self.closed = False
@@ -165,15 +207,20 @@ class _Remote:
     def send(self, cmd: str, *payload: Any) -> None:
         self.conn.send((cmd, payload))
 
-    def receive(self) -> Any:
+    def receive(self) -> tuple[bool, Any]:
+        """(True, the result) or (False, the exception the worker raised, its traceback in __notes__)."""
         try:
             status, result = self.conn.recv()
         except EOFError:
-            raise RuntimeError("a WalkVectorEnv worker process died (see its output above)") from None
+            return False, RuntimeError(
+                "a WalkVectorEnv worker process died (see its output above). Workers start a fresh Python: "
+                "run the script from a file, its env-making code under `if __name__ == '__main__':`"
+            )
         if status == "error":
-            name, msg, tb = result
-            raise RuntimeError(f"in a WalkVectorEnv worker: {name}: {msg}\n{tb}")
-        return result
+            exc, tb = result
+            exc.add_note(f"in a WalkVectorEnv worker:\n{tb}")
+            return False, exc
+        return True, result
 
     def close(self) -> None:
         if self.closed:
@@ -182,7 +229,7 @@ class _Remote:
         try:
             self.send("close")
             self.receive()
-        except (OSError, RuntimeError, BrokenPipeError):
+        except (OSError, BrokenPipeError):
             pass
         self.proc.join(timeout=10)
         if self.proc.is_alive():
@@ -243,10 +290,14 @@ class WalkVectorEnv(VectorEnv):
         self.render_mode = probe.render_mode
         sizes = [len(c) for c in np.array_split(np.arange(self.num_envs), max(workers, threads))]
         self._sizes = sizes
+        offsets = [int(x) for x in np.cumsum([0, *sizes[:-1]])]
         probe.close()
         self._pool: cf.ThreadPoolExecutor | None = None
         if workers == 1:  # in this process: one share, or one per thread
-            self._locals = [_Share(make, kwargs, n, self.max_episode_steps, self.autoreset_mode) for n in sizes]
+            self._locals = [
+                _Share(make, kwargs, n, self.max_episode_steps, self.autoreset_mode, off)
+                for n, off in zip(sizes, offsets, strict=True)
+            ]
             self._remotes: list[_Remote] = []
             if threads > 1:
                 self._pool = cf.ThreadPoolExecutor(threads, thread_name_prefix="wpg_gym-vector")
@@ -254,30 +305,79 @@ class WalkVectorEnv(VectorEnv):
             method = start_method or ("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
             ctx = mp.get_context(method)
             self._locals = []
-            self._remotes = [_Remote(ctx, make, kwargs, n, self.max_episode_steps, self.autoreset_mode) for n in sizes]
-            for r in self._remotes:
-                r.receive()  # built
+            self._remotes = [
+                _Remote(ctx, make, kwargs, n, self.max_episode_steps, self.autoreset_mode, off)
+                for n, off in zip(sizes, offsets, strict=True)
+            ]
+            built = [r.receive() for r in self._remotes]
+            for ok, exc in built:
+                if not ok:
+                    for r in self._remotes:
+                        r.close()
+                    raise exc
         self._observations = create_empty_array(self.single_observation_space, self.num_envs)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._closed = False
+        self._reset_done = False  # step() before a reset is refused, whatever the sharding
+        #: why the robots may be out of step (a robot's step failed while others stepped): a reset clears it
+        self._broken: str | None = None
 
     # ------------------------------------------------------------------ the shares
-    def _all(self, cmd: str, per_share: list[tuple]) -> list:
-        """Run cmd on every share with its own arguments; their results, concatenated in robot order."""
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RuntimeError("WalkVectorEnv: it is closed; make a new one")
+
+    def _run(self, cmd: str, per_share: list[tuple]) -> list[Any]:
+        """cmd on every share with its own arguments: each share's result, in order. Every share answers
+        before an error is raised (the first one's, of its own type), so no reply is left behind."""
+        self._check_open()
+
+        def one(share: _Share, args: tuple) -> tuple[bool, Any]:
+            try:
+                return True, getattr(share, cmd)(*args)
+            except Exception as exc:
+                return False, exc
+
         if self._locals:
             if self._pool is None:
-                got = [getattr(sh, cmd)(*args) for sh, args in zip(self._locals, per_share, strict=True)]
+                got = [one(sh, args) for sh, args in zip(self._locals, per_share, strict=True)]
             else:  # each thread steps its share; the compiled cycle releases the GIL for the others
-                got = list(self._pool.map(lambda sa: getattr(sa[0], cmd)(*sa[1]), zip(self._locals, per_share)))
-            return [x for res in got if res is not None for x in res]
-        for r, args in zip(self._remotes, per_share, strict=True):
-            r.send(cmd, *args)
-        out: list = []
-        for r in self._remotes:
-            res = r.receive()
-            if res is not None:
-                out.extend(res)
-        return out
+                got = list(self._pool.map(lambda sa: one(*sa), zip(self._locals, per_share)))
+        else:
+            for r, args in zip(self._remotes, per_share, strict=True):
+                r.send(cmd, *args)
+            got = [r.receive() for r in self._remotes]
+        for ok, exc in got:
+            if not ok:
+                raise exc
+        return [res for _, res in got]
+
+    def _all(self, cmd: str, per_share: list[tuple]) -> list:
+        """Run cmd on every share with its own arguments; their results, concatenated in robot order."""
+        return [x for res in self._run(cmd, per_share) if res is not None for x in res]
+
+    def _stepping(self, cmd: str, actions: Any) -> list:
+        """A step of every robot (cmd: step or step_sb3), its actions checked first, all of them."""
+        from .safe_walk import _checked_action
+
+        self._check_open()
+        if not self._reset_done:
+            import gymnasium as gym
+
+            raise gym.error.ResetNeeded("step() called before reset(): call reset() first")
+        if self._broken is not None:
+            raise RuntimeError(f"WalkVectorEnv: its robots are out of step ({self._broken}); reset() them")
+        acts = list(np.asarray(actions))
+        for i, a in enumerate(acts):  # refused before any robot steps, so that none steps alone
+            try:
+                _checked_action(a)
+            except ValueError as exc:
+                raise ValueError(f"robot {i}: {exc}") from None
+        try:
+            return self._all(cmd, [(a,) for a in self._split(acts)])
+        except Exception as exc:
+            self._broken = f"robot step failed: {type(exc).__name__}: {exc}".splitlines()[0]
+            raise
 
     def _split(self, items: Sequence[Any]) -> list[list[Any]]:
         out, k = [], 0
@@ -306,6 +406,9 @@ class WalkVectorEnv(VectorEnv):
                 )
         masks = self._split(mask.tolist()) if mask is not None else [None] * len(self._sizes)
         results = self._all("reset", [(s, options, m) for s, m in zip(self._split(seeds), masks, strict=True)])
+        self._reset_done = True
+        if mask is None:
+            self._broken = None
         infos: dict[str, Any] = {}
         obs = list(self._unbatched())
         for i, res in enumerate(results):
@@ -325,7 +428,7 @@ class WalkVectorEnv(VectorEnv):
         want = self.action_space.shape
         if actions.shape != want:
             raise ValueError(f"actions: expected shape {want} (num_envs, 3), got {actions.shape}")
-        results = self._all("step", [(a,) for a in self._split(list(actions))])
+        results = self._stepping("step", actions)
         obs, infos = [], {}
         rewards = np.zeros(self.num_envs)
         terms = np.zeros(self.num_envs, dtype=bool)
@@ -341,11 +444,13 @@ class WalkVectorEnv(VectorEnv):
 
     def step_sb3(self, actions) -> list[tuple]:
         """One step of every robot as stable-baselines3 steps a VecEnv (see :meth:`_Share.step_sb3`)."""
-        return self._all("step_sb3", [(a,) for a in self._split(list(np.asarray(actions)))])
+        return self._stepping("step_sb3", actions)
 
     def reset_each(self, seeds: Sequence[int | None], options: list[dict[str, Any] | None]) -> list[tuple]:
         """Reset every robot with its seed and options, unbatched: (obs, info) per robot."""
-        return self._all("reset", [(s, o, None) for s, o in zip(self._split(seeds), self._split(options), strict=True)])
+        out = self._all("reset", [(s, o, None) for s, o in zip(self._split(seeds), self._split(options), strict=True)])
+        self._reset_done, self._broken = True, None
+        return out
 
     def _which(self, indices: Sequence[int] | None) -> list[tuple[list[int], list[int]]]:
         """Per share: (its local indices, the positions of those robots in ``indices``)."""
@@ -362,6 +467,7 @@ class WalkVectorEnv(VectorEnv):
 
     def _per_share(self, cmd: str, indices: Sequence[int] | None, make_args) -> list[Any]:
         """cmd on the robots ``indices`` (all: None), their results in the order of ``indices``."""
+        self._check_open()
         parts = self._which(indices)
         results = [None] * sum(len(p[1]) for p in parts)
         if self._locals:  # attribute calls run in this thread, share by share
@@ -371,7 +477,11 @@ class WalkVectorEnv(VectorEnv):
         else:
             for r, (local, pos) in zip(self._remotes, parts, strict=True):
                 r.send(cmd, *make_args(local, pos))
-            got = [r.receive() for r in self._remotes]
+            replies = [r.receive() for r in self._remotes]  # every reply read before an error is raised
+            for ok, exc in replies:
+                if not ok:
+                    raise exc
+            got = [res for _, res in replies]
         for (_, pos), res in zip(parts, got, strict=True):
             for k, v in zip(pos, res or [None] * len(pos), strict=True):
                 results[k] = v
