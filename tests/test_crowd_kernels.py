@@ -195,3 +195,22 @@ def test_the_disturbance_twin_changes_nothing_and_measures_a_visible_robot() -> 
     assert info["people_path"] > 0 and info["people_path"] != info["people_path_alone"]
     _, blind = run({"measure_disturbance": True, "robot_visible": False})
     assert blind["people_path"] == blind["people_path_alone"] > 0
+
+
+def test_a_crowd_setting_on_safewalk3_keeps_the_level_s_own() -> None:
+    """A user's crowd={...} is applied over the level's fields: SafeWalk3 stays CrowdNav's (invisible robot,
+    5 people, people who change velocity at once) with a narrower view."""
+    cfg = gym.make("wpg_gym/SafeWalk3-v0", crowd={"fov": 2.0}).unwrapped.crowd_cfg
+    assert (cfg.fov, cfg.robot_visible, cfg.n_people, cfg.density, cfg.people_max_accel) == (
+        2.0,
+        False,
+        (5, 5),
+        None,
+        None,
+    )
+    assert gym.make("wpg_gym/SafeWalk3-v0", crowd={"robot_visible": True}).unwrapped.crowd_cfg.robot_visible
+    env = gym.make("wpg_gym/SafeWalk3-v0", crowd={"measure_disturbance": True})
+    env.reset(seed=0)
+    for _ in range(5):
+        *_, info = env.step(np.zeros(3, dtype=np.float32))
+    assert info["people_path"] == info["people_path_alone"] > 0  # invisible: the people walk as without it

@@ -41,9 +41,9 @@ def _register() -> None:
         # CrowdNav's setting: the robot invisible to ORCA people who change velocity at once
         "wpg_gym/SafeWalk3-v0": (
             "crowd_walk:CrowdWalkEnv",
-            {
+            {  # the level's crowd: a user's crowd={...} is applied over it (CrowdWalkEnv's level)
                 "scene": "crossing",
-                "crowd": {"n_people": (5, 5), "density": None, "robot_visible": False, "people_max_accel": None},
+                "level": {"n_people": (5, 5), "density": None, "robot_visible": False, "people_max_accel": None},
             },
             CROWD_EPISODE_STEPS,
         ),

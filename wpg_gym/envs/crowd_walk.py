@@ -196,7 +196,9 @@ class CrowdWalkEnv(SafeWalkEnv):
 
     Arguments: ``scene`` (a CrowdConfig scene, overriding ``crowd["scene"]``),
     ``crowd`` (a CrowdConfig or a mapping of its fields; ``density`` may name
-    a preset of DENSITIES), and SafeWalkEnv's ``safety_filter``,
+    a preset of DENSITIES), ``level`` (the registered level's CrowdConfig
+    fields: a ``crowd`` mapping is applied over them, a CrowdConfig replaces
+    them), and SafeWalkEnv's ``safety_filter``,
     ``render_mode``, ``config`` (rewards, goal radius, ``n_obs_obstacles``),
     ``robot``, ``mpc``, ``avoidance``, ``filter_config``.
 
@@ -214,6 +216,7 @@ class CrowdWalkEnv(SafeWalkEnv):
         self,
         scene: str | None = None,
         crowd: CrowdConfig | Mapping[str, Any] | None = None,
+        level: Mapping[str, Any] | None = None,
         safety_filter: str = "mpc",
         render_mode: str | None = None,
         config: Mapping[str, Any] | None = None,
@@ -222,6 +225,8 @@ class CrowdWalkEnv(SafeWalkEnv):
         avoidance: AvoidanceConfig | Mapping[str, Any] | None = None,
         filter_config: FilterConfig | Mapping[str, Any] | None = None,
     ) -> None:
+        if isinstance(crowd, Mapping) or crowd is None:  # the level's own fields, the user's over them
+            crowd = {**dict(level or {}), **dict(crowd or {})}
         self.crowd_cfg = _crowd_config(scene, crowd)
         env_fields = {**CROWD_ENV_FIELDS, **dict(config or {})}
         super().__init__("empty", safety_filter, render_mode, env_fields, robot, mpc, avoidance, filter_config)
