@@ -82,5 +82,5 @@ def test_a_journal_of_another_run_is_refused_by_name(tmp_path, monkeypatch, caps
     monkeypatch.setattr(runner_mod, "run_episode", real)
     assert main([*args[:2], "3", *args[3:]]) == 2  # 3 episodes: another run
     err = capsys.readouterr().err
-    assert "journal.pkl is another run's" in err and "episodes" in err
+    assert "journal.pkl is another run's" in err and "episodes: 2 there, 3 now" in err
     assert main(args) == 0  # the same command resumes and finishes

@@ -83,10 +83,16 @@ class Journal:
         head = records[0] if records else None
         theirs = head.get("identity") if isinstance(head, dict) else None
         if theirs != self.identity:
-            diff = sorted(k for k in self.identity if theirs is None or theirs.get(k) != self.identity[k])
+            keys = sorted(k for k in self.identity if theirs is None or theirs.get(k) != self.identity[k])
+            diff = [
+                "the code (wpg_gym or agents changed)"
+                if k == "code"
+                else f"{k}: {theirs.get(k) if theirs else None!r} there, {self.identity[k]!r} now"
+                for k in keys
+            ]
             raise ValueError(
-                f"--out {self.path.parent}: its {JOURNAL_NAME} is another run's (it differs in {', '.join(diff)}); "
-                "give another --out, or delete the journal to start this run afresh"
+                f"--out {self.path.parent}: its {JOURNAL_NAME} is another run's (it differs in {'; '.join(diff)}); "
+                f"give another --out, or delete {self.path} to start this run afresh"
             )
         for r in records[1:]:
             if isinstance(r, EpisodeResult):

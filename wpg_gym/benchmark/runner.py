@@ -162,14 +162,32 @@ def _in_process(tasks: Sequence[EpisodeTask], tick: Callable[[], None]) -> Itera
         tick()
 
 
+def _ignore_interrupts() -> None:
+    """A pool worker leaves Ctrl-C to the parent, which stops the pool (see _local_pool)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _local_pool(tasks: Sequence[EpisodeTask], workers: int, tick: Callable[[], None]) -> Iterable[EpisodeResult]:
     ctx = multiprocessing.get_context("spawn")
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_interrupts)
+    try:
         # the crowd's episodes are the slowest: first, so that the run does not end waiting on a few of them
         futures = [pool.submit(run_episode, t) for t in sorted(tasks, key=lambda t: -t.layout.level)]
         for fut in cf.as_completed(futures):
             yield fut.result()
             tick()
+    except BaseException:  # Ctrl-C (or the caller stopped early): no queued episode runs, the workers go now
+        procs = list(getattr(pool, "_processes", {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.join(timeout=5)
+        raise
+    else:
+        pool.shutdown(wait=True)
 
 
 def _ray(tasks: Sequence[EpisodeTask], address: str, workers: int, tick: Callable[[], None]) -> Iterable[EpisodeResult]:
