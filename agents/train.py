@@ -333,7 +333,8 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
         nargs="?",
         metavar="CONFIG",
         help="a training config: a YAML file or a shipped name (ppo_safewalk1, ppo_safewalk2, ppo_safewalk1_gap, "
-        "ppo_safewalk2_gap, sac_safewalk1, td3_safewalk1; see `wpg-gym configs`); with --resume, default: the run's",
+        "ppo_safewalk2_gap, sac_safewalk1, td3_safewalk1, ppo_safewalk3_sets, ppo_safewalk4_sets; see "
+        "`wpg-gym configs`); with --resume, default: the run's",
     )
     ap.add_argument("--timesteps", type=int, metavar="N", help="total env steps (overrides total_timesteps)")
     ap.add_argument("--out", metavar="DIR", help="the run folder (overrides out)")
