@@ -64,7 +64,11 @@ def _policy_arguments(p: argparse.ArgumentParser, episodes: int) -> None:
         help=f"the first episode's seed (default {TEST_SEED}: held out from training and from the "
         f"periodic evaluations)",
     )
-    p.add_argument("--max-steps", type=int, help="policy steps before truncation (default: the env's: 120, 200 on the crowd levels)")
+    p.add_argument(
+        "--max-steps",
+        type=int,
+        help="policy steps before truncation (default: the env's: 120, 200 on the crowd levels)",
+    )
 
 
 def _policy(a: argparse.Namespace) -> tuple[Any, str, str | None, str]:

@@ -137,6 +137,8 @@ class TrainConfig:
     max_episode_steps: int = wpg_gym.MAX_EPISODE_STEPS
     #: EnvConfig fields for the training envs (reward weights, layout ranges); evaluation uses the registered env
     env_config: Mapping[str, Any] = field(default_factory=dict)
+    #: CrowdConfig fields for the training envs of a crowd level (a sparser room, a curriculum's density)
+    crowd: Mapping[str, Any] = field(default_factory=dict)
     normalize: NormalizeConfig | None = None
     hyperparameters: Mapping[str, Any] = field(default_factory=dict)
     #: evaluate every eval_freq env steps (0: never) on eval_episodes layouts seeded eval_seed, eval_seed + 1, ...
@@ -205,7 +207,9 @@ class TrainConfig:
                 "train.env_config.n_obs_obstacles: the observation must stay the registered env's "
                 "(evaluation runs on it)"
             )
+        object.__setattr__(self, "crowd", dict(_mapping("train.crowd", self.crowd)))
         self.env_settings()  # EnvConfig checks every field, naming it
+        self.crowd_settings()
         check_hyperparameters(self.algo, self.policy, self.hyperparameters)
 
     @property
@@ -227,6 +231,28 @@ class TrainConfig:
         except ConfigError as exc:  # EnvConfig names its fields env.<field>: here they are train.env_config.<field>
             msg = str(exc)
             raise ConfigError("train.env_config." + msg[4:] if msg.startswith("env.") else msg) from None
+
+    def crowd_settings(self):
+        """The training envs' CrowdConfig on a crowd level (its registered fields, then ``crowd``), else None;
+        ``crowd`` on another level is refused."""
+        import gymnasium as gym
+
+        if self.env_id not in wpg_gym.CROWD_ENV_IDS:
+            if self.crowd:
+                raise ConfigError(f"train.crowd: only the crowd levels {list(wpg_gym.CROWD_ENV_IDS)} take it")
+            return None
+        from wpg_gym.envs.crowd_walk import _crowd_config, check_env_config
+
+        check_env_config(self.env_config, "train.env_config")
+        if "n_obs_people" in self.crowd:
+            raise ConfigError(
+                "train.crowd.n_obs_people: the observation must stay the registered env's (evaluation runs on it)"
+            )
+        kw = gym.spec(self.env_id).kwargs
+        try:
+            return _crowd_config(kw.get("scene"), {**kw.get("level", {}), **kw.get("crowd", {}), **self.crowd})
+        except ConfigError as exc:  # CrowdConfig names its fields crowd.<field>
+            raise ConfigError(f"train.{exc}") from None
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)

@@ -105,6 +105,8 @@ def make_env(cfg: TrainConfig, seed: int, vec_normalize: Path | None = None):
     env_kwargs: dict[str, Any] = {"safety_filter": cfg.safety_filter, "max_episode_steps": cfg.max_episode_steps}
     if cfg.env_config:
         env_kwargs["config"] = dict(cfg.env_config)
+    if cfg.crowd:  # a crowd level's people (evaluation keeps the registered level's)
+        env_kwargs["crowd"] = dict(cfg.crowd)
     if cfg.vec_env == "native":  # the envs in one object, sharded over a worker process per core
         from .vec import make_native
 

@@ -214,3 +214,22 @@ def test_a_crowd_setting_on_safewalk3_keeps_the_level_s_own() -> None:
     for _ in range(5):
         *_, info = env.step(np.zeros(3, dtype=np.float32))
     assert info["people_path"] == info["people_path_alone"] > 0  # invisible: the people walk as without it
+
+
+def test_safewalk_scene_fields_are_refused_on_the_crowd_levels_and_training_takes_crowd() -> None:
+    from agents.config import TrainConfig
+    from wpg_gym.config import ConfigError
+
+    with pytest.raises(ConfigError, match=r"config\.n_people: .* set crowd\.n_people"):
+        gym.make("wpg_gym/SafeWalk4-v0", config={"n_people": [1, 1]})
+    gym.make("wpg_gym/SafeWalk4-v0", config={"goal_radius": 0.4, "w_progress": 2.0})  # read: accepted
+    cfg = TrainConfig(env_id="wpg_gym/SafeWalk3-v0", crowd={"fov": 2.0})
+    assert cfg.crowd_settings().fov == 2.0 and not cfg.crowd_settings().robot_visible  # over the level's
+    for bad, named in (
+        ({"env_id": "wpg_gym/SafeWalk4-v0", "crowd": {"densty": 0.1}}, "train.crowd"),
+        ({"env_id": "wpg_gym/SafeWalk4-v0", "crowd": {"n_obs_people": 4}}, "train.crowd.n_obs_people"),
+        ({"env_id": "wpg_gym/SafeWalk1-v0", "crowd": {"density": 0.1}}, "train.crowd: only the crowd levels"),
+        ({"env_id": "wpg_gym/SafeWalk4-v0", "env_config": {"n_static": [1, 2]}}, "train.env_config.n_static"),
+    ):
+        with pytest.raises(ConfigError, match=named):
+            TrainConfig(**bad)

@@ -52,7 +52,7 @@ from .crowd_scenes import SCENE_KINDS, CrowdScene, draw_scene
 from .observation import ObservationLayout
 from .safe_walk import START, SafeWalkEnv, StepResult
 
-__all__ = ["CrowdConfig", "CrowdWalkEnv", "DENSITIES", "CROWD_ENV_FIELDS"]
+__all__ = ["CrowdConfig", "CrowdWalkEnv", "DENSITIES", "CROWD_ENV_FIELDS", "check_env_config"]
 
 #: the room's density presets (people per m²)
 DENSITIES = {"sparse": 0.05, "medium": 0.1, "dense": 0.2, "packed": 0.3}
@@ -189,6 +189,34 @@ def _nearest_on_wall(w: Wall, c: np.ndarray) -> Circle:
 
 #: the SafeWalk settings (EnvConfig fields over the "empty" scene's) of every crowd level
 CROWD_ENV_FIELDS = {"goal_distance": (3.0, 15.0), "n_obs_obstacles": 6}
+#: SafeWalk's scene fields, which a crowd level does not read (its scene is the crowd config's): where to set
+#: each instead (None: nowhere, the crowd levels have no such setting)
+_SCENE_FIELDS = {
+    "n_static": "crowd.n_static",
+    "n_people": "crowd.n_people (or crowd.density)",
+    "radius": "crowd.radius",
+    "person_radius": "crowd.person_radius",
+    "person_speed": "crowd.person_speed",
+    "goal_distance": "crowd.goal_distance",
+    "goal_angle": "crowd.goal_angle",
+    "start_keep_out": "crowd.start_keep_out",
+    "goal_keep_out": None,
+    "field_x": "crowd.room_size",
+    "field_y": "crowd.room_size",
+    "max_tries": None,
+}
+
+
+def check_env_config(config: Mapping[str, Any] | None, field: str = "config") -> None:
+    """Refuse SafeWalk's scene fields in a crowd level's ``config`` (they would do nothing), naming where
+    each is set instead; the rewards, ``goal_radius`` and ``n_obs_obstacles`` are read."""
+    for k in config or {}:
+        if k in _SCENE_FIELDS:
+            where = _SCENE_FIELDS[k]
+            instead = f"set {where} instead" if where else "the crowd levels have no such setting"
+            raise ConfigError(
+                f"{field}.{k}: a crowd level draws its scene from crowd= (CrowdConfig), not {field}: {instead}"
+            )
 
 
 class CrowdWalkEnv(SafeWalkEnv):
@@ -225,6 +253,7 @@ class CrowdWalkEnv(SafeWalkEnv):
         avoidance: AvoidanceConfig | Mapping[str, Any] | None = None,
         filter_config: FilterConfig | Mapping[str, Any] | None = None,
     ) -> None:
+        check_env_config(config)
         if isinstance(crowd, Mapping) or crowd is None:  # the level's own fields, the user's over them
             crowd = {**dict(level or {}), **dict(crowd or {})}
         self.crowd_cfg = _crowd_config(scene, crowd)
