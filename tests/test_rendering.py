@@ -518,3 +518,14 @@ def test_a_new_obstacle_kind_is_drawn_by_its_shape_alone(renderer, tmp_path, mon
     img = 255.0 * imread(png)[..., :3]
     lavender = 255.0 * (1.0 - 0.35 * (1.0 - np.array(to_rgb(plotting.OBSTACLE_COLOUR))))  # its fill, alpha 0.35
     assert (np.linalg.norm(img - lavender, axis=-1) < 12).sum() > 500  # the ellipse's body is in the plot
+
+
+def test_a_person_standing_still_is_drawn_as_a_person():
+    """A person who stopped (at its goal) is drawn among the people, not as a static disc; a disc is static."""
+    import numpy as np
+
+    from wpg_gym.obstacles import Circle, Person
+
+    still = Person.trusted((1.0, 2.0), 0.3, (0.0, 0.0), 0.0, (0.0, 0.0, 0.0), 0)
+    assert still.shape(0.0, 0.6, np.zeros(2), 10.0).moving
+    assert not Circle((1.0, 2.0), 0.3).shape(0.0, 0.6, np.zeros(2), 10.0).moving

@@ -88,10 +88,13 @@ class Shape:
     position: np.ndarray = field(default_factory=lambda: np.zeros(2))
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(2))
     extent: np.ndarray | None = None
+    #: a person, drawn as one even while standing still
+    person: bool = False
 
     @property
     def moving(self) -> bool:
-        return bool(np.any(np.asarray(self.velocity) != 0.0))
+        """Drawn as a person: one, or an obstacle with a velocity."""
+        return self.person or bool(np.any(np.asarray(self.velocity) != 0.0))
 
     def extent_points(self) -> np.ndarray:
         """The points (k, 2) that a view showing this obstacle must hold (see ``extent``)."""
@@ -380,9 +383,9 @@ class Person(Circle):
         return dataclasses.replace(hp, m=hp.m + rho[:, :, None] * hp.n, clear=hp.clear - rho)
 
     def shape(self, t: float, required: float | None, centre: np.ndarray, reach: float) -> Shape:
-        """Circle's drawing, its required outline widened by ρ(t)."""
+        """Circle's drawing, its required outline widened by ρ(t); a person even while standing still."""
         wide = None if required is None else required + float(self.uncertainty(t))
-        return super().shape(t, wide, centre, reach)
+        return dataclasses.replace(super().shape(t, wide, centre, reach), person=True)
 
 
 @dataclass(frozen=True)

@@ -571,7 +571,7 @@ class Renderer:
             parts["rings"] += sh.required
             if sh.point is not None:
                 parts["people_points" if moving else "points"].append(sh.point)
-            if moving:
+            if moving and np.any(np.asarray(sh.velocity) != 0.0):  # a person standing still has no arrow
                 m, v = np.asarray(sh.position, dtype=float), np.asarray(sh.velocity, dtype=float)
                 parts["paths"].append(np.array([m, m + PATH_TIME * v]))
                 shaft, tip = _arrow(m, ARROW_TIME * v, head)

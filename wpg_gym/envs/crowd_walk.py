@@ -47,7 +47,7 @@ from ..crowd.audit import ModelCheck, crowd_contacts
 from ..crowd.people import Crowd, CrowdTruth
 from ..crowd.prediction import MODELS, MotionModel
 from ..crowd.sensing import Sensor, SensorConfig
-from ..obstacles import Circle, Wall
+from ..obstacles import Circle, Person, Wall
 from .crowd_scenes import SCENE_KINDS, CrowdScene, draw_scene
 from .observation import ObservationLayout
 from .safe_walk import START, SafeWalkEnv, StepResult
@@ -434,9 +434,10 @@ class CrowdWalkEnv(SafeWalkEnv):
         """SafeWalk's picture, with the true people and the sensed ones (their widened predicted discs)."""
         scene = super()._scene()
         t = self.filter.time
+        # as people (drawn as one even when standing: one who reached its goal is not a static disc)
         true_people = tuple(
-            Circle(tuple(p - t * v), float(r), tuple(v))
-            for p, v, r in zip(self.crowd.positions, self.crowd.velocities, self.crowd.radii)
+            Person.trusted(tuple(p - t * v), float(r), tuple(v), 0.0, (0.0, 0.0, 0.0), i)
+            for i, (p, v, r) in enumerate(zip(self.crowd.positions, self.crowd.velocities, self.crowd.radii))
         )
         rr, margin = self.robot.robot_radius, self.robot.safety_margin
         scene.obstacles = (*self.static_obstacles, *true_people)
