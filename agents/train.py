@@ -401,9 +401,11 @@ def describe_run(cfg: TrainConfig, resume: str | None = None) -> str:
         else "no periodic evaluation"
     )
     start = f"going on from {resume}, " if resume else ""
+    crowd = ", crowd " + ", ".join(f"{k}={v}" for k, v in cfg.crowd.items()) if cfg.crowd else ""
+    where = f"{cfg.n_envs} env(s)" + (" in the native vector env" if cfg.vec_env == "native" else "")
     return (
-        f"training {cfg.algo} on {cfg.env_id} (safety filter {cfg.safety_filter}): {start}{cfg.total_timesteps:,} "
-        f"env steps on {cfg.n_envs} env(s), {evals}; run folder {cfg.out}"
+        f"training {cfg.algo} on {cfg.env_id} (safety filter {cfg.safety_filter}{crowd}): {start}"
+        f"{cfg.total_timesteps:,} env steps on {where}, {evals}; run folder {cfg.out}"
     )
 
 
