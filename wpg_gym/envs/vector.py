@@ -14,8 +14,14 @@ rollouts equal. Env keyword arguments (``safety_filter``, ``config``, ``crowd``,
 serially: one message per worker per step, whatever N. ``threads`` (default 1) shards them over threads
 of this process instead: no process, no pickling, and the compiled cycle (about half of a step) releases
 the GIL, so two threads overlap one robot's QP with another's Python; the rest of a step is Python,
-which only processes run in parallel. The rollouts are the same either way (the tests).
+which only processes run in parallel (measured, threads do not pay yet: ``docs/speed.md``). The rollouts
+are the same either way (the tests). Worker processes start a fresh Python (forkserver): a script that
+makes a vector env with workers runs from a file, its env-making code under ``if __name__ == "__main__":``.
 :class:`~agents.vec.NativeVecEnv` (``train.vec_env: native``) gives it to stable-baselines3.
+
+Errors are the same whatever the sharding: a bad action is refused before any robot steps, naming the
+robot (``robot 3: action[1]: ...``, a ValueError); an error inside a robot's step keeps its type, names
+the robot, and leaves the robots out of step until the next reset.
 """
 
 from __future__ import annotations
