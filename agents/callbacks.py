@@ -41,6 +41,9 @@ class TrainTally:
     successes: int = 0
     collisions: int = 0
     collisions_moving: int = 0
+    #: of them, with an obstacle or a person inside the filter's declared model (the crowd levels count the
+    #: others apart; on SafeWalk0–2 every moving contact is inside it): the claim is that this stays 0
+    collisions_moving_in_model: int = 0
     collisions_at_rest: int = 0
     falls: int = 0
     interventions: int = 0
@@ -100,6 +103,7 @@ class SafeWalkMetrics(BaseCallback):
             t.successes += success
             t.collisions += collided
             t.collisions_moving += moving
+            t.collisions_moving_in_model += bool(info.get("collision_moving_in_model", moving))
             t.collisions_at_rest += at_rest
             t.falls += fell
             for key, value in (

@@ -44,6 +44,7 @@ def evaluate(
         "collision_episodes": 0,
         "collisions_at_rest": 0,
         "collisions_moving": 0,
+        "collisions_moving_in_model": 0,
         "falls": 0,
         "return": 0.0,
         "length": 0,
@@ -72,6 +73,10 @@ def evaluate(
             if info["cost"] > 0:
                 collided = True
                 out["collisions_moving"] += bool(info["collision_moving"])
+                # the crowd levels tell a person inside the declared model from one outside it
+                out["collisions_moving_in_model"] += bool(
+                    info.get("collision_moving_in_model", info["collision_moving"])
+                )
                 out["collisions_at_rest"] += bool(info["collision_standing"])
             out["falls"] += bool(info["fell"])
         out["success"] += bool(info["is_success"])
@@ -86,6 +91,7 @@ def evaluate(
         "collision_rate": out["collision_episodes"] / n,
         "collisions_at_rest": out["collisions_at_rest"],
         "collisions_moving": out["collisions_moving"],
+        "collisions_moving_in_model": out["collisions_moving_in_model"],
         "falls": out["falls"],
         "in_step_failures": out["in_step_failures"],
         "mean_return": out["return"] / n,

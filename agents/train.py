@@ -424,13 +424,15 @@ def summary_text(res: TrainResult, wall_s: float) -> str:
         lines.append(
             f"last evaluation ({f['episodes']} held-out layouts): success {f['success_rate']:.2f}, "
             f"return {f['mean_return']:.2f}, collision rate {f['collision_rate']:.2f} "
-            f"({f['collisions_moving']} collisions while moving), "
+            f"({f['collisions_moving']} collisions while moving, {f.get('collisions_moving_in_model', 0)} of them "
+            "inside the declared model), "
             f"{f['interventions_per_step']:.2f} interventions per step"
         )
     t = res.tally
     lines.append(
         f"training episodes: {t['episodes']}, {t['successes']} reached the goal, {t['collisions']} collisions "
-        f"({t['collisions_moving']} while moving)"
+        f"({t['collisions_moving']} while moving, {t.get('collisions_moving_in_model', 0)} of them inside the "
+        "declared model)"
     )
     best = f", best: {res.best_model}" if res.best_model else ""
     run = shlex.quote(res.out)

@@ -89,6 +89,8 @@ def test_a_set_policy_trains_on_a_crowd_level(tmp_path) -> None:
     hp = {**cfg.hyperparameters, "n_steps": 32, "batch_size": 16, "n_epochs": 1}
     cfg = type(cfg)(**{**cfg.to_dict(), "hyperparameters": hp, "normalize": None})
     res = train(cfg)
+    # the crowd level's moving contacts told apart: those with a person inside the declared model (never)
+    assert res.tally["collisions_moving_in_model"] == 0 <= res.tally["collisions_moving"]
     model = PPO.load(res.model, device="cpu")
     assert type(model.policy.features_extractor).__name__ == "SetExtractor"
     obs = gym.make("wpg_gym/SafeWalk3-v0").reset(seed=0)[0]
