@@ -69,6 +69,22 @@ def _policy_arguments(p: argparse.ArgumentParser, episodes: int) -> None:
         type=int,
         help="policy steps before truncation (default: the env's: 120, 200 on the crowd levels)",
     )
+    p.add_argument(
+        "--crowd",
+        type=_crowd_fields,
+        metavar="JSON",
+        help="a crowd level's CrowdConfig fields over the level's, e.g. '{\"density\": 0.05}'",
+    )
+
+
+def _crowd_fields(s: str) -> dict[str, Any]:
+    try:
+        value = json.loads(s)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"a JSON mapping of CrowdConfig fields, got {s!r} ({exc.msg})") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"a JSON mapping of CrowdConfig fields, got {s!r}")
+    return value
 
 
 def _policy(a: argparse.Namespace) -> tuple[Any, str, str | None, str]:
@@ -98,12 +114,20 @@ def cmd_eval(a: argparse.Namespace) -> int:
         _check_count("episodes", a.episodes, 1)
         _check_count("max-steps", a.max_steps, 1)
         act, env_id, trained_filter, label = _policy(a)
+        crowd = getattr(a, "crowd", None)
+        if crowd and env_id not in wpg_gym.CROWD_ENV_IDS:
+            raise ConfigError(f"--crowd: only the crowd levels {list(wpg_gym.CROWD_ENV_IDS)} take it, not {env_id}")
+        if crowd and "n_obs_people" in crowd and a.model is not None:
+            raise ConfigError("--crowd: n_obs_people changes the observation a trained model reads; leave it out")
     except ConfigError as exc:
         return _error(str(exc))
     filters = ("mpc", "none") if a.filter == "both" else (a.filter or trained_filter or "mpc",)
     results = []
     for f in filters:
-        res = evaluate(act, env_id, f, a.episodes, a.max_steps, seed0=a.seed0)
+        try:
+            res = evaluate(act, env_id, f, a.episodes, a.max_steps, seed0=a.seed0, crowd=crowd)
+        except ConfigError as exc:  # a CrowdConfig field or value, named
+            return _error(str(exc))
         res["policy"] = label
         res["seed0"] = a.seed0
         results.append(res)

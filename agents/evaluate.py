@@ -34,8 +34,11 @@ def evaluate(
     episodes: int = 20,
     max_steps: int | None = None,
     seed0: int = 0,
+    crowd: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     kwargs: dict[str, Any] = {"safety_filter": safety_filter}
+    if crowd:  # a crowd level's CrowdConfig fields, over the level's
+        kwargs["crowd"] = dict(crowd)
     if max_steps is not None:
         kwargs["max_episode_steps"] = max_steps
     env = gym.make(env_id, **kwargs)

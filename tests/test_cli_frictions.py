@@ -280,3 +280,30 @@ def test_an_unknown_env_id_is_named_with_the_registered_ids(tmp_path):
     msg = str(exc.value)
     assert msg.startswith("train.env_id:") and "wpg_gym/SafeWalk9-v0" in msg and "train.zoo" not in msg
     assert all(env_id in msg for env_id in wpg_gym.ENV_IDS)
+
+
+def test_eval_takes_a_crowd_setting_and_names_what_it_refuses(capsys):
+    """wpg-gym eval --crowd: a crowd level's CrowdConfig fields (a sparser room), refused by name elsewhere."""
+    assert (
+        main(
+            [
+                "eval",
+                "--policy",
+                "goal",
+                "--env",
+                "wpg_gym/SafeWalk4-v0",
+                "--crowd",
+                '{"density": 0.05}',
+                "--episodes",
+                "1",
+            ]
+        )
+        == 0
+    )
+    assert "SafeWalk4-v0" in capsys.readouterr().out
+    assert main(["eval", "--policy", "goal", "--crowd", '{"density": 0.05}', "--episodes", "1"]) == 2
+    assert "--crowd: only the crowd levels" in capsys.readouterr().err
+    assert main(["eval", "--policy", "goal", "--env", "wpg_gym/SafeWalk4-v0", "--crowd", '{"densty": 1}']) == 2
+    assert "'densty'" in capsys.readouterr().err
+    assert main(["eval", "--policy", "goal", "--env", "wpg_gym/SafeWalk4-v0", "--crowd", "[1, 2]"]) == 2
+    assert "a JSON mapping of CrowdConfig fields" in capsys.readouterr().err
