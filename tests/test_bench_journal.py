@@ -59,8 +59,8 @@ def test_an_interrupted_run_resumes_to_the_same_tables(tmp_path, monkeypatch, ca
 
     ran = []
     monkeypatch.setattr(runner_mod, "run_episode", lambda task: ran.append(task) or real(task))
-    run_benchmark(CFG, cut, progress=False, plots=False)
-    assert len(ran) == 8 - 3  # only the missing episodes ran
+    out = run_benchmark(CFG, cut, progress=False, plots=False)
+    assert len(ran) == 8 - 3 and out.resumed == 3  # only the missing episodes ran
     assert "resuming" in capsys.readouterr().err
     assert _table(cut / "results.csv") == _table(whole / "results.csv")
     assert _table(cut / "episodes.csv") == _table(whole / "episodes.csv")

@@ -26,6 +26,7 @@ class BenchOutput:
     results: list[EpisodeResult]
     files: list[Path]
     wall_s: float
+    resumed: int = 0  # episodes taken from an interrupted run's journal (not run, nor timed, here)
 
 
 def run_benchmark(
@@ -74,4 +75,4 @@ def run_benchmark(
         write_markdown(figures)
     files = [out / "results.md", *files, *(out / f for f in figures)]
     journal.close()  # the run is whole: its tables are written, the journal is not needed to resume
-    return BenchOutput(rows, results, files, time.perf_counter() - t0)
+    return BenchOutput(rows, results, files, time.perf_counter() - t0, len(tasks) - len(todo))

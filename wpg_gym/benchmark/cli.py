@@ -278,5 +278,8 @@ def cmd_bench(a: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
-    print(f"{len(out.results)} episodes in {out.wall_s / 60:.1f} min; wrote " + ", ".join(map(str, out.files)))
+    resumed = (
+        f" ({out.resumed} of them from the journal, {len(out.results) - out.resumed} run now)" if out.resumed else ""
+    )
+    print(f"{len(out.results)} episodes{resumed} in {out.wall_s / 60:.1f} min; wrote " + ", ".join(map(str, out.files)))
     return 0
