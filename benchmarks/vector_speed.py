@@ -27,9 +27,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import wpg_gym  # noqa: E402, F401
 
 
-def _native(env_id: str, n: int, workers: int, threads: int = 1):
-    env = gym.make_vec(env_id, n, workers=workers, threads=threads)
-    env.reset(seed=0)
+def _timed(env, n: int):
+    """block(steps): env steps/s of ``steps`` vector steps of seeded random actions on env's n robots."""
     rng = np.random.default_rng(0)
 
     def block(steps: int) -> float:
@@ -38,7 +37,13 @@ def _native(env_id: str, n: int, workers: int, threads: int = 1):
             env.step(rng.uniform(-1, 1, (n, 3)).astype(np.float32))
         return n * steps / (time.perf_counter() - t0)
 
-    return env, block
+    return block
+
+
+def _native(env_id: str, n: int, workers: int, threads: int = 1):
+    env = gym.make_vec(env_id, n, workers=workers, threads=threads)
+    env.reset(seed=0)
+    return env, _timed(env, n)
 
 
 def _native_sb3(env_id: str, n: int, workers: int):
@@ -46,15 +51,7 @@ def _native_sb3(env_id: str, n: int, workers: int):
 
     env = make_native(env_id, n, 0, workers=workers)
     env.reset()
-    rng = np.random.default_rng(0)
-
-    def block(steps: int) -> float:
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            env.step(rng.uniform(-1, 1, (n, 3)).astype(np.float32))
-        return n * steps / (time.perf_counter() - t0)
-
-    return env, block
+    return env, _timed(env, n)
 
 
 def _subproc(env_id: str, n: int):
@@ -63,15 +60,7 @@ def _subproc(env_id: str, n: int):
 
     env = make_vec_env("wpg_gym:" + env_id, n_envs=n, seed=0, vec_env_cls=SubprocVecEnv)
     env.reset()
-    rng = np.random.default_rng(0)
-
-    def block(steps: int) -> float:
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            env.step(rng.uniform(-1, 1, (n, 3)).astype(np.float32))
-        return n * steps / (time.perf_counter() - t0)
-
-    return env, block
+    return env, _timed(env, n)
 
 
 def main() -> int:

@@ -30,6 +30,15 @@ def _same(a, b, path="info") -> None:
         assert a == b, path
 
 
+def _same_step(a, b, act: np.ndarray) -> tuple:
+    """One step of both vector envs with the same actions: the same obs, rewards, flags and infos (a's step)."""
+    ra, rb = a.step(act), b.step(act)
+    for x, y in zip(ra[:4], rb[:4], strict=True):
+        np.testing.assert_array_equal(x, y)
+    _same(ra[4], rb[4])
+    return ra
+
+
 def _pair(env_id: str, n: int, mode: AutoresetMode, steps: int, **kwargs):
     native = gym.make_vec(
         env_id, n, vectorization_mode="vector_entry_point", max_episode_steps=steps, autoreset_mode=mode, **kwargs
@@ -54,10 +63,7 @@ def test_native_vector_env_equals_sync_vector_env(mode: AutoresetMode) -> None:
     ended = 0
     for _ in range(11):
         act = rng.uniform(-1, 1, (3, 3)).astype(np.float32)
-        ra, rb = native.step(act), sync.step(act)
-        for x, y in zip(ra[:4], rb[:4], strict=True):
-            np.testing.assert_array_equal(x, y)
-        _same(ra[4], rb[4])
+        ra = _same_step(native, sync, act)
         ended += int(ra[3].sum() + ra[2].sum())
     assert ended >= 6  # every robot's episode ended at least twice
     native.close()
@@ -75,10 +81,7 @@ def test_native_vector_env_default_for_make_vec_and_crowd_levels() -> None:
     np.testing.assert_array_equal(oa, ob)
     for k in range(4):
         act = np.full((2, 3), 0.2 * k - 0.3, dtype=np.float32)
-        ra, rb = native.step(act), sync.step(act)
-        for x, y in zip(ra[:4], rb[:4], strict=True):
-            np.testing.assert_array_equal(x, y)
-        _same(ra[4], rb[4])
+        _same_step(native, sync, act)
 
 
 @pytest.mark.parametrize("shards", [{"workers": 2}, {"threads": 2}])
@@ -93,10 +96,7 @@ def test_workers_and_threads_shard_the_robots_and_give_the_same_rollout(shards: 
         rng = np.random.default_rng(1)
         for _ in range(5):
             act = rng.uniform(-1, 1, (3, 3)).astype(np.float32)
-            ra, rb = one.step(act), two.step(act)
-            for x, y in zip(ra[:4], rb[:4], strict=True):
-                np.testing.assert_array_equal(x, y)
-            _same(ra[4], rb[4])
+            _same_step(one, two, act)
         mask = np.array([False, True, True])
         oa, ia = one.reset(seed=[None, 20, 21], options={"reset_mask": mask})
         ob, ib = two.reset(seed=[None, 20, 21], options={"reset_mask": mask})
