@@ -127,9 +127,9 @@ class Sensor:
         if self._hist.shape[1] != P:  # a new crowd: no tracks
             self._hist = np.zeros((c.window + 1, P, 2))
             self._length = np.zeros(P, dtype=int)
-        W1 = c.window + 1
         if self.compiled:
             return self._sense_compiled(truth, eye, heading, statics)
+        W1 = c.window + 1
         seen_mask = in_view(truth.positions, eye, heading, c, statics)
         seen = np.flatnonzero(seen_mask)
         measured = self._noisy(truth.positions[seen])

@@ -79,10 +79,7 @@ class _Share:
 
     def _step_sb3_one(self, i: int, action: np.ndarray) -> tuple:
         env = self.envs[i]
-        obs, reward, term, trunc, info = env.step(action)
-        self.elapsed[i] += 1
-        if self.max_steps is not None and self.elapsed[i] >= self.max_steps:
-            trunc = True
+        obs, reward, term, trunc, info = self._timed_step(i, action)
         info["TimeLimit.truncated"] = bool(trunc and not term)
         reset_info = None
         if term or trunc:
@@ -90,6 +87,14 @@ class _Share:
             obs, reset_info = env.reset()
             self.elapsed[i] = 0
         return (obs, float(reward), bool(term or trunc), info, reset_info)
+
+    def _timed_step(self, i: int, action: np.ndarray) -> tuple:
+        """Robot i's env step, truncated at the time limit (as gym.make's TimeLimit does)."""
+        obs, reward, term, trunc, info = self.envs[i].step(action)
+        self.elapsed[i] += 1
+        if self.max_steps is not None and self.elapsed[i] >= self.max_steps:
+            trunc = True
+        return obs, reward, term, trunc, info
 
     def _robot(self, i: int, f, *args):
         """f(*args) for robot i, an error named by the robot's index in the vector env (its type kept)."""
@@ -111,10 +116,7 @@ class _Share:
             return (obs, 0.0, False, False, info)
         if self.mode == AutoresetMode.DISABLED and self.autoreset[i]:
             raise RuntimeError("it ended its episode: with autoreset_mode DISABLED, reset it (options reset_mask)")
-        obs, reward, term, trunc, info = env.step(action)
-        self.elapsed[i] += 1
-        if self.max_steps is not None and self.elapsed[i] >= self.max_steps:
-            trunc = True
+        obs, reward, term, trunc, info = self._timed_step(i, action)
         done = bool(term or trunc)
         if self.mode == AutoresetMode.SAME_STEP and done:
             final = {"final_obs": obs, "final_info": info}
