@@ -241,7 +241,7 @@ class TrainConfig:
             if self.crowd:
                 raise ConfigError(f"train.crowd: only the crowd levels {list(wpg_gym.CROWD_ENV_IDS)} take it")
             return None
-        from wpg_gym.envs.crowd_walk import _crowd_config, check_env_config
+        from wpg_gym.envs.crowd_walk import check_env_config, crowd_config
 
         check_env_config(self.env_config, "train.env_config")
         if "n_obs_people" in self.crowd:
@@ -250,7 +250,7 @@ class TrainConfig:
             )
         kw = gym.spec(self.env_id).kwargs
         try:
-            return _crowd_config(kw.get("scene"), {**kw.get("level", {}), **kw.get("crowd", {}), **self.crowd})
+            return crowd_config(kw.get("scene"), {**kw.get("level", {}), **kw.get("crowd", {}), **self.crowd})
         except ConfigError as exc:  # CrowdConfig names its fields crowd.<field>
             raise ConfigError(f"train.{exc}") from None
 

@@ -208,3 +208,44 @@ def test_a_velocity_becomes_a_footstep():
     assert velocity_to_action(obs, np.array([-0.25, 0.0]))[0] == pytest.approx(-1.0)  # backing off
     obs[_L["standing"]] = 1.0
     assert velocity_to_action(obs, np.array([0.25, 0.0]))[0] == 0.0  # standing: a step in place
+
+
+# ---------------------------------------------------------------------- --crowd: CrowdConfig fields over the levels'
+def test_bench_crowd_fields_reach_the_crowd_levels_envs_and_the_run_identity():
+    import argparse
+
+    from wpg_gym.benchmark.cli import add_bench_command, command_line, config_from_args
+    from wpg_gym.benchmark.episodes import _env
+    from wpg_gym.benchmark.journal import run_identity
+    from wpg_gym.benchmark.runner import draw_layouts, make_tasks
+
+    p = argparse.ArgumentParser()
+    add_bench_command(p.add_subparsers())
+    a = p.parse_args(["bench", "--levels", "1", "3", "--crowd", '{"a_max": 0.1, "person_speed": [0.5, 1.0]}'])
+    cfg = config_from_args(a)
+    assert cfg.crowd == (("a_max", 0.1), ("person_speed", (0.5, 1.0)))
+    assert "--crowd" in command_line(a) and '"a_max": 0.1' in command_line(a)
+    assert run_identity(cfg) != run_identity(config_from_args(p.parse_args(["bench", "--levels", "1", "3"])))
+    layouts = {1: draw_layouts(1, 1, 0, cfg.crowd), 3: draw_layouts(3, 1, 0, cfg.crowd)}
+    tasks = make_tasks(cfg, layouts)
+    assert {t.crowd for t in tasks if t.layout.level == 1} == {()}  # SafeWalk1 has no crowd
+    crowd_task = next(t for t in tasks if t.layout.level == 3)
+    env = _env(3, "mpc", 200, crowd_task.crowd).unwrapped
+    assert env.model.a_max == 0.1 and env.crowd_cfg.person_speed == (0.5, 1.0)
+    assert env.crowd_cfg.robot_visible is False and env.crowd_cfg.n_people == (5, 5)  # still the level's crossing
+    assert _env(3, "mpc", 200).unwrapped.model.a_max == 0.25  # the level's own declared model
+
+
+@pytest.mark.parametrize(
+    ("argv", "says"),
+    [
+        (["--levels", "1", "--crowd", '{"a_max": 0.1}'], "only the crowd levels"),
+        (["--levels", "3", "--crowd", '{"a_mx": 0.1}'], "a_mx"),
+        (["--levels", "3", "--crowd", '{"a_max": -1}'], "a_max"),
+        (["--levels", "3", "--crowd", "[1]"], "JSON mapping"),
+    ],
+)
+def test_bench_refuses_bad_crowd_fields_naming_them(argv, says, capsys):
+    assert main(["bench", *argv]) == 2
+    err = capsys.readouterr().err
+    assert "--crowd" in err and says in err

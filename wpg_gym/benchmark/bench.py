@@ -35,7 +35,7 @@ def run_benchmark(
     """Run every (level, policy, filter) on the same seeded layouts and write the tables and figures to ``out``."""
     t0 = time.perf_counter()
     journal = Journal(out, run_identity(cfg))  # what an interrupted run of this command made (see journal.py)
-    layouts = {level: draw_layouts(level, cfg.episodes, cfg.seed) for level in cfg.levels}
+    layouts = {level: draw_layouts(level, cfg.episodes, cfg.seed, cfg.crowd) for level in cfg.levels}
     tasks = make_tasks(cfg, layouts)
     todo = journal.missing(tasks)
     if len(todo) < len(tasks):

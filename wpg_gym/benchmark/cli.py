@@ -3,6 +3,8 @@
     wpg-gym bench                                   # the default run (about 1.5 min on 2 cores)
     wpg-gym bench --levels 3 4 --policies goal,gap,orca --filters none,mpc
                                                     # the crowd levels (a layout is a reset seed)
+    wpg-gym bench --levels 3 --crowd '{"a_max": 0.1}'
+                                                    # the crowd levels with CrowdConfig fields over theirs
     wpg-gym bench --full                            # 1000 layouts per level (hours)
     wpg-gym bench --checkpoint runs/ppo             # a trained policy too (a run folder or a model.zip; also
                                                     # run with the filter off)
@@ -15,6 +17,7 @@ Exit codes: 0 the run finished, 2 the command line is invalid (the message names
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shlex
 import sys
@@ -158,6 +161,13 @@ def add_bench_command(sub: Any) -> argparse.ArgumentParser:
         metavar="N",
         help="policy steps per episode (default: the envs' time limit, 120; 200 on the crowd levels)",
     )
+    b.add_argument(
+        "--crowd",
+        type=_crowd_fields,
+        default=None,
+        metavar="JSON",
+        help="CrowdConfig fields over the crowd levels' own, e.g. '{\"a_max\": 0.1}' (needs level 3 or 4)",
+    )
     b.add_argument("--seed", type=_int_at_least(0, 2**31), default=0, help="layout i uses reset(seed=SEED + i)")
     b.add_argument(
         "--workers",
@@ -186,6 +196,44 @@ class _UsageError(ValueError):
     pass
 
 
+def _crowd_fields(s: str) -> dict[str, Any]:
+    try:
+        value = json.loads(s)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"a JSON mapping of CrowdConfig fields, got {s!r} ({exc.msg})") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"a JSON mapping of CrowdConfig fields, got {s!r}")
+    return value
+
+
+def _hashable(v: Any) -> Any:
+    return tuple(_hashable(x) for x in v) if isinstance(v, list | tuple) else v
+
+
+def _crowd(crowd: dict[str, Any] | None, levels: tuple[int, ...]) -> tuple[tuple[str, Any], ...]:
+    """``--crowd``'s fields as sorted pairs, checked against every crowd level of the run (over its own)."""
+    if not crowd:
+        return ()
+    crowd_levels = [lv for lv in levels if lv in CROWD_LEVELS]
+    if not crowd_levels:
+        raise _UsageError(
+            f"--crowd: only the crowd levels {sorted(CROWD_LEVELS)} take it; the run's levels are {list(levels)}"
+        )
+    import gymnasium as gym
+
+    import wpg_gym  # noqa: F401  (registers the environments)
+
+    from ..envs.crowd_walk import crowd_config
+
+    for lv in crowd_levels:
+        kw = gym.spec(ENV_IDS_BY_LEVEL[lv]).kwargs
+        try:
+            crowd_config(kw.get("scene"), {**kw.get("level", {}), **kw.get("crowd", {}), **crowd})
+        except ConfigError as exc:
+            raise _UsageError(f"--crowd: {exc}") from None
+    return tuple(sorted((k, _hashable(v)) for k, v in crowd.items()))
+
+
 def config_from_args(a: argparse.Namespace) -> BenchConfig:
     """The run's config; a combination of options that does not fit raises _UsageError naming them."""
     if a.full and a.episodes is not None and a.episodes < FULL_EPISODES:
@@ -210,6 +258,7 @@ def config_from_args(a: argparse.Namespace) -> BenchConfig:
         workers=a.workers,
         ray_address=a.ray_address,
         gallery_policy=gallery,
+        crowd=_crowd(a.crowd, _flat_levels(a.levels)),
     )
 
 
@@ -238,6 +287,8 @@ def command_line(a: argparse.Namespace) -> str:
     ):
         if tuple(value) != tuple(default):
             parts += [opt, ",".join(map(str, value))]
+    if a.crowd:
+        parts += ["--crowd", json.dumps(a.crowd, separators=(", ", ": "))]
     for c in a.checkpoint:
         parts += ["--checkpoint", f"{c.name.removeprefix('ckpt:')}={c.checkpoint}"]
     for opt, value, default in (

@@ -113,6 +113,7 @@ class EpisodeTask:
     filter: str
     max_steps: int
     trace: bool = False  # keep the episode's path and footsteps (for the gallery)
+    crowd: tuple[tuple[str, Any], ...] = ()  # CrowdConfig fields over the crowd level's own (bench --crowd)
 
 
 @dataclass(frozen=True)
@@ -352,12 +353,13 @@ def build_policy(spec: PolicySpec, seed: int) -> Policy:
 
 
 # ---------------------------------------------------------------------- the episode
-_ENVS: dict[tuple[int, str, int], Any] = {}
+_ENVS: dict[tuple[int, str, int, tuple], Any] = {}
 
 
-def _env(level: int, safety_filter: str, max_steps: int) -> Any:
-    """One env per (level, filter, time limit) and process: its MPC caches stay warm across episodes."""
-    key = (level, safety_filter, max_steps)
+def _env(level: int, safety_filter: str, max_steps: int, crowd: tuple[tuple[str, Any], ...] = ()) -> Any:
+    """One env per (level, filter, time limit, crowd fields) and process: its MPC caches stay warm across
+    episodes."""
+    key = (level, safety_filter, max_steps, crowd)
     if key not in _ENVS:
         import gymnasium as gym
 
@@ -366,6 +368,8 @@ def _env(level: int, safety_filter: str, max_steps: int) -> Any:
         kwargs: dict[str, Any] = {}
         if level == DISTURBANCE_LEVEL:  # the people see the robot: their disturbance is measured (a twin crowd)
             kwargs["crowd"] = {"measure_disturbance": True}
+        if crowd:
+            kwargs["crowd"] = {**kwargs.get("crowd", {}), **dict(crowd)}
         _ENVS[key] = gym.make(
             ENV_IDS_BY_LEVEL[level], safety_filter=safety_filter, max_episode_steps=max_steps, **kwargs
         )
@@ -375,7 +379,7 @@ def _env(level: int, safety_filter: str, max_steps: int) -> Any:
 def run_episode(task: EpisodeTask) -> EpisodeResult:
     """Run one episode of a task (the layout pinned, the policy seeded) and summarise it."""
     lay = task.layout
-    env = _env(lay.level, task.filter, task.max_steps)
+    env = _env(lay.level, task.filter, task.max_steps, task.crowd)
     policy = build_policy(task.policy, lay.seed)
     t0 = time.perf_counter()
     obs, _ = env.reset(seed=lay.seed, options=lay.options())

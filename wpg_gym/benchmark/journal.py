@@ -53,6 +53,7 @@ def run_identity(cfg: Any) -> dict[str, Any]:
         "policies": [(p.name, p.checkpoint, p.algo) for p in cfg.policies],
         "filters": list(cfg.filters),
         "max_steps": [cfg.steps_for(level) for level in cfg.levels],
+        "crowd": [list(kv) for kv in cfg.crowd],
     }
 
 

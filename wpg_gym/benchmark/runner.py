@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 from .episodes import (
     CROWD_LEVELS,
@@ -64,6 +64,8 @@ class BenchConfig:
     workers: int = field(default_factory=lambda: os.cpu_count() or 1)
     ray_address: str | None = None
     gallery_policy: str = "goal"
+    #: CrowdConfig fields over the crowd levels' own (``--crowd``), as sorted (field, value) pairs
+    crowd: tuple[tuple[str, Any], ...] = ()
 
     def filters_for(self, policy: PolicySpec) -> tuple[str, ...]:
         """The filters a policy runs with: a trained one also without a filter (did it earn its safety?)."""
@@ -85,16 +87,18 @@ class BenchConfig:
         return ", ".join(f"{n} ({', '.join(f'SafeWalk{lv}' for lv in lvs)})" for n, lvs in limits.items())
 
 
-def draw_layouts(level: int, episodes: int, seed: int) -> list[Layout]:
+def draw_layouts(level: int, episodes: int, seed: int, crowd: tuple[tuple[str, Any], ...] = ()) -> list[Layout]:
     """The level's layouts: the env's own draws for seeds seed .. seed + episodes − 1.
 
-    On a crowd level the seed is the layout; the goal and the static discs of its scene are recorded.
+    On a crowd level the seed is the layout; the goal and the static discs of its scene (with ``crowd``'s
+    CrowdConfig fields over the level's) are recorded.
     """
     import gymnasium as gym
 
     import wpg_gym  # noqa: F401  (registers the environments)
 
-    env = gym.make(ENV_IDS_BY_LEVEL[level], safety_filter="mpc")
+    kwargs = {"crowd": dict(crowd)} if crowd and level in CROWD_LEVELS else {}
+    env = gym.make(ENV_IDS_BY_LEVEL[level], safety_filter="mpc", **kwargs)
     out = []
     for i in range(episodes):
         env.reset(seed=seed + i)
@@ -118,7 +122,8 @@ def make_tasks(cfg: BenchConfig, layouts: dict[int, list[Layout]]) -> list[Episo
             for filt in cfg.filters_for(pol):
                 for lay in layouts[level]:
                     trace = pol.name == cfg.gallery_policy and lay.index < GALLERY_CANDIDATES and not lay.crowd
-                    tasks.append(EpisodeTask(lay, pol, filt, cfg.steps_for(level), trace))
+                    crowd = cfg.crowd if lay.crowd else ()
+                    tasks.append(EpisodeTask(lay, pol, filt, cfg.steps_for(level), trace, crowd))
     return tasks
 
 

@@ -52,7 +52,7 @@ from .crowd_scenes import SCENE_KINDS, CrowdScene, draw_scene
 from .observation import ObservationLayout
 from .safe_walk import START, SafeWalkEnv, StepResult
 
-__all__ = ["CrowdConfig", "CrowdWalkEnv", "DENSITIES", "CROWD_ENV_FIELDS", "check_env_config"]
+__all__ = ["CrowdConfig", "CrowdWalkEnv", "DENSITIES", "CROWD_ENV_FIELDS", "check_env_config", "crowd_config"]
 
 #: the room's density presets (people per m²)
 DENSITIES = {"sparse": 0.05, "medium": 0.1, "dense": 0.2, "packed": 0.3}
@@ -164,7 +164,9 @@ class CrowdConfig:
         return MotionModel(self.model, self.a_max, self.v_max)
 
 
-def _crowd_config(scene: str | None, crowd: Any) -> CrowdConfig:
+def crowd_config(scene: str | None, crowd: Any) -> CrowdConfig:
+    """The CrowdConfig of a ``crowd`` argument (a CrowdConfig, a mapping of its fields, None), checked: a bad
+    field raises ConfigError naming it."""
     if isinstance(crowd, CrowdConfig):
         return crowd if scene is None else dataclasses.replace(crowd, scene=scene)
     if crowd is not None and not isinstance(crowd, Mapping):
@@ -256,7 +258,7 @@ class CrowdWalkEnv(SafeWalkEnv):
         check_env_config(config)
         if isinstance(crowd, Mapping) or crowd is None:  # the level's own fields, the user's over them
             crowd = {**dict(level or {}), **dict(crowd or {})}
-        self.crowd_cfg = _crowd_config(scene, crowd)
+        self.crowd_cfg = crowd_config(scene, crowd)
         env_fields = {**CROWD_ENV_FIELDS, **dict(config or {})}
         super().__init__("empty", safety_filter, render_mode, env_fields, robot, mpc, avoidance, filter_config)
         # SafeWalk's layout, its slots holding the nearest static discs, walls' points and sensed people together
