@@ -420,3 +420,14 @@ def test_the_crowd_env_pickles_and_its_twins_step_as_the_original():
         for t in twins:
             np.testing.assert_array_equal(t.step(a)[0], obs)
             np.testing.assert_array_equal(t.crowd.positions, env.crowd.positions)
+
+
+def test_the_freeze_radius_of_a_standing_person_grows_with_the_declared_acceleration():
+    """A standing robot 1.2 m from a standing person is certified no step at a_max 0.25 (any of 75 proposals,
+    either foot: every moving plan lasts ~2.3 s, over which the person may close ½·a·t² ≈ 0.66 m), and is at
+    1.4 m, or at 1.2 m when the declared bound is 0.1 (docs/crowds.md's freeze-radius table)."""
+    from wpg_gym.benchmark.freeze import can_step, crowd_fields
+
+    assert not can_step(crowd_fields("0.25"), 1.2, 0.0)
+    assert can_step(crowd_fields("0.25"), 1.4, 0.0)
+    assert can_step(crowd_fields("0.1"), 1.2, 0.0)
