@@ -23,7 +23,7 @@ from conftest import CONFIGS
 from wpg_gym.avoidance import DEGENERATE_NORMAL, CollisionAvoidance
 from wpg_gym.config import ConfigError, from_dict, load_config
 from wpg_gym.mpc import Plan, WalkingMPC, WalkResult
-from wpg_gym.obstacles import Circle, Wall
+from wpg_gym.obstacles import Circle, Person, Wall
 from wpg_gym.qp import QPResult
 from wpg_gym.tasks import CoMVelocity, CoPBounds, CoPPosition, CoPVelocity, FootstepBounds, Rows, TerminalConstraint
 
@@ -406,6 +406,25 @@ def test_degenerate_normal_on_the_first_cycle():
     rec = mpc.step()  # infeasible, but nothing is NaN
     assert not rec.ok and rec.fallback
     assert np.all(np.isfinite(rec.cop)) and np.all(np.isfinite(rec.com_next))
+
+
+def test_a_person_s_stop_rows_keep_no_stop_margin():
+    """A person and a moving circle in the same place have the same rows, but on c_N and ξ_N the person's
+    carry ``people_stop_margin`` (0) and the circle's the stop margin (0.1 m): room to start again."""
+    mpc = _mpc_at("dead_ahead", cycles=20)
+    N = mpc.N
+    base = mpc.context(mpc.horizon())
+    where, v = (float(mpc.com[0]) + 1.5, float(mpc.com[3]) + 0.2), (-0.5, 0.0)
+    av = CollisionAvoidance(screen_distance=1e9)
+    assert (av.stop_margin, av.people_stop_margin) == (0.1, 0.0)
+    ctx = dataclasses.replace(base, obstacles=(Circle(where, 0.3, v), Person(where, 0.3, v)))
+    A, lb, _ = stacked(av.form(ctx))
+    R = N + 1
+    np.testing.assert_allclose(A[:R], A[R : 2 * R], rtol=0, atol=1e-12)
+    expected = np.zeros(R)
+    expected[N - 1 :] = av.stop_margin
+    np.testing.assert_allclose(lb[:R] - lb[R : 2 * R], expected, rtol=0, atol=1e-12)
+    assert CollisionAvoidance(people_stop_margin=None).people_stop_margin == 0.1  # None: the stop margin
 
 
 @pytest.mark.parametrize("cycles", [0, 40])

@@ -353,35 +353,69 @@ def test_crowd_info_is_json_serialisable():
     json.dumps({k: v for k, v in info.items() if k != "filter"}, default=float)
 
 
-def _walk_out(env, support_yaw_target=math.pi / 2):
-    """A policy that turns towards +y and walks: the footstep it proposes (Δx, Δy, Δθ) in [-1, 1]."""
+def _escape(env, behind: bool) -> np.ndarray:
+    """A policy that walks out of a path towards +y, away from the person (``benchmarks/escape.py``'s
+    ``escape``): it turns at full stride, 0.4 rad a step, to face +y, forwards from a person behind and
+    backwards (to face −y) from one head-on, each left step at its widest until it has turned π/4."""
     f = env.filter
     yaw = float(f.feet.of(f.support)[2])
-    turn = support_yaw_target - yaw
-    return np.array([1.0 if abs(turn) < 0.3 else 0.3, -1.0, float(np.clip(turn / 0.4, -1, 1))])
+    sign = 1.0 if behind else -1.0
+    turn = sign * math.pi / 2 - yaw
+    a = np.array([sign, -1.0, float(np.clip(turn / 0.4, -1, 1))])
+    if f.support == "right" and sign * yaw < math.pi / 4:
+        a[1] = 1.0
+    return a
+
+
+#: (motion model, speed (m/s), seconds away): the closest each model gets the robot out (docs/crowds.md)
+_ESCAPES = [("none", v, 6.0) for v in (0.25, 0.5, 1.0)] + [
+    ("acceleration", 0.25, 12.0),
+    ("acceleration", 0.5, 8.0),
+    ("acceleration", 1.0, 8.0),
+]
 
 
 @pytest.mark.parametrize("behind", [False, True], ids=["head-on", "from-behind"])
-@pytest.mark.parametrize("speed", [0.25, 0.5, 1.0])
-def test_a_standing_robot_steps_out_of_a_persons_path(speed, behind):
-    """A person walks straight at the standing robot, 16 s away (the first 0.25 m/s case inside the sensor's
-    range): a policy that turns and walks away is certified step after step and leaves the path before contact.
-    (Before the stepping-out rows, a committed stop inside the band was a floor no alternating step met.)"""
-    env = gym.make("wpg_gym/SafeWalk4-v0").unwrapped
-    d = 16.0 * speed
+@pytest.mark.parametrize("model, speed, seconds", _ESCAPES)
+def test_a_standing_robot_steps_out_of_a_persons_path(model, speed, seconds, behind):
+    """A person walks straight at the standing robot, ``seconds`` away: a policy that walks away along an
+    arc is certified step after step and leaves the path (its CoM 0.75 m off it) before contact.
+
+    The closest starts per model. Unfiltered, this policy takes the biped 5.3 s to get 0.75 m out: a person
+    at 1 m/s 4 s away (3.4 s from contact) touches it whatever it does. At 0.25 and 0.5 m/s 4 s away it
+    escapes unfiltered only by walking away as fast as the person comes, which no plan that ends at rest
+    within one step can certify. With the exact model ("none") the robot gets out from 6 s away; under the
+    acceleration model (a_max 0.25 m/s²) the person's disc grows by 0.7 m over a plan, and the robot gets out
+    from 8 s away at 0.5 and 1 m/s, 12 s at 0.25 m/s."""
+    env = gym.make("wpg_gym/SafeWalk4-v0", crowd={"model": model}).unwrapped
+    d = seconds * speed
     person = PersonSpec(
         (-d if behind else d, 0.0), (), 0.3, speed, "straight", velocity=(speed if behind else -speed, 0)
     )
     env.reset(seed=0, options={"scene": CrowdScene(np.array([8.0, 0.0]), (), (), (person,))})
     band = 0.3 + env.robot.robot_radius + env.robot.safety_margin
-    for _ in range(60):
-        _, _, term, _, info = env.step(_walk_out(env))
+    for _ in range(20):
+        _, _, term, _, info = env.step(_escape(env, behind))
         assert not info["collision"]
         if abs(env.filter.com[3]) > band + 0.1:
             break
     assert abs(env.filter.com[3]) > band + 0.1
-    passed = env.crowd.positions[0, 0] * (1 if behind else -1)
-    assert passed < 0.0  # out of the way before the person reached the start
+    # out of the way before the person reached it: the person has not passed the robot's CoM yet
+    ahead = (env.crowd.positions[0, 0] - env.filter.com[0]) * (-1 if behind else 1)
+    assert ahead > 0.0
+
+
+def test_a_person_at_1_m_s_4_s_away_touches_even_an_unfiltered_escape():
+    """The physical limit under the stepping-out test: 4 s away at 1 m/s (3.4 s from contact), the biped,
+    which needs 5.3 s to get its CoM 0.75 m out, is touched while it walks, with no filter in the way."""
+    env = gym.make("wpg_gym/SafeWalk4-v0", safety_filter="none").unwrapped
+    person = PersonSpec((4.0, 0.0), (), 0.3, 1.0, "straight", velocity=(-1.0, 0))
+    env.reset(seed=0, options={"scene": CrowdScene(np.array([8.0, 0.0]), (), (), (person,))})
+    for _ in range(10):
+        _, _, term, _, info = env.step(_escape(env, False))
+        if term:
+            break
+    assert info["collision_moving"]
 
 
 def test_render_shows_the_truth_and_what_was_sensed():

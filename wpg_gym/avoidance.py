@@ -18,7 +18,9 @@ segment [c_N, ξ_N] (ξ the capture point). A row at c_N and one at ξ_N, with
 the same normal, keep that whole segment in one half-plane, so the stop is
 collision-free for static obstacles. These two rows carry an extra
 ``stop_margin`` so that the robot does not stop exactly at the required
-distance with no room left to start again. ``terminal_normal="segment"``
+distance with no room left to start again; a sensed person's carry
+``people_stop_margin`` (0 by default: the margin is room, not safety, and a
+person's disc moves on, see :meth:`CollisionAvoidance.stop_margins`). ``terminal_normal="segment"``
 takes that normal at the point of the reference segment [c_N, ξ_N] nearest
 the obstacle; ``"com"`` at c_N.
 
@@ -131,6 +133,7 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
         screen_distance: float = 0.3,
         path_rows: bool = True,
         robot_speed: float = 0.6,
+        people_stop_margin: float | None = 0.0,
     ) -> None:
         super().__init__(gain)
         if terminal_normal not in ("segment", "com"):
@@ -142,6 +145,7 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
             ("safety_margin", safety_margin),
             ("screen_distance", screen_distance),
             ("robot_speed", robot_speed),
+            ("people_stop_margin", stop_margin if people_stop_margin is None else people_stop_margin),
         ):
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"CollisionAvoidance.{name}: must be finite and >= 0, got {v}")
@@ -156,6 +160,7 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
         self.screen_distance = float(screen_distance)
         self.path_rows = bool(path_rows)
         self.robot_speed = float(robot_speed)
+        self.people_stop_margin = self.stop_margin if people_stop_margin is None else float(people_stop_margin)
 
     @classmethod
     def from_settings(cls, avoidance: AvoidanceConfig, robot: RobotConfig, **options: Any) -> CollisionAvoidance:
@@ -170,6 +175,7 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
             capture_point_row=a.capture_point_row,
             path_rows=a.path_rows,
             robot_speed=a.robot_speed,
+            people_stop_margin=a.people_stop_margin,
             robot_radius=robot.robot_radius,
             safety_margin=robot.safety_margin,
         )
@@ -201,11 +207,20 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
 
     def distances(self, obstacles: tuple, T: float) -> tuple[np.ndarray, np.ndarray]:
         """(required distance d (K,), margin δ (K,)) of each obstacle: :meth:`required` and :meth:`margins`."""
-        d, delta, _ = self._arrays(obstacles, T)
+        d, delta, _, _ = self._arrays(obstacles, T)
         return d, delta
 
+    def stop_margins(self, obstacles: tuple, T: float) -> np.ndarray:
+        """The stop margin (K,) of each obstacle's rows on c_N and ξ_N: ``people_stop_margin`` for a person.
+
+        It is room to start again, never part of the claim: a plan ends at rest at c_N, and a contact from
+        then on is one at rest, so the rows of a moving sample (d + δ + ρ) are what keep the moving robot
+        clear. A person's disc moves on; a static one stays where the robot stopped.
+        """
+        return self._arrays(obstacles, T)[3]
+
     def _arrays(self, obstacles: tuple, T: float) -> tuple:
-        """(required d, margin δ, groups of indices by kind), for the current obstacle set."""
+        """(required d, margin δ, groups of indices by kind, stop margins), for the current obstacle set."""
         cached = getattr(self, "_cache", None)
         if cached is not None and cached[0] is obstacles and cached[1] == T:
             return cached[2]
@@ -216,7 +231,9 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
         groups: dict[type, list[int]] = {}
         for i, ob in enumerate(obstacles):
             groups.setdefault(type(ob), []).append(i)
-        arrays = (d, delta, [(cls, np.array(idx)) for cls, idx in groups.items()])
+        people, other = self.people_stop_margin, self.stop_margin
+        stop = np.array([people if getattr(ob, "kind", None) == "person" else other for ob in obstacles])
+        arrays = (d, delta, [(cls, np.array(idx)) for cls, idx in groups.items()], stop)
         self._cache = (obstacles, T, arrays)
         return arrays
 
@@ -229,7 +246,7 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
         ref, xi_ref = reference_positions(ctx, self.shift)
         h, cond, w = ctx.horizon, ctx.cond, ctx.omega
         N = h.N
-        d, delta, groups = self._arrays(obstacles, ctx.T)
+        d, delta, groups, stop = self._arrays(obstacles, ctx.T)
         times = ctx.time + ctx.T * np.arange(1, N + 1)
         # the segment normal needs the capture-point row: without it ξ_N is free and
         # the segment [c_N, ξ_N] of the reference plan carries no guarantee
@@ -257,7 +274,7 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
                 hp.stop_rows = tuple(np.concatenate(a) for a in zip(*(p.stop_rows for p in stops)))
                 hp.path_origin = np.concatenate([p.path_origin for p in stops])
                 hp.path_direction = np.concatenate([p.path_direction for p in stops])
-        d, delta = d[order], delta[order]
+        d, delta, stop = d[order], delta[order], stop[order]
         n, m = hp.n, hp.m
         n_term, mN = n[:, -1, :], m[:, -1, :]
         sp = ctx.s_p.reshape(N, 2)
@@ -265,12 +282,12 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
         A = np.matmul(n.transpose(1, 0, 2), cond.S_pxy_batched).transpose(1, 0, 2)
         lb = np.einsum("knc,knc->kn", n, m - sp)
         lb += (d + delta)[:, None]
-        lb[:, -1] += self.stop_margin
+        lb[:, -1] += stop
         if self.capture_point_row:
             Sxi = cond.S_p[-2:] + cond.S_v[-2:] * (1.0 / w)
             sxi = ctx.s_p[-2:] + ctx.s_v[-2:] * (1.0 / w)
             A = np.concatenate([A, (n_term @ Sxi)[:, None, :]], axis=1)
-            lb_cp = np.einsum("kc,kc->k", n_term, mN - sxi) + d + delta + self.stop_margin
+            lb_cp = np.einsum("kc,kc->k", n_term, mN - sxi) + d + delta + stop
             lb = np.concatenate([lb, lb_cp[:, None]], axis=1)
         near = (hp.clear - d[:, None]).min(axis=1) <= self.screen_distance
         nv = A.shape[2]

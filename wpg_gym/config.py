@@ -264,7 +264,13 @@ class AvoidanceConfig:
     into). ``robot_speed`` (m/s): the bound on the CoM speed in the
     between-sample margin of moving obstacles, δ_i = δ + √(d² + (V·T/2)²) − d
     with V = the obstacle's speed + robot_speed (the filter's CoM stays
-    below about 0.45 m/s).
+    below about 0.45 m/s). ``stop_margin`` (m): the extra distance of the
+    rows on the stop point and the capture point (room to start again);
+    ``people_stop_margin`` the same for a sensed person (None: stop_margin).
+    It is 0: a plan ends at rest, so the rows of its moving samples alone
+    keep the moving robot clear, and a robot that must stop 0.1 m further
+    from an approaching person gets out of its path only from further away
+    (docs/crowds.md, stepping out of a path).
     """
 
     shift: bool = True
@@ -275,10 +281,13 @@ class AvoidanceConfig:
     capture_point_row: bool = True
     path_rows: bool = True
     robot_speed: float = 0.6
+    people_stop_margin: float | None = 0.0
 
     def __post_init__(self) -> None:
         _range("avoidance.delta", self.delta, 0.0, 1.0)
         _range("avoidance.stop_margin", self.stop_margin, 0.0, 10.0)
+        if self.people_stop_margin is not None:
+            _range("avoidance.people_stop_margin", self.people_stop_margin, 0.0, 10.0)
         _range("avoidance.robot_speed", self.robot_speed, 0.0, 10.0)
         _choice("avoidance.terminal_normal", self.terminal_normal, ("segment", "com"))
         for name in ("shift", "first_cycle_rows", "capture_point_row", "path_rows"):

@@ -227,8 +227,8 @@ class CompiledEngine:
         return rows_on, off
 
     def _obstacle_arrays(self, obstacles: tuple) -> tuple:
-        """(kind, centre, velocity, wall normal, required distance, margin δ, (stamp, ρ₀, ρ₁, ρ₂)) of the
-        obstacles, for the kernels (a person's widening, zeros for the other kinds)."""
+        """(kind, centre, velocity, wall normal, required distance, margin δ, (stamp, ρ₀, ρ₁, ρ₂), stop margin)
+        of the obstacles, for the kernels (a person's widening, zeros for the other kinds)."""
         if obstacles is not self._obstacles:
             av = self.avoid
             K = len(obstacles)
@@ -253,10 +253,12 @@ class CompiledEngine:
             widen = np.ascontiguousarray(a[:, 7:11])
             if av and K:  # the task's required distances and margins (computed together, kept for these obstacles)
                 d, delta = (np.asarray(v, dtype=float) for v in av.distances(obstacles, self.T))
+                stop = np.asarray(av.stop_margins(obstacles, self.T), dtype=float)
             else:
                 d = np.zeros(K) if not av else np.array([], dtype=float)
                 delta = np.zeros(K)
-            self._arrays = (kind, center, vel, normal, d, delta, widen)
+                stop = np.zeros(K)
+            self._arrays = (kind, center, vel, normal, d, delta, widen, stop)
             self._obstacles = obstacles
         return self._arrays
 

@@ -243,7 +243,7 @@ def _obstacle_rows(
     moving circles (their count is returned). near[i]: obstacle i is
     within the screening distance (its rows are not lazy).
     """
-    kind, center, vel, wall_normal, d, delta, widen = obs
+    kind, center, vel, wall_normal, d, delta, widen, stop = obs
     stop_margin, cp_row, segment, path_rows, screen, has_anchor, anchor_x, anchor_y, has_side, side_x, side_y = opts
     N = ref.shape[0]
     K = kind.shape[0]
@@ -302,7 +302,7 @@ def _obstacle_rows(
             for c in range(n):
                 A[row, c] = nx[k] * S[2 * k, c] + ny[k] * S[2 * k + 1, c]
             lb[row] = nx[k] * (mx - s[0, 2 * k]) + ny[k] * (my - s[0, 2 * k + 1]) + (d[i] + delta[i]) + rho[k]
-        lb[base + N - 1] += stop_margin
+        lb[base + N - 1] += stop[i]
         if cp_row:
             row = base + N
             iw = 1.0 / w
@@ -312,7 +312,7 @@ def _obstacle_rows(
                 )
             sxi_x = s[0, N2 - 2] + s[1, N2 - 2] * iw
             sxi_y = s[0, N2 - 1] + s[1, N2 - 1] * iw
-            lb[row] = nx[N - 1] * (mNx - sxi_x) + ny[N - 1] * (mNy - sxi_y) + d[i] + delta[i] + stop_margin + rho[N - 1]
+            lb[row] = nx[N - 1] * (mNx - sxi_x) + ny[N - 1] * (mNy - sxi_y) + d[i] + delta[i] + stop[i] + rho[N - 1]
     npath = 0
     if path_rows:
         stop_x, stop_y = ref[N - 1, 0], ref[N - 1, 1]
@@ -405,7 +405,7 @@ def form_cycle(
     solver's stacked view of the bounds (see :func:`assemble`; inf is the
     solver's infinity) and whether every input is finite. obs: the obstacle
     arrays (kind, centre, velocity, wall normal, required distance d, margin
-    δ); opts: the avoidance settings (stop margin, capture-point row, segment
+    δ, widening, stop margin); opts: the avoidance settings (stop margin, capture-point row, segment
     normal, path rows, screening distance) and this cycle's path anchor and
     side point (each: has one, x, y; :func:`wpg_gym.avoidance.path_anchor`).
     """
