@@ -40,7 +40,7 @@ from ..obstacles import Circle, Person, Wall
 from ..plan import Plan
 from ..qp import Backend, DaqpBackend, QPResult, daqp_c
 from ..qp.daqp import _DAQP_STATUS, DAQP_INF
-from ..solving import LAZY_TOL, solve_problem
+from ..solving import LAZY_TOL, NOT_MEASURED, solve_problem
 from ..tasks import Rows
 from . import kernels
 
@@ -399,7 +399,9 @@ class CompiledEngine:
         solve is not accepted (not optimal, inaccurate, a lazy row violated,
         non-finite input), :meth:`form` and :meth:`solve`: the same QP, formed
         again, and the full loop that adds lazy rows and measures an infeasible
-        problem.
+        problem. An infeasible first solve (DAQP's exit flag -1) with the phase-1 measure off
+        (``backend.measure_infeasible``, a crowd level's setting) is that loop's answer already: it is
+        returned as it would (infeasible, not measured), without solving the QP twice more.
         The result's solve time is DAQP's own measure of its setup and solve.
         """
         t0 = perf_counter()
@@ -415,6 +417,14 @@ class CompiledEngine:
                 self._accepted = (x, com, cop, steps)
                 self._fused_x = x
                 res = QPResult(x, "solved", True, int(iters), solve_time, float(viol), backend.name, _RAW[flag])
+                return None, (mpc.com.copy(), p0), res, perf_counter() - t0 - solve_time
+            if flag == -1 and not backend.measure_infeasible:
+                # DAQP found the first solve's rows infeasible: the thin path and solve_problem's loop would
+                # solve the same QP again (twice) to the same answer, and the lazy rows only add to it; the
+                # phase-1 measure is off, so the result is theirs: infeasible, not measured
+                solve_time = t_setup + t_solve
+                res = QPResult(None, "infeasible", False, int(iters), solve_time, math.inf, backend.name, _RAW[flag])
+                res.phase1_slack, res.phase1_status = None, NOT_MEASURED
                 return None, (mpc.com.copy(), p0), res, perf_counter() - t0 - solve_time
         problem, data = self.form(mpc, h, p0, args)  # the same arguments: the same QP
         t1 = perf_counter()
