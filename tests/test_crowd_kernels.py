@@ -233,3 +233,55 @@ def test_safewalk_scene_fields_are_refused_on_the_crowd_levels_and_training_take
     ):
         with pytest.raises(ConfigError, match=named):
             TrainConfig(**bad)
+
+
+def test_an_obstacle_set_holds_its_objects_values_and_reads_as_they_do() -> None:
+    """ObstacleSet's arrays are the objects' own floats: the sensor's people and a set built from objects
+    agree, and the avoidance task's distances and the model check read the same from either."""
+    from wpg_gym.avoidance import CollisionAvoidance
+    from wpg_gym.obstacles import ObstacleSet, Person
+
+    rng = np.random.default_rng(7)
+    P = 9
+    sensor = Sensor(SensorConfig(range=4.0, noise=0.02), np.random.default_rng(1))
+    model = MotionModel("acceleration", 0.3)
+    checks = [ModelCheck(P, memory=0.5) for _ in range(2)]
+    pos, vel = rng.uniform(-3, 3, (P, 2)), rng.uniform(-1, 1, (P, 2))
+    discs = (Circle((1.0, 2.0), 0.3), Wall((0.0, -5.0), (0.0, 1.0)), Circle((0.0, 3.0), 0.2, (0.1, 0.0)))
+    statics = ObstacleSet.of(discs)
+    av = CollisionAvoidance()
+    for k in range(20):
+        pos = pos + 0.1 * vel
+        truth = CrowdTruth(0.1 * k, pos.copy(), vel.copy(), np.full(P, 0.25))
+        sensor.sense(truth, np.zeros(2), 0.0)
+        people = sensor.beliefs(model, 0.1)
+        assert all(isinstance(p, Person) for p in people)
+        every = ObstacleSet.join(statics, people)
+        again = ObstacleSet.of(tuple(every))  # from the objects
+        for f in ObstacleSet._FIELDS:
+            np.testing.assert_array_equal(getattr(every, f), getattr(again, f))
+        for got, want in zip(av.distances(every, 0.1), av.distances(tuple(every), 0.1), strict=True):
+            np.testing.assert_array_equal(got, want)
+        checks[0].record(people, truth.time)
+        checks[1].record(tuple(people), truth.time)
+        np.testing.assert_array_equal(checks[0]._rows, checks[1]._rows)
+        np.testing.assert_array_equal(checks[0].last_outside, checks[1].last_outside)
+        assert len(checks[0]._times) <= 6  # the last 0.5 s only
+
+
+def test_the_crowd_observation_kernel_equals_the_numpy_layout() -> None:
+    """SafeWalk4's observation from the compiled kernel (statics, walls' points and sensed people as arrays)
+    is the numpy layout's, bit for bit, along a seeded rollout."""
+    env = gym.make("wpg_gym/SafeWalk4-v0", crowd={"density": 0.3})
+    env.reset(seed=3)
+    env.action_space.seed(3)
+    u = env.unwrapped
+    assert u._compiled
+    for _ in range(15):
+        obs, *_, term, trunc, _ = env.step(env.action_space.sample())
+        u._compiled = False
+        ref = u._obs()
+        u._compiled = True
+        np.testing.assert_array_equal(obs, ref)
+        if term or trunc:
+            env.reset()

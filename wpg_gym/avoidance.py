@@ -41,7 +41,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .obstacles import DEGENERATE_NORMAL, HalfPlanes, Obstacle, path_distance, path_side
+from .geometry import required_distance
+from .obstacles import DEGENERATE_NORMAL, HalfPlanes, Obstacle, ObstacleSet, path_distance, path_side
 from .tasks import FormContext, Rows, Task
 
 if TYPE_CHECKING:
@@ -201,24 +202,32 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
 
     def distances(self, obstacles: tuple, T: float) -> tuple[np.ndarray, np.ndarray]:
         """(required distance d (K,), margin δ (K,)) of each obstacle: :meth:`required` and :meth:`margins`."""
-        d, delta, _ = self._arrays(obstacles, T)
-        return d, delta
+        return self._arrays(obstacles, T)
 
-    def _arrays(self, obstacles: tuple, T: float) -> tuple:
-        """(required d, margin δ, groups of indices by kind), for the current obstacle set."""
+    def _arrays(self, obstacles: tuple, T: float) -> tuple[np.ndarray, np.ndarray]:
+        """(required d, margin δ) for the current obstacle set (an ObstacleSet's from its arrays)."""
         cached = getattr(self, "_cache", None)
         if cached is not None and cached[0] is obstacles and cached[1] == T:
             return cached[2]
-        d = np.array([self.required(ob) for ob in obstacles])
-        speed = np.array([ob.speed for ob in obstacles])
+        if isinstance(obstacles, ObstacleSet):  # the same floats as the objects' required() and speed
+            d = required_distance(obstacles.radius, self.robot_radius, self.safety_margin)
+            speed = obstacles.speed
+        else:
+            d = np.array([self.required(ob) for ob in obstacles])
+            speed = np.array([ob.speed for ob in obstacles])
         half_chord = 0.5 * T * (speed + self.robot_speed)
         delta = self.delta + np.where(speed > 0, np.sqrt(d * d + half_chord * half_chord) - d, 0.0)
+        arrays = (d, delta)
+        self._cache = (obstacles, T, arrays)
+        return arrays
+
+    @staticmethod
+    def _groups(obstacles: tuple) -> list[tuple[type, np.ndarray]]:
+        """The obstacles' indices by kind (each kind forms its rows in one call)."""
         groups: dict[type, list[int]] = {}
         for i, ob in enumerate(obstacles):
             groups.setdefault(type(ob), []).append(i)
-        arrays = (d, delta, [(cls, np.array(idx)) for cls, idx in groups.items()])
-        self._cache = (obstacles, T, arrays)
-        return arrays
+        return [(cls, np.array(idx)) for cls, idx in groups.items()]
 
     def form(self, ctx: FormContext) -> list[Any]:
         obstacles = ctx.obstacles
@@ -229,7 +238,8 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
         ref, xi_ref = reference_positions(ctx, self.shift)
         h, cond, w = ctx.horizon, ctx.cond, ctx.omega
         N = h.N
-        d, delta, groups = self._arrays(obstacles, ctx.T)
+        d, delta = self._arrays(obstacles, ctx.T)
+        groups = self._groups(obstacles)
         times = ctx.time + ctx.T * np.arange(1, N + 1)
         # the segment normal needs the capture-point row: without it ξ_N is free and
         # the segment [c_N, ξ_N] of the reference plan carries no guarantee

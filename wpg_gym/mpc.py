@@ -126,8 +126,9 @@ class WalkingMPC:
         self.reset()
 
     def set_obstacles(self, obstacles: Sequence[Obstacle]) -> None:
-        """Replace the obstacles (between runs, or between cycles for a changing scene)."""
-        self.obstacles = tuple(obstacles)
+        """Replace the obstacles (between runs, or between cycles for a changing scene); a tuple is kept as it
+        is (an :class:`~wpg_gym.obstacles.ObstacleSet` with its arrays)."""
+        self.obstacles = obstacles if isinstance(obstacles, tuple) else tuple(obstacles)
 
     @property
     def avoidance(self):

@@ -32,11 +32,17 @@ Kinds here:
 
 Register a new kind in :data:`KINDS` (by its ``kind`` name) so configs can
 name it.
+
+:class:`ObstacleSet` is a tuple of these obstacles that also holds their
+fields as arrays, for the readers that work on arrays (the compiled
+engine, the avoidance task's distances, a crowd's model check and
+observation): a crowd's sensor builds its people so, in bulk, every cycle.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -59,6 +65,7 @@ __all__ = [
     "from_spec",
     "clearance",
     "DEGENERATE_NORMAL",
+    "ObstacleSet",
 ]
 
 #: normal used where the reference CoM coincides with a circle's centre (pointing backwards along x)
@@ -474,3 +481,92 @@ def from_spec(spec) -> Obstacle:
 def clearance(ob: Obstacle, c: np.ndarray, t: float | np.ndarray, required: float) -> np.ndarray:
     """Distance to spare between CoM position(s) c (…, 2) at time(s) t and an obstacle."""
     return ob.clearance(c, t, required)
+
+
+class ObstacleSet(tuple):
+    """A tuple of obstacles that also holds their fields as arrays, one row per obstacle, in its order.
+
+    ``kind`` (K,) int64: 0 a circle or a person, 1 a wall; ``center`` (K, 2) (a wall's point); ``velocity``
+    (K, 2); ``normal`` (K, 2) (a wall's, 0 otherwise); ``radius`` (K,); ``speed`` (K,) (each obstacle's
+    ``speed``); ``widen`` (K, 4): a person's stamp and widening (ρ₀, ρ₁, ρ₂), 0 otherwise; ``ident`` (K,)
+    int64: a person's, −1 otherwise. Every array holds exactly the values the objects hold (the same
+    floats), so a reader gets the same answer from either. ``plain``: every obstacle is a Circle, a Person
+    or a Wall (the kinds the arrays describe). Build one with :meth:`of` (from the objects),
+    :meth:`people` (persons and their fields, made together) or :meth:`join`; the arrays are never changed.
+    """
+
+    _FIELDS = ("kind", "center", "velocity", "normal", "radius", "speed", "widen", "ident")
+
+    @classmethod
+    def _make(cls, items: tuple, plain: bool, arrays: Sequence[np.ndarray]) -> ObstacleSet:
+        out = cls(items)
+        out.__dict__.update(zip(cls._FIELDS, arrays))
+        out.plain = plain
+        return out
+
+    @classmethod
+    def of(cls, obstacles: Sequence) -> ObstacleSet:
+        """The set of these obstacle objects (an ObstacleSet is returned as it is)."""
+        if isinstance(obstacles, ObstacleSet):
+            return obstacles
+        items = tuple(obstacles)
+        K = len(items)
+        rows = []
+        for o in items:
+            c, v = o.center, o.velocity
+            if isinstance(o, Wall):
+                nx, ny = o.normal
+                rows.append((1.0, c[0], c[1], v[0], v[1], nx, ny, 0.0, 0.0, 0.0, 0.0, 0.0, o.speed, -1.0))
+            elif isinstance(o, Person):
+                w0, w1, w2 = o.widening
+                rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, o.stamp, w0, w1, w2, o.radius, o.speed, o.ident))
+            else:
+                rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, o.radius, o.speed, -1.0))
+        a = np.array(rows, dtype=float).reshape(K, 14)
+        plain = all(type(o) in (Circle, Person, Wall) for o in items)
+        arrays = (
+            a[:, 0].astype(np.int64),
+            np.ascontiguousarray(a[:, 1:3]),
+            np.ascontiguousarray(a[:, 3:5]),
+            np.ascontiguousarray(a[:, 5:7]),
+            np.ascontiguousarray(a[:, 11]),
+            np.ascontiguousarray(a[:, 12]),
+            np.ascontiguousarray(a[:, 7:11]),
+            a[:, 13].astype(np.int64),
+        )
+        return cls._make(items, plain, arrays)
+
+    @classmethod
+    def people(
+        cls,
+        persons: tuple[Person, ...],
+        center: np.ndarray,
+        velocity: np.ndarray,
+        radius: np.ndarray,
+        speed: np.ndarray,
+        widen: np.ndarray,
+        ident: np.ndarray,
+    ) -> ObstacleSet:
+        """Persons made together with their fields' arrays (which must hold the persons' own values:
+        ``speed`` is each one's ``math.hypot`` of its velocity, ``widen`` (K, 4) its stamp and widening)."""
+        K = len(persons)
+        arrays = (
+            np.zeros(K, dtype=np.int64),
+            center,
+            velocity,
+            np.zeros((K, 2)),
+            radius,
+            speed,
+            widen,
+            np.asarray(ident, dtype=np.int64),
+        )
+        return cls._make(tuple(persons), True, arrays)
+
+    @classmethod
+    def join(cls, *sets: ObstacleSet) -> ObstacleSet:
+        """The sets one after the other."""
+        if len(sets) == 1:
+            return sets[0]
+        items = tuple(itertools.chain.from_iterable(sets))
+        arrays = [np.concatenate([s.__dict__[f] for s in sets]) for f in cls._FIELDS]
+        return cls._make(items, all(s.plain for s in sets), arrays)

@@ -36,7 +36,7 @@ from ..avoidance import CollisionAvoidance
 from ..forming import QPProblem
 from ..gait import Horizon
 from ..geometry import feet_corners, hull_halfplanes
-from ..obstacles import Circle, Person, Wall
+from ..obstacles import Circle, ObstacleSet, Person, Wall
 from ..plan import Plan
 from ..qp import Backend, DaqpBackend, QPResult, daqp_c
 from ..qp.daqp import _DAQP_STATUS, DAQP_INF
@@ -217,6 +217,8 @@ class CompiledEngine:
         """Obstacles of the kinds the kernels know (circles, people and walls)."""
         if obstacles is self._obstacles:
             return True
+        if isinstance(obstacles, ObstacleSet):
+            return obstacles.plain
         return all(type(o) in (Circle, Person, Wall) for o in obstacles)
 
     def _avoidance(self, mpc: WalkingMPC) -> tuple[bool, int]:
@@ -228,35 +230,18 @@ class CompiledEngine:
 
     def _obstacle_arrays(self, obstacles: tuple) -> tuple:
         """(kind, centre, velocity, wall normal, required distance, margin δ, (stamp, ρ₀, ρ₁, ρ₂)) of the
-        obstacles, for the kernels (a person's widening, zeros for the other kinds)."""
+        obstacles, for the kernels (a person's widening, zeros for the other kinds): an
+        :class:`~wpg_gym.obstacles.ObstacleSet`'s own arrays (a crowd's, built with its people)."""
         if obstacles is not self._obstacles:
             av = self.avoid
             K = len(obstacles)
-            # one row per obstacle, one pass (a crowd's people change every cycle): kind, centre, velocity,
-            # wall normal, (stamp, widening); the columns are copied out contiguous
-            rows = []
-            for o in obstacles:
-                c, v = o.center, o.velocity
-                if isinstance(o, Wall):
-                    nx, ny = o.normal
-                    rows.append((1.0, c[0], c[1], v[0], v[1], nx, ny, 0.0, 0.0, 0.0, 0.0))
-                elif isinstance(o, Person):
-                    w0, w1, w2 = o.widening
-                    rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, o.stamp, w0, w1, w2))
-                else:
-                    rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
-            a = np.array(rows, dtype=float).reshape(K, 11)
-            kind = a[:, 0].astype(np.int64)
-            center = np.ascontiguousarray(a[:, 1:3])
-            vel = np.ascontiguousarray(a[:, 3:5])
-            normal = np.ascontiguousarray(a[:, 5:7])
-            widen = np.ascontiguousarray(a[:, 7:11])
+            cols = ObstacleSet.of(obstacles)
             if av and K:  # the task's required distances and margins (computed together, kept for these obstacles)
-                d, delta = (np.asarray(v, dtype=float) for v in av.distances(obstacles, self.T))
+                d, delta = av.distances(cols, self.T)
             else:
                 d = np.zeros(K) if not av else np.array([], dtype=float)
                 delta = np.zeros(K)
-            self._arrays = (kind, center, vel, normal, d, delta, widen)
+            self._arrays = (cols.kind, cols.center, cols.velocity, cols.normal, d, delta, cols.widen)
             self._obstacles = obstacles
         return self._arrays
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..audit import REST_SPEED, substep_path
-from ..obstacles import Person
+from ..obstacles import ObstacleSet, Person
 from .people import CrowdTruth
 
 __all__ = ["CrowdContacts", "crowd_contacts", "ModelCheck"]
@@ -84,24 +84,62 @@ class ModelCheck:
         self.memory = float(memory)
         self.tol = float(tol)
         self.last_outside = np.full(n_people, -np.inf)
-        #: the live predictions: (time of each (R,), per person (R, P, 8): centre, velocity, stamp, ρ, sensed)
-        self._times = np.zeros(0)
-        self._rows = np.zeros((0, n_people, 8))
+        #: the live predictions, rows [lo, hi) of a buffer: (their times (R,), per person (R, P, 8): centre,
+        #: velocity, ρ, stamp; NaN where a person had none), oldest first (see _times and _rows)
+        self._tbuf = np.zeros(0)
+        self._buf = np.zeros((0, n_people, 8))
+        self._lo = self._hi = 0
+
+    @property
+    def _times(self) -> np.ndarray:
+        """The times of the live predictions (R,), oldest first."""
+        return self._tbuf[self._lo : self._hi]
+
+    @property
+    def _rows(self) -> np.ndarray:
+        """The live predictions (R, P, 8): per person centre, velocity, (ρ₀, ρ₁, ρ₂), stamp (NaN: none)."""
+        return self._buf[self._lo : self._hi]
 
     def record(self, beliefs: tuple[Person, ...], time: float) -> None:
-        """The predictions given to the filter at ``time`` (unsensed people are outside from then)."""
+        """The predictions given to the filter at ``time`` (unsensed people are outside from then).
+
+        beliefs: Person objects, or an :class:`~wpg_gym.obstacles.ObstacleSet` (read from its arrays)."""
         P = len(self.last_outside)
-        row = np.full((1, P, 8), np.nan)  # no prediction: nothing to check against
-        sensed = np.zeros(P, dtype=bool)
-        known = [b for b in beliefs if 0 <= b.ident < P]
-        if known:
-            ids = [b.ident for b in known]
-            row[0, ids] = [(*b.center, *b.velocity, *b.widening, b.stamp) for b in known]
-            sensed[ids] = True
-        self.last_outside[~sensed] = time
+        # the live rows: those of the last memory seconds (a suffix when the times increase, as they do)
         live = self._times >= time - self.memory - 1e-9
-        self._times = np.append(self._times[live], time)
-        self._rows = np.concatenate([self._rows[live], row])
+        n_live = int(np.count_nonzero(live))
+        if n_live < len(live):
+            if live[len(live) - n_live :].all():
+                self._lo = self._hi - n_live
+            else:  # pragma: no cover - times recorded out of order: keep the live ones, in order
+                keep = self._rows[live].copy(), self._times[live].copy()
+                self._buf[:n_live], self._tbuf[:n_live] = keep
+                self._lo, self._hi = 0, n_live
+        if self._hi == len(self._tbuf):  # full: the live rows to the front, or a larger buffer
+            cap = max(2 * n_live + 2, 8)
+            buf, tbuf = np.empty((cap, P, 8)), np.empty(cap)
+            buf[:n_live], tbuf[:n_live] = self._rows, self._times
+            self._buf, self._tbuf, self._lo, self._hi = buf, tbuf, 0, n_live
+        row = self._buf[self._hi]
+        row.fill(np.nan)  # no prediction: nothing to check against
+        sensed = np.zeros(P, dtype=bool)
+        if isinstance(beliefs, ObstacleSet):
+            known = (beliefs.ident >= 0) & (beliefs.ident < P)
+            ids = beliefs.ident[known]
+            row[ids, 0:2] = beliefs.center[known]
+            row[ids, 2:4] = beliefs.velocity[known]
+            row[ids, 4:7] = beliefs.widen[known, 1:4]
+            row[ids, 7] = beliefs.widen[known, 0]
+            sensed[ids] = True
+        else:
+            known = [b for b in beliefs if 0 <= b.ident < P]
+            if known:
+                ids = [b.ident for b in known]
+                row[ids] = [(*b.center, *b.velocity, *b.widening, b.stamp) for b in known]
+                sensed[ids] = True
+        self.last_outside[~sensed] = time
+        self._tbuf[self._hi] = time
+        self._hi += 1
 
     def check(self, truth: CrowdTruth) -> np.ndarray:
         """Mark the people whose true position lies outside a live prediction; returns who is inside (P,)."""

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
-from ..obstacles import Circle, Person
+from ..obstacles import Circle, ObstacleSet, Person
 from .people import CrowdTruth
 from .prediction import MotionModel, widening
 
@@ -173,23 +173,42 @@ class Sensor:
         self.last = Sensed(truth.time, seen, measured, vel, truth.radii[seen].copy(), windows)
         return self.last
 
-    def beliefs(self, model: MotionModel, T: float) -> tuple[Person, ...]:
-        """The last sensed people as the filter's obstacles: predicted at constant velocity, widened by ``model``."""
+    def beliefs(self, model: MotionModel, T: float) -> ObstacleSet:
+        """The last sensed people as the filter's obstacles: predicted at constant velocity, widened by ``model``.
+
+        An :class:`~wpg_gym.obstacles.ObstacleSet` of :class:`~wpg_gym.obstacles.Person`, their fields also
+        as arrays (the compiled engine and the model check read those)."""
         s = self.last
         if s is None:
-            return ()
+            return _NO_PEOPLE
         noise = self.config.noise
-        centers = (s.positions - s.time * s.velocities).tolist()
+        center = s.positions - s.time * s.velocities
+        centers = center.tolist()
         vels = s.velocities.tolist()
         speeds = np.hypot(s.velocities[:, 0], s.velocities[:, 1]).tolist()
         radii, ids, windows, stamp = s.radii.tolist(), s.ids.tolist(), s.windows.tolist(), float(s.time)
         # one widening per track length and speed: tracks of a full window share theirs (no speed in it)
         rho = {}
         out = []
+        widen = []
+        trusted = Person.trusted
         for k in range(len(ids)):
             key = (windows[k], speeds[k] if model.kind == "speed" else 0.0)
             w = rho.get(key)
             if w is None:
                 w = rho[key] = widening(model, noise, windows[k], T, speeds[k])
-            out.append(Person.trusted(tuple(centers[k]), radii[k], tuple(vels[k]), stamp, w, ids[k]))
-        return tuple(out)
+            widen.append((stamp, *w))
+            out.append(trusted(tuple(centers[k]), radii[k], tuple(vels[k]), stamp, w, ids[k]))
+        K = len(out)
+        return ObstacleSet.people(
+            tuple(out),
+            center,
+            s.velocities,
+            s.radii,
+            np.array([math.hypot(vx, vy) for vx, vy in vels], dtype=float),  # each Person's speed
+            np.array(widen, dtype=float).reshape(K, 4),
+            s.ids,
+        )
+
+
+_NO_PEOPLE = ObstacleSet.people((), np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros((0, 4)), ())

@@ -47,7 +47,8 @@ from ..crowd.audit import ModelCheck, crowd_contacts
 from ..crowd.people import Crowd, CrowdTruth
 from ..crowd.prediction import MODELS, MotionModel
 from ..crowd.sensing import Sensor, SensorConfig
-from ..obstacles import Circle, Person, Wall
+from ..geometry import required_distance
+from ..obstacles import Circle, ObstacleSet, Person, Wall
 from .crowd_scenes import SCENE_KINDS, CrowdScene, draw_scene
 from .observation import ObservationLayout
 from .safe_walk import START, SafeWalkEnv, StepResult
@@ -56,6 +57,8 @@ __all__ = ["CrowdConfig", "CrowdWalkEnv", "DENSITIES", "CROWD_ENV_FIELDS", "chec
 
 #: the room's density presets (people per m²)
 DENSITIES = {"sparse": 0.05, "medium": 0.1, "dense": 0.2, "packed": 0.3}
+
+_ZERO2 = np.zeros(2)
 
 
 @dataclass(frozen=True)
@@ -271,6 +274,7 @@ class CrowdWalkEnv(SafeWalkEnv):
         self.sensor = Sensor(self.crowd_cfg.sensor())
         self.beliefs: tuple = ()
         self.model_check: ModelCheck | None = None
+        self._static_slots: ObstacleSet | None = None
         self._cycle_truth: list[tuple[np.ndarray, np.ndarray]] = []
         self._cycle_outside: list[np.ndarray] = []
         self._crowd_step: dict[str, Any] = {}
@@ -317,7 +321,9 @@ class CrowdWalkEnv(SafeWalkEnv):
         self.crowd_alone = crowd(False) if c.measure_disturbance else None
         self.people_path = np.zeros(len(self.crowd))
         self.people_path_alone = np.zeros(len(self.crowd))
-        self.static_obstacles = (*scene.statics, *scene.walls)
+        # the statics and walls with their arrays, which every cycle's obstacle set starts with
+        self.static_obstacles = ObstacleSet.of((*scene.statics, *scene.walls))
+        self._static_slots = None  # the statics' observation arrays (kept for the episode, see _obs)
         # a contact with a person is bodies touching (CrowdNav's collision); the filter keeps the safety margin too
         self.people_required = self.crowd.radii + self.robot.robot_radius
         N = self.filter.mpc.N
@@ -353,7 +359,7 @@ class CrowdWalkEnv(SafeWalkEnv):
         self.model_check.check(truth)
         self.beliefs = self.sensor.beliefs(self.model, self.filter.mpc.T)
         self.model_check.record(self.beliefs, time)
-        self.filter.set_obstacles((*self.static_obstacles, *self.beliefs))
+        self.filter.set_obstacles(ObstacleSet.join(self.static_obstacles, self.beliefs))
 
     def _on_cycle(self, rec) -> None:
         """After an executed cycle: the people step (the robot where the cycle started), then are sensed."""
@@ -425,9 +431,37 @@ class CrowdWalkEnv(SafeWalkEnv):
     # ------------------------------------------------------------------ observation
     def _obs(self) -> np.ndarray:
         c = self.filter.com[[0, 3]]
-        slots = (*self.scene_drawn.statics, *(_nearest_on_wall(w, c) for w in self.scene_drawn.walls), *self.beliefs)
+        walls = tuple(_nearest_on_wall(w, c) for w in self.scene_drawn.walls)
         rr, margin = self.robot.robot_radius, self.robot.safety_margin
-        return self.layout.fill(self._observed(slots, [o.required(rr, margin) for o in slots]))
+        if not self._compiled:
+            slots = (*self.scene_drawn.statics, *walls, *self.beliefs)
+            return self.layout.fill(self._observed(slots, [o.required(rr, margin) for o in slots]))
+        # the same slots as arrays, for the observation kernel: statics, the walls' nearest points, the people
+        if self._static_slots is None:
+            self._static_slots = ObstacleSet.of(self.scene_drawn.statics)
+        slots = ObstacleSet.join(self._static_slots, ObstacleSet.of(walls), self.beliefs)
+        f = self.filter
+        last = self._last or {}
+        return self._kernels.observe(
+            self.goal,
+            f.com,
+            f.feet.of(f.support),
+            f.feet.of("left" if f.support == "right" else "right"),
+            f.support == "left",
+            f.standing,
+            f.time,
+            slots.kind,
+            slots.center,
+            slots.velocity,
+            slots.radius,
+            slots.normal,
+            required_distance(slots.radius, rr, margin),
+            last.get("correction", _ZERO2),
+            bool(last.get("intervened")),
+            self.layout.n_obstacles,
+            self.layout.low,
+            self.layout.high,
+        )
 
     # ------------------------------------------------------------------ rendering
     def _scene(self):
