@@ -68,6 +68,8 @@ __all__ = [
     "ObstacleSet",
 ]
 
+_new, _set = object.__new__, object.__setattr__
+
 #: normal used where the reference CoM coincides with a circle's centre (pointing backwards along x)
 DEGENERATE_NORMAL = np.array([-1.0, 0.0])
 #: points of a unit circle, for drawing
@@ -349,9 +351,20 @@ class Person(Circle):
         ident: int,
     ) -> Person:
         """A person from values already checked (the sensor's: finite floats, ρ ≥ 0): no checks, for speed."""
-        p = object.__new__(cls)
-        # a frozen dataclass refuses setattr, not its __dict__: one update sets every field
-        p.__dict__.update(center=center, radius=radius, velocity=velocity, stamp=stamp, widening=widening, ident=ident)
+        p = _new(cls)
+        # a frozen dataclass refuses setattr, not object's: its __dict__ given at once holds every field
+        _set(
+            p,
+            "__dict__",
+            {
+                "center": center,
+                "radius": radius,
+                "velocity": velocity,
+                "stamp": stamp,
+                "widening": widening,
+                "ident": ident,
+            },
+        )
         return p
 
     @property

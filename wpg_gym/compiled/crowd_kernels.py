@@ -210,13 +210,29 @@ def model_inside(rows: np.ndarray, t: float, positions: np.ndarray, tol: float) 
 
 
 @njit(cache=True, nogil=True)
-def goal_events(positions: np.ndarray, goals: np.ndarray, tasked: np.ndarray, tol: float) -> tuple[np.ndarray, bool]:
-    """(arrived (P,), whether any arrived): the tasked people within tol of their goal (NaN: none)."""
+def goal_events(
+    positions: np.ndarray,
+    goals: np.ndarray,
+    tasked: np.ndarray,
+    tol: float,
+    draws: np.ndarray,
+    rates: np.ndarray,
+    dt: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(arrived, regoal): the indices of the tasked people within tol of their goal (NaN: none), and of the
+    tasked people with a goal whose draw (draws (P,), or empty: none) is below rate·dt (a random change)."""
     P = positions.shape[0]
-    arrived = np.zeros(P, dtype=np.bool_)
-    anyone = False
+    arrived = np.empty(P, dtype=np.int64)
+    regoal = np.empty(P, dtype=np.int64)
+    na = nr = 0
+    drawn = draws.shape[0] == P
     for p in range(P):
-        if tasked[p] and math.hypot(positions[p, 0] - goals[p, 0], positions[p, 1] - goals[p, 1]) < tol:
-            arrived[p] = True
-            anyone = True
-    return arrived, anyone
+        if not tasked[p]:
+            continue
+        if math.hypot(positions[p, 0] - goals[p, 0], positions[p, 1] - goals[p, 1]) < tol:
+            arrived[na] = p
+            na += 1
+        if drawn and draws[p] < rates[p] * dt and not math.isnan(goals[p, 0]):
+            regoal[nr] = p
+            nr += 1
+    return arrived[:na], regoal[:nr]

@@ -119,11 +119,17 @@ class PersonSpec:
             raise ValueError("person.max_accel: a 'pursue' person needs its acceleration bound (m/s²), got None")
 
 
-def _kernels():
-    """The compiled crowd kernels (a module, looked up when used: numba loads only for a compiled crowd)."""
-    from ..compiled import crowd_kernels
+_KERNELS: list = []
+_NO_DRAWS = np.zeros(0)
 
-    return crowd_kernels
+
+def _kernels():
+    """The compiled crowd kernels (a module, looked up when first used: numba loads only for a compiled crowd)."""
+    if not _KERNELS:
+        from ..compiled import crowd_kernels
+
+        _KERNELS.append(crowd_kernels)
+    return _KERNELS[0]
 
 
 @dataclass(frozen=True)
@@ -186,11 +192,17 @@ class Crowd:
         for i in range(P):
             self._refresh_goal(i)
         self._engine = [i for i, b in enumerate(self.behavior) if b in ENGINE_BEHAVIORS]
+        self._engine_idx = np.array(self._engine, dtype=np.int64)
+        self._puppet_idx = np.array(
+            [i for i, b in enumerate(self.behavior) if b not in ENGINE_BEHAVIORS], dtype=np.int64
+        )
         self._sf = np.array([b == "SocialForce" for b in self.behavior], dtype=bool)
         # the per-step work's constants, as arrays
         self._sf_idx = np.flatnonzero(self._sf)
         self._sf_sees = np.array([self.specs[i].sees_robot for i in self._sf_idx], dtype=bool)
         self._accel = np.array([np.inf if s.max_accel is None else s.max_accel for s in self.specs], dtype=float)
+        #: some engine person has an acceleration bound (its velocity changes are clamped after navground's step)
+        self._engine_bounded = bool(np.isfinite(self._accel[self._engine_idx]).any())
         self._scripted_idx = [i for i, b in enumerate(self.behavior) if b in SCRIPTED]
         self._static_c = np.array([c.center for c in self.statics], dtype=float).reshape(-1, 2)
         self._static_r = np.array([c.radius for c in self.statics], dtype=float)
@@ -233,7 +245,7 @@ class Crowd:
         return leaders
 
     # ------------------------------------------------------------------ pickling
-    _WORLD = ("_world", "_agents", "_puppets", "_robot_agent", "_core")
+    _WORLD = ("_world", "_agents", "_puppets", "_robot_agent", "_core", "_agent_list", "_puppet_list")
 
     def __getstate__(self) -> dict:
         """Pickled without navground's world (its objects do not pickle): rebuilt on unpickling."""
@@ -307,6 +319,9 @@ class Crowd:
         # people who overlap are not stopped (navground would zero their velocities): contacts are ours to audit
         world.ignore_collisions = True
         self._world = world
+        # the agents in the order of _engine_idx and _puppet_idx, for the per-step loops
+        self._agent_list = list(self._agents.values())
+        self._puppet_list = list(self._puppets.values())
         self._core = core
         for i in self._engine:
             self._set_target(i)
@@ -325,13 +340,21 @@ class Crowd:
     def _update_goals(self, dt: float) -> None:
         """Arrivals and random changes of goal, for the leaders that follow goals (their groups follow)."""
         g = self.goals
-        if self.compiled:
-            arrived, anyone = _kernels().goal_events(self.positions, g, self._tasked, GOAL_TOLERANCE)
-            arrived_idx = np.flatnonzero(arrived) if anyone else ()
+        draws = self.rng.random(len(g)) if self._any_regoal else None
+        if self.compiled:  # the arrivals and the random changes in one call (the same draws)
+            arrived_idx, regoal_idx = _kernels().goal_events(
+                self.positions, g, self._tasked, GOAL_TOLERANCE, _NO_DRAWS if draws is None else draws, self._regoal, dt
+            )
         else:
             with np.errstate(invalid="ignore"):
                 arrived_idx = np.flatnonzero(self._tasked & (np.hypot(*(self.positions - g).T) < GOAL_TOLERANCE))
-        draws = self.rng.random(len(g)) if self._any_regoal else None
+            regoal_idx = (
+                None
+                if draws is None
+                else np.flatnonzero(self._tasked & (draws < self._regoal * dt) & ~np.isnan(g[:, 0]))
+            )
+        if not len(arrived_idx) and (regoal_idx is None or not len(regoal_idx)):
+            return
         changed = []
         for i in arrived_idx:
             s = self.specs[i]
@@ -342,8 +365,8 @@ class Crowd:
                 elif s.on_arrival == "new":
                     self._goals[i].append(tuple(self.goal_sampler(self.rng)))
             changed.append(i)
-        if draws is not None:
-            for i in np.flatnonzero(self._tasked & (draws < self._regoal * dt) & ~np.isnan(g[:, 0])):
+        if regoal_idx is not None:
+            for i in regoal_idx:
                 self._goals[i] = self._goals[i][: self._goal_index[i]] + [tuple(self.goal_sampler(self.rng))]
                 changed.append(i)
         for i in changed:
@@ -368,33 +391,38 @@ class Crowd:
         for i in self._scripted_idx:
             new_v[i] = self._scripted(i, dt, robot_position)
         if self._world is not None:
-            for i, a in self._puppets.items():
-                a.position = self.positions[i]
-                a.velocity = self.velocities[i]
+            # navground holds float32: the rows are given to it cast (as it would cast them), in one cast each
+            pi = self._puppet_idx
+            for a, p, v in zip(
+                self._puppet_list, self.positions[pi].astype(np.float32), self.velocities[pi].astype(np.float32)
+            ):
+                a.position = p
+                a.velocity = v
             if self._robot_agent is not None:
                 self._robot_agent.position = robot_position
                 self._robot_agent.velocity = robot_velocity
             self._world.update(dt)
-            idx = self._engine
-            v = np.array([a.velocity for a in self._agents.values()], dtype=float)
+            idx = self._engine_idx
+            agents = self._agent_list
+            v = np.array([a.velocity for a in agents], dtype=float)
             # navground's LimitAcceleration bounds the behaviour's command, but its world stops an agent in
             # collision (a person, a wall, the robot) whatever the bound: clamp the change here, where it is
-            # declared, and give navground the velocity the person really has
-            dv = v - self.velocities[idx]
-            n = np.hypot(dv[:, 0], dv[:, 1])
-            lim = self._accel[idx] * dt
-            over = n > lim
-            if over.any():
-                v[over] = self.velocities[idx][over] + dv[over] * (lim[over] / n[over])[:, None]
-                agents = list(self._agents.values())
-                for k in np.flatnonzero(over):
-                    agents[k].velocity = v[k]
+            # declared, and give navground the velocity the person really has (no bound: nothing to clamp)
+            if self._engine_bounded:
+                dv = v - self.velocities[idx]
+                n = np.hypot(dv[:, 0], dv[:, 1])
+                lim = self._accel[idx] * dt
+                over = n > lim
+                if over.any():
+                    v[over] = self.velocities[idx][over] + dv[over] * (lim[over] / n[over])[:, None]
+                    for k in np.flatnonzero(over):
+                        agents[k].velocity = v[k]
             new_v[idx] = v
         self.velocities = new_v
         self.positions = self.positions + dt * new_v
         if self._world is not None:  # navground's own integration, in float32: take ours, from its velocities
-            for i, a in self._agents.items():
-                a.position = self.positions[i]
+            for a, p in zip(self._agent_list, self.positions[self._engine_idx].astype(np.float32)):
+                a.position = p
         self.time += dt
 
     def _scripted(self, i: int, dt: float, robot: np.ndarray) -> np.ndarray:

@@ -19,6 +19,7 @@ declared model (:mod:`.prediction`).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -110,6 +111,8 @@ class Sensor:
         self._length = np.zeros(0, dtype=int)
         self._slot = -1
         self.last: Sensed | None = None
+        #: the widenings by track length, for a model without speed in them: ((model, noise, T), tuples, array)
+        self._widenings: tuple | None = None
         self._occluders: tuple = (None,)  # (the statics, their centres, their radii) for the compiled view
 
     def _noisy(self, p: np.ndarray) -> np.ndarray:
@@ -181,34 +184,47 @@ class Sensor:
         s = self.last
         if s is None:
             return _NO_PEOPLE
+        K = len(s.ids)
         noise = self.config.noise
         center = s.positions - s.time * s.velocities
-        centers = center.tolist()
         vels = s.velocities.tolist()
-        speeds = np.hypot(s.velocities[:, 0], s.velocities[:, 1]).tolist()
-        radii, ids, windows, stamp = s.radii.tolist(), s.ids.tolist(), s.windows.tolist(), float(s.time)
-        # one widening per track length and speed: tracks of a full window share theirs (no speed in it)
-        rho = {}
-        out = []
-        widen = []
-        trusted = Person.trusted
-        for k in range(len(ids)):
-            key = (windows[k], speeds[k] if model.kind == "speed" else 0.0)
-            w = rho.get(key)
-            if w is None:
-                w = rho[key] = widening(model, noise, windows[k], T, speeds[k])
-            widen.append((stamp, *w))
-            out.append(trusted(tuple(centers[k]), radii[k], tuple(vels[k]), stamp, w, ids[k]))
-        K = len(out)
-        return ObstacleSet.people(
-            tuple(out),
-            center,
-            s.velocities,
-            s.radii,
-            np.array([math.hypot(vx, vy) for vx, vy in vels], dtype=float),  # each Person's speed
-            np.array(widen, dtype=float).reshape(K, 4),
-            s.ids,
+        stamp = float(s.time)
+        if model.kind == "speed":  # one widening per track length and speed
+            speeds = np.hypot(s.velocities[:, 0], s.velocities[:, 1]).tolist()
+            windows = s.windows.tolist()
+            rho: dict = {}
+            ws = []
+            for k in range(K):
+                key = (windows[k], speeds[k])
+                w = rho.get(key)
+                if w is None:
+                    w = rho[key] = widening(model, noise, windows[k], T, speeds[k])
+                ws.append(w)
+            rows = np.array(ws, dtype=float).reshape(K, 3)
+        else:  # no speed in it: one widening per track length, kept while the model, noise and T are the same
+            key = (model, noise, float(T))
+            table = self._widenings
+            if table is None or table[0] != key:
+                ws_all = [widening(model, noise, w, T, 0.0) for w in range(self.config.window + 1)]
+                table = self._widenings = (key, ws_all, np.array(ws_all, dtype=float).reshape(-1, 3))
+            ws = [table[1][w] for w in s.windows.tolist()]
+            rows = table[2][s.windows]
+        widen = np.empty((K, 4))
+        widen[:, 0] = stamp
+        widen[:, 1:] = rows
+        people = tuple(
+            map(
+                Person.trusted,
+                map(tuple, center.tolist()),
+                s.radii.tolist(),
+                map(tuple, vels),
+                itertools.repeat(stamp, K),
+                ws,
+                s.ids.tolist(),
+            )
         )
+        speed = np.array([math.hypot(vx, vy) for vx, vy in vels], dtype=float).reshape(K)  # each Person's speed
+        return ObstacleSet.people(people, center, s.velocities, s.radii, speed, widen, s.ids)
 
 
 _NO_PEOPLE = ObstacleSet.people((), np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros((0, 4)), ())
