@@ -328,8 +328,8 @@ class CompiledEngine:
         """The cycle's QPProblem (as the numpy path forms it) and what :meth:`plan` needs.
 
         args: the kernel's arguments when already built (:meth:`cycle`)."""
-        out = kernels.form_cycle(*(args if args is not None else self._form_args(mpc, h, p0)))
-        s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, clean = out
+        out = kernels.form_cycle(*(args if args is not None else self._form_args(mpc, h, p0)), True)
+        s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, clean = out[:15]
         self._keep_structure(h, S, H)
         lazy = (
             [Rows(lazy_A, lazy_lb, _infs(len(lazy_lb)), lazy=True, label=CollisionAvoidance.name)]

@@ -104,8 +104,10 @@ def form_solve(form_args, settings, feas_tol, lazy_tol, Amat, Bvec, step_of):
     lazy row held to lazy_tol) and the plan of x (empty unless ok). DAQP is
     not called when an input is not finite (flag 0, not ok).
     """
-    out = kernels.form_cycle(*form_args)
-    S, H, g, A, lazy_A, lazy_lb, bl, bu, sense, finite = (
+    # the far obstacles' rows are not formed: checked on DAQP's solution instead (kernels.far_rows_hold)
+    out = kernels.form_cycle(*form_args, False)
+    s, S, H, g, A, lazy_A, lazy_lb, bl, bu, sense, finite = (
+        out[0],
         out[1],
         out[2],
         out[3],
@@ -117,6 +119,7 @@ def form_solve(form_args, settings, feas_tol, lazy_tol, Amat, Bvec, step_of):
         out[13],
         out[14],
     )
+    near, nrm, rho = out[15], out[16], out[17]
     n = H.shape[0]
     x = np.empty(n)
     no6, no2 = np.empty((0, 6)), np.empty((0, 2))
@@ -130,5 +133,8 @@ def form_solve(form_args, settings, feas_tol, lazy_tol, Amat, Bvec, step_of):
     v, lazy_held, com, cop, steps = kernels.accept(
         x, A, bl, bu, lazy_A, lazy_lb, lazy_tol, c0, p0, Amat, Bvec, step_of, yaw, frame_yaw
     )
+    if lazy_held and v <= feas_tol and near.shape[0]:  # the lazy rows: those of the far obstacles
+        w, time, T, obs, opts = form_args[6], form_args[36], form_args[37], form_args[38], form_args[39]
+        lazy_held = kernels.far_rows_hold(S, s, w, time, T, obs, opts, near, nrm, rho, x, lazy_tol)
     ok = v <= feas_tol and lazy_held
     return S, H, x, com, cop, steps, flag, iters, v, ok, setup_time, solve_time

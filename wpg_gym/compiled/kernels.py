@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["condense", "offsets", "hessian", "form_cycle", "plan_of", "lazy_ok", "violation", "accept"]
+__all__ = ["condense", "offsets", "hessian", "form_cycle", "far_rows_hold", "plan_of", "lazy_ok", "violation", "accept"]
 
 _CACHE = True  # numba's on-disk cache (see wpg_gym.compiled for where it lives)
 
@@ -243,6 +243,33 @@ def _obstacle_rows(
     moving circles (their count is returned). near[i]: obstacle i is
     within the screening distance (its rows are not lazy).
     """
+    K, N = obs[0].shape[0], ref.shape[0]
+    nrm = np.empty((K, N, 2))
+    rho = np.empty((K, N))
+    return _obstacle_rows_into(S, s, w, time, T, ref, xi_ref, obs, opts, A, lb, near, nrm, rho, True)
+
+
+@njit(cache=_CACHE)
+def _obstacle_rows_into(
+    S: np.ndarray,
+    s: np.ndarray,
+    w: float,
+    time: float,
+    T: float,
+    ref: np.ndarray,
+    xi_ref: np.ndarray,
+    obs: tuple,
+    opts: tuple,
+    A: np.ndarray,
+    lb: np.ndarray,
+    near: np.ndarray,
+    nrm: np.ndarray,
+    rho_all: np.ndarray,
+    store_far: bool,
+) -> int:
+    """:func:`_obstacle_rows`, keeping every obstacle's normals (K, N, 2) and widening ρ (K, N) at the samples
+    in nrm and rho_all; without store_far, the far (lazy) obstacles' rows are not written (their places in A
+    and lb are left as they were): :func:`far_rows_hold` checks them on a solution from nrm and rho_all."""
     kind, center, vel, wall_normal, d, delta, widen = obs
     stop_margin, cp_row, segment, path_rows, screen, has_anchor, anchor_x, anchor_y, has_side, side_x, side_y = opts
     N = ref.shape[0]
@@ -250,10 +277,10 @@ def _obstacle_rows(
     n = S.shape[1]
     N2 = 2 * N
     R = N + 1 if cp_row else N
-    nx = np.empty(N)
-    ny = np.empty(N)
-    rho = np.zeros(N)
     for i in range(K):
+        nx = nrm[i, :, 0]
+        ny = nrm[i, :, 1]
+        rho = rho_all[i]
         is_wall = kind[i] == 1
         clear_min = 1e300
         wide = widen[i, 1] != 0.0 or widen[i, 2] != 0.0 or widen[i, 3] != 0.0
@@ -290,6 +317,8 @@ def _obstacle_rows(
                 qx, qy = ref[N - 1, 0] - mNx, ref[N - 1, 1] - mNy
             nx[N - 1], ny[N - 1] = _unit(qx, qy, -1.0, 0.0)
         near[i] = clear_min <= screen
+        if not (store_far or near[i]):
+            continue
         base = i * R
         for k in range(N):
             t = time + T * (k + 1)
@@ -337,6 +366,68 @@ def _obstacle_rows(
             lb[row] = mx * (qx - s[0, N2 - 2]) + my * (qy - s[0, N2 - 1]) + min(d[i] + delta[i] + stop_margin, dist)
             npath += 1
     return npath
+
+
+@njit(cache=_CACHE)
+def far_rows_hold(
+    S: np.ndarray,
+    s: np.ndarray,
+    w: float,
+    time: float,
+    T: float,
+    obs: tuple,
+    opts: tuple,
+    near: np.ndarray,
+    nrm: np.ndarray,
+    rho_all: np.ndarray,
+    x: np.ndarray,
+    tol: float,
+) -> bool:
+    """Every far obstacle's row (those :func:`_obstacle_rows_into` left unwritten) holds at x to tol: the rows
+    and the test of :func:`lazy_ok`, each entry computed as :func:`_obstacle_rows` computes it (the same
+    floats), so the answer is lazy_ok's on the rows it would have been given."""
+    kind, center, vel, wall_normal, d, delta, widen = obs
+    stop_margin, cp_row = opts[0], opts[1]
+    K, N = nrm.shape[0], nrm.shape[1]
+    n = S.shape[1]
+    N2 = 2 * N
+    iw = 1.0 / w
+    for i in range(K):
+        if near[i]:
+            continue
+        is_wall = kind[i] == 1
+        for k in range(N):
+            nx, ny = nrm[i, k, 0], nrm[i, k, 1]
+            t = time + T * (k + 1)
+            if is_wall:
+                mx, my = center[i, 0], center[i, 1]
+            else:
+                mx = center[i, 0] + t * vel[i, 0]
+                my = center[i, 1] + t * vel[i, 1]
+            b = nx * (mx - s[0, 2 * k]) + ny * (my - s[0, 2 * k + 1]) + (d[i] + delta[i]) + rho_all[i, k]
+            if k == N - 1:
+                b += stop_margin
+            v = 0.0
+            for c in range(n):
+                v += (nx * S[2 * k, c] + ny * S[2 * k + 1, c]) * x[c]
+            if v < b - tol:
+                return False
+        if cp_row:
+            nx, ny = nrm[i, N - 1, 0], nrm[i, N - 1, 1]
+            tN = time + T * N
+            mNx = center[i, 0] + tN * vel[i, 0]
+            mNy = center[i, 1] + tN * vel[i, 1]
+            if is_wall:
+                mNx, mNy = center[i, 0], center[i, 1]
+            sxi_x = s[0, N2 - 2] + s[1, N2 - 2] * iw
+            sxi_y = s[0, N2 - 1] + s[1, N2 - 1] * iw
+            b = nx * (mNx - sxi_x) + ny * (mNy - sxi_y) + d[i] + delta[i] + stop_margin + rho_all[i, N - 1]
+            v = 0.0
+            for c in range(n):
+                v += (nx * (S[N2 - 2, c] + S[2 * N2 - 2, c] * iw) + ny * (S[N2 - 1, c] + S[2 * N2 - 1, c] * iw)) * x[c]
+            if v < b - tol:
+                return False
+    return True
 
 
 @njit(cache=_CACHE)
@@ -390,6 +481,7 @@ def form_cycle(
     H_known: np.ndarray,
     known_S: bool,
     known_H: bool,
+    store_far: bool,
 ) -> tuple:
     """One cycle's QP, in the reference path's row order.
 
@@ -398,7 +490,7 @@ def form_cycle(
     yaws, H on its structure and the yaws' differences only.
 
     Returns (s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu,
-    sense, finite): the offsets (4 × 2N), the condensed S (3·2N × n), the
+    sense, finite, near, normals, rho): the offsets (4 × 2N), the condensed S (3·2N × n), the
     objective, the merged bounds, the hard rows a first solve sees (the hull
     of both feet, the terminal constraint, rest, the near obstacles' rows,
     the path rows), the far obstacles' rows (lazy; lower bounds only), the
@@ -408,6 +500,9 @@ def form_cycle(
     δ); opts: the avoidance settings (stop margin, capture-point row, segment
     normal, path rows, screening distance) and this cycle's path anchor and
     side point (each: has one, x, y; :func:`wpg_gym.avoidance.path_anchor`).
+    near, normals, rho: which obstacles are near (their rows not lazy), every obstacle's normals (K, N, 2)
+    and widening (K, N) at the samples. Without store_far the far obstacles' rows are not formed (lazy_A
+    and lazy_lb are empty): :func:`far_rows_hold` checks them on a solution instead (the fused cycle).
     """
     N = yaw.shape[0]
     M = step_start.shape[0]
@@ -487,16 +582,18 @@ def form_cycle(
             ub[r] = b
             r += 1
     npath = 0
+    nrm = np.empty((K, N, 2))
+    rho = np.empty((K, N))
     if K > 0:
         ref = np.empty((N, 2))
         xi = np.empty(2)
         _reference(plan_com, has_plan, off, c0, N, w, ref, xi)
-        npath = _obstacle_rows(S, s, w, time, T, ref, xi, obs, opts, OA, olb, near)
+        npath = _obstacle_rows_into(S, s, w, time, T, ref, xi, obs, opts, OA, olb, near, nrm, rho, store_far)
     A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, finite = assemble(
-        A, lb, ub, lb_x, ub_x, OA[: K * R + npath], olb[: K * R + npath], near, npath, inf
+        A, lb, ub, lb_x, ub_x, OA[: K * R + npath], olb[: K * R + npath], near, npath, inf, store_far
     )
     finite = finite and finite_objective(yaw, frame_yaw, g)
-    return s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, finite
+    return s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, finite, near, nrm, rho
 
 
 @njit(cache=_CACHE)
@@ -571,11 +668,13 @@ def assemble(
     near: np.ndarray,
     npath: int,
     inf: float,
+    store_far: bool = True,
 ) -> tuple:
     """The rows a first solve sees, stacked, and the solver's view of the bounds.
 
     Rows: the fixed hard rows, the rows of the near obstacles, the path rows
-    (the numpy path's order); lazy: the far obstacles' rows. Returns
+    (the numpy path's order); lazy: the far obstacles' rows (none without
+    store_far: they were not formed). Returns
     (A_all, lb_all, ub_all, lazy_A, lazy_lb, bl, bu, sense, finite): bl / bu
     stacked [simple; rows] and clipped to ±inf (DAQP's infinity), sense 5
     (an equality) where they meet, finite: H-free inputs all finite.
@@ -590,7 +689,7 @@ def assemble(
             nnear += 1
     m0 = A.shape[0]
     m = m0 + nnear * R + npath
-    nl = (K - nnear) * R
+    nl = (K - nnear) * R if store_far else 0
     A_all = np.empty((m, n))
     lb_all = np.empty(m)
     ub_all = np.empty(m)
@@ -608,7 +707,7 @@ def assemble(
                 lb_all[r] = olb[src]
                 ub_all[r] = np.inf
                 r += 1
-            else:
+            elif store_far:
                 lazy_A[q] = OA[src]
                 lazy_lb[q] = olb[src]
                 q += 1
