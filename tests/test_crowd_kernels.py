@@ -285,3 +285,24 @@ def test_the_crowd_observation_kernel_equals_the_numpy_layout() -> None:
         np.testing.assert_array_equal(obs, ref)
         if term or trunc:
             env.reset()
+
+
+def test_compiled_crowd_contacts_as_numpy() -> None:
+    """crowd_contacts' kernel gives the numpy reference's clearances, contacts and first cycles, bit for bit."""
+    from wpg_gym.crowd.audit import crowd_contacts
+
+    rng = np.random.default_rng(11)
+    n, P, T, w = 8, 12, 0.1, 3.5
+    times = 0.1 * np.arange(n)
+    com = np.zeros((n, 6))
+    com[:, 0], com[:, 1], com[:, 3], com[:, 4] = 0.03 * np.arange(n), 0.3, 0.01 * np.arange(n), 0.1
+    cop = com[:, [0, 3]] + rng.uniform(-0.05, 0.05, (n, 2))
+    starts = rng.uniform(-1.0, 1.0, (n, P, 2))
+    ends = starts + rng.uniform(-0.1, 0.1, (n, P, 2))
+    required = np.full(P, 0.6)
+    a = crowd_contacts(times, com, cop, T, w, starts, ends, required)
+    b = crowd_contacts(times, com, cop, T, w, starts, ends, required, compiled=True)
+    assert a.contact.any() and not a.contact.all()
+    for f in ("min_clearance", "contact", "moving", "first_cycle"):
+        np.testing.assert_array_equal(getattr(b, f), getattr(a, f))
+    assert b.contact_speed == a.contact_speed

@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["social_force", "in_view", "track", "model_inside", "goal_events"]
+__all__ = ["social_force", "in_view", "track", "model_inside", "goal_events", "contacts"]
 
 
 @njit(cache=True, nogil=True)
@@ -236,3 +236,47 @@ def goal_events(
             regoal[nr] = p
             nr += 1
     return arrived[:na], regoal[:nr]
+
+
+@njit(cache=True, nogil=True)
+def contacts(
+    times: np.ndarray,
+    tt: np.ndarray,
+    pos: np.ndarray,
+    vel: np.ndarray,
+    T: float,
+    starts: np.ndarray,
+    ends: np.ndarray,
+    required: np.ndarray,
+    rest_speed: float,
+    tol: float,
+) -> tuple:
+    """:func:`wpg_gym.crowd.audit.crowd_contacts` on its substep path (tt (n, S), pos, vel (n, S, 2)): per
+    person the least clearance, contact, contact while moving, the first cycle of a contact (−1: none), and
+    the largest CoM speed at a contact; each clearance computed as there (the same floats)."""
+    n, S = tt.shape[0], tt.shape[1]
+    P = starts.shape[1]
+    mn = np.full(P, np.inf)
+    contact = np.zeros(P, dtype=np.bool_)
+    moving = np.zeros(P, dtype=np.bool_)
+    first = np.full(P, -1, dtype=np.int64)
+    vmax = -np.inf
+    for c in range(n):
+        for q in range(S):
+            frac = (tt[c, q] - times[c]) / T
+            speed = math.hypot(vel[c, q, 0], vel[c, q, 1])
+            for p in range(P):
+                mx = starts[c, p, 0] + frac * (ends[c, p, 0] - starts[c, p, 0])
+                my = starts[c, p, 1] + frac * (ends[c, p, 1] - starts[c, p, 1])
+                cl = math.hypot(pos[c, q, 0] - mx, pos[c, q, 1] - my) - required[p]
+                if cl < mn[p]:
+                    mn[p] = cl
+                if cl < -tol:
+                    if not contact[p]:
+                        first[p] = c
+                    contact[p] = True
+                    if speed >= rest_speed:
+                        moving[p] = True
+                    if speed > vmax:
+                        vmax = speed
+    return mn, contact, moving, first, vmax

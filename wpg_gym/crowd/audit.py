@@ -50,17 +50,27 @@ def crowd_contacts(
     rest_speed: float = REST_SPEED,
     tol: float = 1e-9,
     substeps: int = 10,
+    compiled: bool = False,
 ) -> CrowdContacts:
     """The executed cycles (times (n,), com (n, 6), cop (n, 2)) against the people's true paths.
 
     starts, ends (n, P, 2): each person's true position at the start and the
     end of every cycle; required (P,): each person's required distance.
+    compiled: the clearances in a numba kernel (wpg_gym.compiled.crowd_kernels.contacts, the same floats).
     """
     P = starts.shape[1] if starts.ndim == 3 else 0
     if P == 0 or len(times) == 0:
         z = np.zeros(P, dtype=bool)
         return CrowdContacts(np.full(P, np.inf), z, z.copy(), 0.0, np.full(P, -1))
     tt, pos, vel = substep_path(times, com, cop_next, T, w, substeps)  # (n, S), (n, S, 2)
+    if compiled:
+        from ..compiled import crowd_kernels
+
+        times = np.asarray(times, dtype=float)
+        mn, contact, moving, first, vmax = crowd_kernels.contacts(
+            times, tt, pos, vel, float(T), starts, ends, np.asarray(required, dtype=float), rest_speed, tol
+        )
+        return CrowdContacts(mn, contact, moving, float(vmax) if contact.any() else 0.0, first)
     frac = (tt - np.asarray(times, dtype=float)[:, None]) / T  # (n, S) in [0, 1]
     people = starts[:, None, :, :] + frac[:, :, None, None] * (ends - starts)[:, None, :, :]  # (n, S, P, 2)
     diff = pos[:, :, None, :] - people

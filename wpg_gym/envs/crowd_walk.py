@@ -387,7 +387,9 @@ class CrowdWalkEnv(SafeWalkEnv):
         n = len(self._cycle_truth)
         starts = np.array([a for a, _ in self._cycle_truth]).reshape(n, P, 2)
         ends = np.array([b for _, b in self._cycle_truth]).reshape(n, P, 2)
-        cc = crowd_contacts(out.times, out.com, out.cop, m.T, m.omega, starts, ends, self.people_required)
+        cc = crowd_contacts(
+            out.times, out.com, out.cop, m.T, m.omega, starts, ends, self.people_required, compiled=self._compiled
+        )
         # a person outside at the start of the cycle of its contact, or at its end (the contact's own cycle)
         P_idx = np.arange(P)
         j = np.maximum(cc.first_cycle, 0)
