@@ -306,3 +306,25 @@ def test_compiled_crowd_contacts_as_numpy() -> None:
     for f in ("min_clearance", "contact", "moving", "first_cycle"):
         np.testing.assert_array_equal(getattr(b, f), getattr(a, f))
     assert b.contact_speed == a.contact_speed
+
+
+def test_model_check_in_one_kernel_call_as_check_then_record() -> None:
+    """ModelCheck.check_record on the kernels: the numpy check then record, the same rows and answers."""
+    rng = np.random.default_rng(5)
+    P = 10
+    a, b = ModelCheck(P, memory=1.0), ModelCheck(P, memory=1.0, compiled=True)
+    sensor = Sensor(SensorConfig(range=3.0), np.random.default_rng(0))
+    model = MotionModel("acceleration", 0.3)
+    pos, vel = rng.uniform(-3, 3, (P, 2)), rng.uniform(-1, 1, (P, 2))
+    for k in range(60):  # the buffer fills and is compacted several times
+        vel = vel + rng.uniform(-0.06, 0.06, (P, 2))
+        pos = pos + 0.1 * vel
+        truth = CrowdTruth(0.1 * k, pos.copy(), vel.copy(), np.full(P, 0.25))
+        sensor.sense(truth, np.zeros(2), 0.0)
+        beliefs = sensor.beliefs(model, 0.1)
+        ia = a.check(truth)
+        a.record(beliefs, truth.time)
+        np.testing.assert_array_equal(b.check_record(truth, beliefs), ia)
+        np.testing.assert_array_equal(b.last_outside, a.last_outside)
+        np.testing.assert_array_equal(b._rows, a._rows)
+        np.testing.assert_array_equal(b._times, a._times)

@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["social_force", "in_view", "track", "model_inside", "goal_events", "contacts"]
+__all__ = ["social_force", "in_view", "track", "model_inside", "goal_events", "contacts", "model_cycle"]
 
 
 @njit(cache=True, nogil=True)
@@ -280,3 +280,69 @@ def contacts(
                     if speed > vmax:
                         vmax = speed
     return mn, contact, moving, first, vmax
+
+
+@njit(cache=True, nogil=True)
+def model_cycle(
+    buf: np.ndarray,
+    tbuf: np.ndarray,
+    lo: int,
+    hi: int,
+    t: float,
+    positions: np.ndarray,
+    tol: float,
+    memory: float,
+    ident: np.ndarray,
+    center: np.ndarray,
+    velocity: np.ndarray,
+    widen: np.ndarray,
+    last_outside: np.ndarray,
+) -> tuple:
+    """:meth:`wpg_gym.crowd.audit.ModelCheck.check` at t, then ``record`` of the new predictions at t, on the
+    check's buffer of rows [lo, hi) (buf (C, P, 8), their times tbuf (C,); hi < C): who is inside (P,), and
+    the new (lo, hi). last_outside is updated in place."""
+    P = positions.shape[0]
+    if hi > lo:
+        inside = model_inside(buf[lo:hi], t, positions, tol)
+        for p in range(P):
+            if not inside[p]:
+                last_outside[p] = t
+    else:
+        inside = np.ones(P, dtype=np.bool_)
+    # the live rows: those of the last memory seconds, kept in order at the front of the buffer when it is full
+    keep = t - memory - 1e-9
+    n = 0
+    for r in range(lo, hi):
+        if tbuf[r] >= keep:
+            n += 1
+    start = hi - n
+    suffix = True
+    for r in range(start, hi):
+        if not tbuf[r] >= keep:
+            suffix = False
+    if suffix:
+        lo = start
+    else:  # times out of order: the live ones, in order
+        q = lo
+        for r in range(lo, hi):
+            if tbuf[r] >= keep:
+                buf[q] = buf[r]
+                tbuf[q] = tbuf[r]
+                q += 1
+        hi = q
+    row = buf[hi]
+    row[:] = np.nan
+    sensed = np.zeros(P, dtype=np.bool_)
+    for k in range(ident.shape[0]):
+        p = ident[k]
+        if 0 <= p < P:
+            row[p, 0], row[p, 1] = center[k, 0], center[k, 1]
+            row[p, 2], row[p, 3] = velocity[k, 0], velocity[k, 1]
+            row[p, 4], row[p, 5], row[p, 6] = widen[k, 1], widen[k, 2], widen[k, 3]
+            row[p, 7] = widen[k, 0]
+            sensed[p] = True
+    for p in range(P):
+        if not sensed[p]:
+            last_outside[p] = t
+    tbuf[hi] = t
+    return inside, lo, hi + 1

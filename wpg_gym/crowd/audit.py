@@ -151,6 +151,41 @@ class ModelCheck:
         self._tbuf[self._hi] = time
         self._hi += 1
 
+    def check_record(self, truth: CrowdTruth, beliefs: tuple[Person, ...]) -> np.ndarray:
+        """:meth:`check` at truth.time, then :meth:`record` of the beliefs at that time; who was inside (P,).
+
+        On the kernels with an :class:`~wpg_gym.obstacles.ObstacleSet`, one call
+        (wpg_gym.compiled.crowd_kernels.model_cycle: the same rows, the same answers)."""
+        if not (self.compiled and isinstance(beliefs, ObstacleSet)):
+            inside = self.check(truth)
+            self.record(beliefs, truth.time)
+            return inside
+        from ..compiled import crowd_kernels
+
+        P = len(self.last_outside)
+        n = self._hi - self._lo
+        if self._hi + 1 >= len(self._tbuf):  # room for one more row: the live ones to the front, or a larger buffer
+            cap = max(2 * n + 2, 8, len(self._tbuf))
+            buf, tbuf = np.empty((cap, P, 8)), np.empty(cap)
+            buf[:n], tbuf[:n] = self._rows, self._times
+            self._buf, self._tbuf, self._lo, self._hi = buf, tbuf, 0, n
+        inside, self._lo, self._hi = crowd_kernels.model_cycle(
+            self._buf,
+            self._tbuf,
+            self._lo,
+            self._hi,
+            float(truth.time),
+            truth.positions,
+            self.tol,
+            self.memory,
+            beliefs.ident,
+            beliefs.center,
+            beliefs.velocity,
+            beliefs.widen,
+            self.last_outside,
+        )
+        return inside
+
     def check(self, truth: CrowdTruth) -> np.ndarray:
         """Mark the people whose true position lies outside a live prediction; returns who is inside (P,)."""
         t = truth.time

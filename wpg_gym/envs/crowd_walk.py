@@ -356,9 +356,8 @@ class CrowdWalkEnv(SafeWalkEnv):
         eye = self.filter.com[[0, 3]]
         statics = self.scene_drawn.statics if self.crowd_cfg.occlusion else ()
         self.sensor.sense(truth, eye, self._heading(), statics)
-        self.model_check.check(truth)
         self.beliefs = self.sensor.beliefs(self.model, self.filter.mpc.T)
-        self.model_check.record(self.beliefs, time)
+        self.model_check.check_record(truth, self.beliefs)  # the last predictions checked, then these recorded
         self.filter.set_obstacles(ObstacleSet.join(self.static_obstacles, self.beliefs))
 
     def _on_cycle(self, rec) -> None:
