@@ -448,8 +448,16 @@ class WalkingMPC:
                 r = self.config.robot
                 half = np.array([r.foot_length / 2, r.foot_width / 2])
                 hull = convex_hull(feet_corners(self.feet, half))
-                kept = self._support_hull = (key, hull, polygon_edges(hull))
-            return project_to_polygon(z, kept[1], kept[2])
+                edges = polygon_edges(hull)
+                sides = tuple(zip(*(a.tolist() for a in (hull[:, 0], hull[:, 1], edges[:, 0], edges[:, 1]))))
+                kept = self._support_hull = (key, hull, edges, sides)
+            # inside (left of every edge, as project_to_polygon tests it): z itself, tested in floats
+            z = np.array(z, dtype=float)
+            zx, zy = float(z[0]), float(z[1])
+            for ax, ay, ex, ey in kept[3]:
+                if not ex * (zy - ay) - ey * (zx - ax) >= 0:
+                    return project_to_polygon(z, kept[1], kept[2])
+            return z
         c, yaw, half = self.support_rectangle()
         R = rot(yaw)
         local = np.clip(R.T @ (np.asarray(z) - c), -half, half)
