@@ -42,7 +42,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .geometry import required_distance
-from .obstacles import DEGENERATE_NORMAL, HalfPlanes, Obstacle, ObstacleSet, path_distance, path_side
+from .obstacles import DEGENERATE_NORMAL, HalfPlanes, Obstacle, ObstacleSet, PendingObstacles, path_distance, path_side
 from .tasks import FormContext, Rows, Task
 
 if TYPE_CHECKING:
@@ -209,7 +209,7 @@ class CollisionAvoidance(Task, name="CollisionAvoidance", hard=True, structural=
         cached = getattr(self, "_cache", None)
         if cached is not None and cached[0] is obstacles and cached[1] == T:
             return cached[2]
-        if isinstance(obstacles, ObstacleSet):  # the same floats as the objects' required() and speed
+        if isinstance(obstacles, (ObstacleSet, PendingObstacles)):  # the same floats as required() and speed
             d = required_distance(obstacles.radius, self.robot_radius, self.safety_margin)
             speed = obstacles.speed
         else:

@@ -39,7 +39,7 @@ from .forming import Former, QPProblem
 from .gait import Feet, Horizon, Schedule, Stance, StanceType, preview_covered, walk_stances
 from .geometry import convex_hull, feet_corners, polygon_edges, project_to_polygon, rot
 from .model import omega
-from .obstacles import Obstacle, from_spec
+from .obstacles import Obstacle, PendingObstacles, from_spec
 from .plan import Plan, plan_from
 from .qp import QPResult, make_backend
 from .records import CSV_COLUMNS, CycleRecord, WalkResult
@@ -125,10 +125,26 @@ class WalkingMPC:
         self.obstacles: tuple[Obstacle, ...] = tuple(from_spec(o) for o in config.obstacles)
         self.reset()
 
-    def set_obstacles(self, obstacles: Sequence[Obstacle]) -> None:
+    def set_obstacles(self, obstacles: Sequence[Obstacle] | PendingObstacles) -> None:
         """Replace the obstacles (between runs, or between cycles for a changing scene); a tuple is kept as it
-        is (an :class:`~wpg_gym.obstacles.ObstacleSet` with its arrays)."""
-        self.obstacles = obstacles if isinstance(obstacles, tuple) else tuple(obstacles)
+        is (an :class:`~wpg_gym.obstacles.ObstacleSet` with its arrays), and so is a
+        :class:`~wpg_gym.obstacles.PendingObstacles` (its objects made when :attr:`obstacles` is read)."""
+        self._obstacles = obstacles if isinstance(obstacles, (tuple, PendingObstacles)) else tuple(obstacles)
+
+    @property
+    def obstacles(self) -> tuple[Obstacle, ...]:
+        """The obstacles (a pending set's objects made now)."""
+        ob = self._obstacles
+        return ob.objects() if isinstance(ob, PendingObstacles) else ob
+
+    @obstacles.setter
+    def obstacles(self, obstacles: Sequence[Obstacle]) -> None:
+        self.set_obstacles(obstacles)
+
+    @property
+    def obstacle_set(self) -> tuple[Obstacle, ...] | PendingObstacles:
+        """The obstacles as given (a pending set stays pending): what an engine that reads arrays takes."""
+        return self._obstacles
 
     @property
     def avoidance(self):
@@ -278,7 +294,7 @@ class WalkingMPC:
         p0 = self.support_position(self.index + h.owner0)
         if force_fallback:
             return PendingCycle(h, p0, None, QPResult.skipped(), time.perf_counter() - t0)
-        if self.engine is not None and self.engine.accepts(self.obstacles):
+        if self.engine is not None and self.engine.accepts(self._obstacles):
             t1 = time.perf_counter()
             problem, data, res, form_time = self.engine.cycle(self, h, p0, self.backend)
             return PendingCycle(h, p0, problem, res, t1 - t0 + form_time, data)

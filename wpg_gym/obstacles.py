@@ -44,7 +44,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -66,6 +66,7 @@ __all__ = [
     "clearance",
     "DEGENERATE_NORMAL",
     "ObstacleSet",
+    "PendingObstacles",
 ]
 
 _new, _set = object.__new__, object.__setattr__
@@ -552,17 +553,19 @@ class ObstacleSet(tuple):
     @classmethod
     def people(
         cls,
-        persons: tuple[Person, ...],
+        persons: tuple[Person, ...] | Callable[[], tuple[Person, ...]],
         center: np.ndarray,
         velocity: np.ndarray,
         radius: np.ndarray,
         speed: np.ndarray,
         widen: np.ndarray,
         ident: np.ndarray,
-    ) -> ObstacleSet:
+    ) -> ObstacleSet | PendingObstacles:
         """Persons made together with their fields' arrays (which must hold the persons' own values:
-        ``speed`` is each one's ``math.hypot`` of its velocity, ``widen`` (K, 4) its stamp and widening)."""
-        K = len(persons)
+        ``speed`` is each one's ``math.hypot`` of its velocity, ``widen`` (K, 4) its stamp and widening).
+        persons: the objects, or what makes them (a :class:`PendingObstacles` is returned, its objects made
+        when asked for)."""
+        K = len(center)
         arrays = (
             np.zeros(K, dtype=np.int64),
             center,
@@ -573,13 +576,53 @@ class ObstacleSet(tuple):
             widen,
             np.asarray(ident, dtype=np.int64),
         )
+        if callable(persons):
+            return PendingObstacles(arrays, True, lambda: cls._make(tuple(persons()), True, arrays))
         return cls._make(tuple(persons), True, arrays)
 
     @classmethod
-    def join(cls, *sets: ObstacleSet) -> ObstacleSet:
-        """The sets one after the other."""
+    def join(cls, *sets: ObstacleSet | PendingObstacles) -> ObstacleSet | PendingObstacles:
+        """The sets one after the other (pending while one of them is: its objects made when asked for)."""
         if len(sets) == 1:
             return sets[0]
-        items = tuple(itertools.chain.from_iterable(sets))
         arrays = [np.concatenate([s.__dict__[f] for s in sets]) for f in cls._FIELDS]
-        return cls._make(items, all(s.plain for s in sets), arrays)
+        plain = all(s.plain for s in sets)
+        if any(isinstance(s, PendingObstacles) for s in sets):
+            return PendingObstacles(arrays, plain, lambda: cls._make(_items(sets), plain, arrays))
+        return cls._make(_items(sets), plain, arrays)
+
+
+def _items(sets: Sequence) -> tuple:
+    """The objects of the sets, one after the other (a pending set's made)."""
+    return tuple(itertools.chain.from_iterable(s.objects() if isinstance(s, PendingObstacles) else s for s in sets))
+
+
+def _made(objects: ObstacleSet) -> ObstacleSet:
+    """A pending set unpickles as the ObstacleSet it makes."""
+    return objects
+
+
+class PendingObstacles:
+    """An :class:`ObstacleSet`'s arrays before its objects: :meth:`objects` makes the set (once, when first
+    asked). A crowd's sensed people are given to the filter so, every cycle: the readers of arrays (the
+    compiled engine, the avoidance task's distances, the model check, the observation kernel) never make
+    them; :attr:`wpg_gym.mpc.WalkingMPC.obstacles` and the env's ``beliefs`` do, when read. It has the set's
+    array fields and ``plain``, and its length; it pickles as the ObstacleSet it makes."""
+
+    def __init__(self, arrays: Sequence[np.ndarray], plain: bool, make: Callable[[], ObstacleSet]) -> None:
+        self.__dict__.update(zip(ObstacleSet._FIELDS, arrays))
+        self.plain = plain
+        self._make = make
+        self._objects: ObstacleSet | None = None
+
+    def __len__(self) -> int:
+        return len(self.kind)
+
+    def objects(self) -> ObstacleSet:
+        """The ObstacleSet (made on the first call)."""
+        if self._objects is None:
+            self._objects = self._make()
+        return self._objects
+
+    def __reduce__(self):
+        return (_made, (self.objects(),))

@@ -36,7 +36,7 @@ from ..avoidance import CollisionAvoidance
 from ..forming import QPProblem
 from ..gait import Horizon
 from ..geometry import feet_corners, hull_halfplanes
-from ..obstacles import Circle, ObstacleSet, Person, Wall
+from ..obstacles import Circle, ObstacleSet, PendingObstacles, Person, Wall
 from ..plan import Plan
 from ..qp import Backend, DaqpBackend, QPResult, daqp_c
 from ..qp.daqp import _DAQP_STATUS, DAQP_INF
@@ -217,14 +217,14 @@ class CompiledEngine:
         """Obstacles of the kinds the kernels know (circles, people and walls)."""
         if obstacles is self._obstacles:
             return True
-        if isinstance(obstacles, ObstacleSet):
+        if isinstance(obstacles, (ObstacleSet, PendingObstacles)):
             return obstacles.plain
         return all(type(o) in (Circle, Person, Wall) for o in obstacles)
 
     def _avoidance(self, mpc: WalkingMPC) -> tuple[bool, int]:
         """(rows on this cycle, the shift of the reference plan): the CollisionAvoidance task's rules."""
         av, plan = self.avoid, mpc.plan
-        rows_on = av is not None and bool(mpc.obstacles) and (plan is not None or av.first_cycle_rows)
+        rows_on = av is not None and len(mpc.obstacle_set) > 0 and (plan is not None or av.first_cycle_rows)
         off = max(0, mpc.cycle - plan.cycle) if (plan is not None and av is not None and av.shift) else 0
         return rows_on, off
 
@@ -235,7 +235,7 @@ class CompiledEngine:
         if obstacles is not self._obstacles:
             av = self.avoid
             K = len(obstacles)
-            cols = ObstacleSet.of(obstacles)
+            cols = obstacles if isinstance(obstacles, PendingObstacles) else ObstacleSet.of(obstacles)
             if av and K:  # the task's required distances and margins (computed together, kept for these obstacles)
                 d, delta = av.distances(cols, self.T)
             else:
@@ -298,7 +298,7 @@ class CompiledEngine:
             off,
             float(mpc.time),
             self.T,
-            self._obstacle_arrays(mpc.obstacles),
+            self._obstacle_arrays(mpc.obstacle_set),
             self.options(mpc, h),
             DAQP_INF,
             *self._structure(h),

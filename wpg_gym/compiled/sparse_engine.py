@@ -59,7 +59,7 @@ class SparseEngine(CompiledEngine):
     def _sparse_qp(self, mpc: WalkingMPC, h: Horizon, p0: np.ndarray, problem: QPProblem) -> SparseQP:
         plan = mpc.plan
         rows_on, off = self._avoidance(mpc)
-        obs = self._obstacle_arrays(mpc.obstacles)
+        obs = self._obstacle_arrays(mpc.obstacle_set)
         hull_k = h.hull_intervals if self.hull is not None else h.hull_intervals[:0]
         n_edges = self._hull_edges(mpc) if len(hull_k) else 0
         prop = mpc.targets.proposal

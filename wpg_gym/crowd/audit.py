@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..audit import REST_SPEED, substep_path
-from ..obstacles import ObstacleSet, Person
+from ..obstacles import ObstacleSet, PendingObstacles, Person
 from .people import CrowdTruth
 
 __all__ = ["CrowdContacts", "crowd_contacts", "ModelCheck"]
@@ -133,7 +133,7 @@ class ModelCheck:
         row = self._buf[self._hi]
         row.fill(np.nan)  # no prediction: nothing to check against
         sensed = np.zeros(P, dtype=bool)
-        if isinstance(beliefs, ObstacleSet):
+        if isinstance(beliefs, (ObstacleSet, PendingObstacles)):
             known = (beliefs.ident >= 0) & (beliefs.ident < P)
             ids = beliefs.ident[known]
             row[ids, 0:2] = beliefs.center[known]
@@ -156,7 +156,7 @@ class ModelCheck:
 
         On the kernels with an :class:`~wpg_gym.obstacles.ObstacleSet`, one call
         (wpg_gym.compiled.crowd_kernels.model_cycle: the same rows, the same answers)."""
-        if not (self.compiled and isinstance(beliefs, ObstacleSet)):
+        if not (self.compiled and isinstance(beliefs, (ObstacleSet, PendingObstacles))):
             inside = self.check(truth)
             self.record(beliefs, truth.time)
             return inside

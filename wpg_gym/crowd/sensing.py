@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
-from ..obstacles import Circle, ObstacleSet, Person
+from ..obstacles import Circle, ObstacleSet, PendingObstacles, Person
 from .people import CrowdTruth
 from .prediction import MotionModel, widening
 
@@ -181,6 +181,11 @@ class Sensor:
 
         An :class:`~wpg_gym.obstacles.ObstacleSet` of :class:`~wpg_gym.obstacles.Person`, their fields also
         as arrays (the compiled engine and the model check read those)."""
+        b = self.belief_arrays(model, T)
+        return b.objects() if isinstance(b, PendingObstacles) else b
+
+    def belief_arrays(self, model: MotionModel, T: float) -> ObstacleSet | PendingObstacles:
+        """:meth:`beliefs`, pending: the arrays now, the Person objects made when first asked for."""
         s = self.last
         if s is None:
             return _NO_PEOPLE
@@ -212,19 +217,22 @@ class Sensor:
         widen = np.empty((K, 4))
         widen[:, 0] = stamp
         widen[:, 1:] = rows
-        people = tuple(
-            map(
-                Person.trusted,
-                map(tuple, center.tolist()),
-                s.radii.tolist(),
-                map(tuple, vels),
-                itertools.repeat(stamp, K),
-                ws,
-                s.ids.tolist(),
-            )
-        )
         speed = np.array([math.hypot(vx, vy) for vx, vy in vels], dtype=float).reshape(K)  # each Person's speed
-        return ObstacleSet.people(people, center, s.velocities, s.radii, speed, widen, s.ids)
+
+        def persons() -> tuple[Person, ...]:
+            return tuple(
+                map(
+                    Person.trusted,
+                    map(tuple, center.tolist()),
+                    s.radii.tolist(),
+                    map(tuple, vels),
+                    itertools.repeat(stamp, K),
+                    ws,
+                    s.ids.tolist(),
+                )
+            )
+
+        return ObstacleSet.people(persons, center, s.velocities, s.radii, speed, widen, s.ids)  # pending
 
 
 _NO_PEOPLE = ObstacleSet.people((), np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros((0, 4)), ())

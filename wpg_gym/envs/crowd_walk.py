@@ -48,7 +48,7 @@ from ..crowd.people import Crowd, CrowdTruth
 from ..crowd.prediction import MODELS, MotionModel
 from ..crowd.sensing import Sensor, SensorConfig
 from ..geometry import required_distance
-from ..obstacles import Circle, ObstacleSet, Person, Wall
+from ..obstacles import Circle, ObstacleSet, PendingObstacles, Person, Wall
 from .crowd_scenes import SCENE_KINDS, CrowdScene, draw_scene
 from .observation import ObservationLayout
 from .safe_walk import START, SafeWalkEnv, StepResult
@@ -272,7 +272,7 @@ class CrowdWalkEnv(SafeWalkEnv):
         self.crowd: Crowd | None = None
         self.crowd_alone: Crowd | None = None  # the disturbance's twin crowd (measure_disturbance)
         self.sensor = Sensor(self.crowd_cfg.sensor())
-        self.beliefs: tuple = ()
+        self._belief_set: tuple | PendingObstacles = ()  # the sensed people, their objects made when read
         self.model_check: ModelCheck | None = None
         self._static_slots: ObstacleSet | None = None
         self._cycle_truth: list[tuple[np.ndarray, np.ndarray]] = []
@@ -336,7 +336,7 @@ class CrowdWalkEnv(SafeWalkEnv):
             if self.crowd_alone is not None:
                 self.crowd_alone.step(T, START, still)
             self._sense((k + 1 - c.window) * T)
-        self._crowd_step = {"outside": False, "sensed": len(self.beliefs), "in_model": len(self.crowd)}
+        self._crowd_step = {"outside": False, "sensed": len(self._belief_set), "in_model": len(self.crowd)}
         obs, _ = self._start_episode(np.asarray(scene.goal, dtype=float), self.static_obstacles)
         info = {
             "goal": self.goal.copy(),
@@ -345,6 +345,17 @@ class CrowdWalkEnv(SafeWalkEnv):
             "scene": c.scene,
         }
         return obs, info
+
+    @property
+    def beliefs(self) -> tuple[Person, ...]:
+        """The sensed people given to the filter at the last cycle: :class:`~wpg_gym.obstacles.Person`
+        obstacles (an :class:`~wpg_gym.obstacles.ObstacleSet`), made when first read."""
+        b = self._belief_set
+        return b.objects() if isinstance(b, PendingObstacles) else b
+
+    @beliefs.setter
+    def beliefs(self, people: tuple[Person, ...]) -> None:
+        self._belief_set = people
 
     def _heading(self) -> float:
         return float(self.filter.feet.midpoint()[1])
@@ -356,9 +367,9 @@ class CrowdWalkEnv(SafeWalkEnv):
         eye = self.filter.com[[0, 3]]
         statics = self.scene_drawn.statics if self.crowd_cfg.occlusion else ()
         self.sensor.sense(truth, eye, self._heading(), statics)
-        self.beliefs = self.sensor.beliefs(self.model, self.filter.mpc.T)
-        self.model_check.check_record(truth, self.beliefs)  # the last predictions checked, then these recorded
-        self.filter.set_obstacles(ObstacleSet.join(self.static_obstacles, self.beliefs))
+        self._belief_set = self.sensor.belief_arrays(self.model, self.filter.mpc.T)
+        self.model_check.check_record(truth, self._belief_set)  # the last predictions checked, then these recorded
+        self.filter.set_obstacles(ObstacleSet.join(self.static_obstacles, self._belief_set))
 
     def _on_cycle(self, rec) -> None:
         """After an executed cycle: the people step (the robot where the cycle started), then are sensed."""
@@ -404,7 +415,7 @@ class CrowdWalkEnv(SafeWalkEnv):
         self._crowd_step = {
             "outside": bool(outside.any()),
             "moving_in_model": bool((cc.moving & ~outside).any() or s.moving_contact),
-            "sensed": len(self.beliefs),
+            "sensed": len(self._belief_set),
             "in_model": int((~self.model_check.outside_recently(float(self.filter.time))).sum()),
             "contact_people": np.flatnonzero(cc.contact).tolist(),
             "person_clearance": float(cc.min_clearance.min()) if len(cc.min_clearance) else math.inf,
@@ -440,7 +451,7 @@ class CrowdWalkEnv(SafeWalkEnv):
         # the same slots as arrays, for the observation kernel: statics, the walls' nearest points, the people
         if self._static_slots is None:
             self._static_slots = ObstacleSet.of(self.scene_drawn.statics)
-        slots = ObstacleSet.join(self._static_slots, ObstacleSet.of(walls), self.beliefs)
+        slots = ObstacleSet.join(self._static_slots, ObstacleSet.of(walls), self._belief_set)
         f = self.filter
         last = self._last or {}
         return self._kernels.observe(
