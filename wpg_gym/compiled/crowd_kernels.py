@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["social_force", "in_view", "track", "model_inside", "goal_events", "contacts", "model_cycle"]
+__all__ = ["social_force", "in_view", "track", "model_inside", "goal_events", "contacts", "model_cycle", "view_track"]
 
 
 @njit(cache=True, nogil=True)
@@ -346,3 +346,33 @@ def model_cycle(
             last_outside[p] = t
     tbuf[hi] = t
     return inside, lo, hi + 1
+
+
+@njit(cache=True, nogil=True)
+def view_track(
+    points: np.ndarray,
+    radii: np.ndarray,
+    eye: np.ndarray,
+    heading: float,
+    rng: float,
+    fov: float,
+    occ_c: np.ndarray,
+    occ_r: np.ndarray,
+    hist: np.ndarray,
+    times: np.ndarray,
+    length: np.ndarray,
+    slot: int,
+    time: float,
+) -> tuple:
+    """:func:`in_view` then :func:`track` of the seen points as measured (a sensor without noise): (seen
+    indices (S,), their positions (S, 2), velocities (S, 2), windows (S,), radii (S,))."""
+    mask = in_view(points, eye, heading, rng, fov, occ_c, occ_r)
+    seen = np.flatnonzero(mask)
+    S = seen.shape[0]
+    measured = np.empty((S, 2))
+    r = np.empty(S)
+    for s in range(S):
+        measured[s, 0], measured[s, 1] = points[seen[s], 0], points[seen[s], 1]
+        r[s] = radii[seen[s]]
+    vel, windows = track(hist, times, length, slot, time, seen, measured)
+    return seen, measured, vel, windows, r

@@ -200,6 +200,9 @@ class Crowd:
         # the per-step work's constants, as arrays
         self._sf_idx = np.flatnonzero(self._sf)
         self._sf_sees = np.array([self.specs[i].sees_robot for i in self._sf_idx], dtype=bool)
+        #: the robot as the social-force people see it: its reach, and whether any of them does
+        self._robot_reach = self.robot_radius + ROBOT_BERTH
+        self._robot_in_sf = bool(self.robot_visible and self._sf_sees.any())
         self._accel = np.array([np.inf if s.max_accel is None else s.max_accel for s in self.specs], dtype=float)
         #: some engine person has an acceleration bound (its velocity changes are clamped after navground's step)
         self._engine_bounded = bool(np.isfinite(self._accel[self._engine_idx]).any())
@@ -456,8 +459,8 @@ class Crowd:
             self._sf_idx,
             self._sf_sees,
             robot,
-            self.robot_radius + ROBOT_BERTH,
-            bool(self.robot_visible and self._sf_sees.any()),
+            self._robot_reach,
+            self._robot_in_sf,
             self._static_c,
             self._static_r,
             self._wall_p,

@@ -153,7 +153,8 @@ class Sensor:
     def _sense_compiled(
         self, truth: CrowdTruth, eye: np.ndarray, heading: float, statics: tuple[Circle, ...]
     ) -> Sensed:
-        """:meth:`sense` with the view and the tracks in two numba calls (the noise drawn as there)."""
+        """:meth:`sense` with the view and the tracks in numba: one call without noise, two with it (the noise
+        drawn between them, as there)."""
         from ..compiled import crowd_kernels as ck
 
         c = self.config
@@ -169,6 +170,25 @@ class Sensor:
         else:
             occ_c, occ_r = _NO_DISCS, _NO_RADII
         eye = np.asarray(eye, dtype=float)
+        if c.noise <= 0.0:  # nothing drawn: the view and the tracks in one call
+            self._slot = (self._slot + 1) % (c.window + 1)
+            seen, measured, vel, windows, radii = ck.view_track(
+                truth.positions,
+                truth.radii,
+                eye,
+                float(heading),
+                c.range,
+                c.fov,
+                occ_c,
+                occ_r,
+                self._hist,
+                self._times,
+                self._length,
+                self._slot,
+                float(truth.time),
+            )
+            self.last = Sensed(truth.time, seen, measured, vel, radii, windows)
+            return self.last
         seen = np.flatnonzero(ck.in_view(truth.positions, eye, float(heading), c.range, c.fov, occ_c, occ_r))
         measured = self._noisy(truth.positions[seen])
         self._slot = (self._slot + 1) % (c.window + 1)
