@@ -503,13 +503,14 @@ class ObstacleSet(tuple):
     ``kind`` (K,) int64: 0 a circle or a person, 1 a wall; ``center`` (K, 2) (a wall's point); ``velocity``
     (K, 2); ``normal`` (K, 2) (a wall's, 0 otherwise); ``radius`` (K,); ``speed`` (K,) (each obstacle's
     ``speed``); ``widen`` (K, 4): a person's stamp and widening (ρ₀, ρ₁, ρ₂), 0 otherwise; ``ident`` (K,)
-    int64: a person's, −1 otherwise. Every array holds exactly the values the objects hold (the same
-    floats), so a reader gets the same answer from either. ``plain``: every obstacle is a Circle, a Person
-    or a Wall (the kinds the arrays describe). Build one with :meth:`of` (from the objects),
-    :meth:`people` (persons and their fields, made together) or :meth:`join`; the arrays are never changed.
+    int64: a person's, −1 otherwise; ``person`` (K,) bool: its ``kind`` is "person". Every array holds
+    exactly the values the objects hold (the same floats), so a reader gets the same answer from either.
+    ``plain``: every obstacle is a Circle, a Person or a Wall (the kinds the arrays describe). Build one with
+    :meth:`of` (from the objects), :meth:`people` (persons and their fields, made together) or :meth:`join`;
+    the arrays are never changed.
     """
 
-    _FIELDS = ("kind", "center", "velocity", "normal", "radius", "speed", "widen", "ident")
+    _FIELDS = ("kind", "center", "velocity", "normal", "radius", "speed", "widen", "ident", "person")
 
     @classmethod
     def _make(cls, items: tuple, plain: bool, arrays: Sequence[np.ndarray]) -> ObstacleSet:
@@ -528,15 +529,16 @@ class ObstacleSet(tuple):
         rows = []
         for o in items:
             c, v = o.center, o.velocity
+            p = 1.0 if getattr(o, "kind", None) == "person" else 0.0
             if isinstance(o, Wall):
                 nx, ny = o.normal
-                rows.append((1.0, c[0], c[1], v[0], v[1], nx, ny, 0.0, 0.0, 0.0, 0.0, 0.0, o.speed, -1.0))
+                rows.append((1.0, c[0], c[1], v[0], v[1], nx, ny, 0.0, 0.0, 0.0, 0.0, 0.0, o.speed, -1.0, p))
             elif isinstance(o, Person):
                 w0, w1, w2 = o.widening
-                rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, o.stamp, w0, w1, w2, o.radius, o.speed, o.ident))
+                rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, o.stamp, w0, w1, w2, o.radius, o.speed, o.ident, p))
             else:
-                rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, o.radius, o.speed, -1.0))
-        a = np.array(rows, dtype=float).reshape(K, 14)
+                rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, o.radius, o.speed, -1.0, p))
+        a = np.array(rows, dtype=float).reshape(K, 15)
         plain = all(type(o) in (Circle, Person, Wall) for o in items)
         arrays = (
             a[:, 0].astype(np.int64),
@@ -547,6 +549,7 @@ class ObstacleSet(tuple):
             np.ascontiguousarray(a[:, 12]),
             np.ascontiguousarray(a[:, 7:11]),
             a[:, 13].astype(np.int64),
+            a[:, 14] != 0.0,
         )
         return cls._make(items, plain, arrays)
 
@@ -575,6 +578,7 @@ class ObstacleSet(tuple):
             speed,
             widen,
             np.asarray(ident, dtype=np.int64),
+            np.ones(K, dtype=bool),
         )
         if callable(persons):
             return PendingObstacles(arrays, True, lambda: cls._make(tuple(persons()), True, arrays))

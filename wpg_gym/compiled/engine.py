@@ -229,8 +229,8 @@ class CompiledEngine:
         return rows_on, off
 
     def _obstacle_arrays(self, obstacles: tuple) -> tuple:
-        """(kind, centre, velocity, wall normal, required distance, margin δ, (stamp, ρ₀, ρ₁, ρ₂)) of the
-        obstacles, for the kernels (a person's widening, zeros for the other kinds): an
+        """(kind, centre, velocity, wall normal, required distance, margin δ, (stamp, ρ₀, ρ₁, ρ₂), stop margin)
+        of the obstacles, for the kernels (a person's widening, zeros for the other kinds): an
         :class:`~wpg_gym.obstacles.ObstacleSet`'s own arrays (a crowd's, built with its people)."""
         if obstacles is not self._obstacles:
             av = self.avoid
@@ -238,10 +238,12 @@ class CompiledEngine:
             cols = obstacles if isinstance(obstacles, PendingObstacles) else ObstacleSet.of(obstacles)
             if av and K:  # the task's required distances and margins (computed together, kept for these obstacles)
                 d, delta = av.distances(cols, self.T)
+                stop = av.stop_margins(cols, self.T)
             else:
                 d = np.zeros(K) if not av else np.array([], dtype=float)
                 delta = np.zeros(K)
-            self._arrays = (cols.kind, cols.center, cols.velocity, cols.normal, d, delta, cols.widen)
+                stop = np.zeros(K)
+            self._arrays = (cols.kind, cols.center, cols.velocity, cols.normal, d, delta, cols.widen, stop)
             self._obstacles = obstacles
         return self._arrays
 

@@ -270,7 +270,7 @@ def _obstacle_rows_into(
     """:func:`_obstacle_rows`, keeping every obstacle's normals (K, N, 2) and widening ρ (K, N) at the samples
     in nrm and rho_all; without store_far, the far (lazy) obstacles' rows are not written (their places in A
     and lb are left as they were): :func:`far_rows_hold` checks them on a solution from nrm and rho_all."""
-    kind, center, vel, wall_normal, d, delta, widen = obs
+    kind, center, vel, wall_normal, d, delta, widen, stop = obs
     stop_margin, cp_row, segment, path_rows, screen, has_anchor, anchor_x, anchor_y, has_side, side_x, side_y = opts
     N = ref.shape[0]
     K = kind.shape[0]
@@ -331,7 +331,7 @@ def _obstacle_rows_into(
             for c in range(n):
                 A[row, c] = nx[k] * S[2 * k, c] + ny[k] * S[2 * k + 1, c]
             lb[row] = nx[k] * (mx - s[0, 2 * k]) + ny[k] * (my - s[0, 2 * k + 1]) + (d[i] + delta[i]) + rho[k]
-        lb[base + N - 1] += stop_margin
+        lb[base + N - 1] += stop[i]
         if cp_row:
             row = base + N
             iw = 1.0 / w
@@ -341,7 +341,7 @@ def _obstacle_rows_into(
                 )
             sxi_x = s[0, N2 - 2] + s[1, N2 - 2] * iw
             sxi_y = s[0, N2 - 1] + s[1, N2 - 1] * iw
-            lb[row] = nx[N - 1] * (mNx - sxi_x) + ny[N - 1] * (mNy - sxi_y) + d[i] + delta[i] + stop_margin + rho[N - 1]
+            lb[row] = nx[N - 1] * (mNx - sxi_x) + ny[N - 1] * (mNy - sxi_y) + d[i] + delta[i] + stop[i] + rho[N - 1]
     npath = 0
     if path_rows:
         stop_x, stop_y = ref[N - 1, 0], ref[N - 1, 1]
@@ -386,8 +386,8 @@ def far_rows_hold(
     """Every far obstacle's row (those :func:`_obstacle_rows_into` left unwritten) holds at x to tol: the rows
     and the test of :func:`lazy_ok`, each entry computed as :func:`_obstacle_rows` computes it (the same
     floats), so the answer is lazy_ok's on the rows it would have been given."""
-    kind, center, vel, wall_normal, d, delta, widen = obs
-    stop_margin, cp_row = opts[0], opts[1]
+    kind, center, vel, wall_normal, d, delta, widen, stop = obs
+    cp_row = opts[1]
     K, N = nrm.shape[0], nrm.shape[1]
     n = S.shape[1]
     N2 = 2 * N
@@ -406,7 +406,7 @@ def far_rows_hold(
                 my = center[i, 1] + t * vel[i, 1]
             b = nx * (mx - s[0, 2 * k]) + ny * (my - s[0, 2 * k + 1]) + (d[i] + delta[i]) + rho_all[i, k]
             if k == N - 1:
-                b += stop_margin
+                b += stop[i]
             v = 0.0
             for c in range(n):
                 v += (nx * S[2 * k, c] + ny * S[2 * k + 1, c]) * x[c]
@@ -421,7 +421,7 @@ def far_rows_hold(
                 mNx, mNy = center[i, 0], center[i, 1]
             sxi_x = s[0, N2 - 2] + s[1, N2 - 2] * iw
             sxi_y = s[0, N2 - 1] + s[1, N2 - 1] * iw
-            b = nx * (mNx - sxi_x) + ny * (mNy - sxi_y) + d[i] + delta[i] + stop_margin + rho_all[i, N - 1]
+            b = nx * (mNx - sxi_x) + ny * (mNy - sxi_y) + d[i] + delta[i] + stop[i] + rho_all[i, N - 1]
             v = 0.0
             for c in range(n):
                 v += (nx * (S[N2 - 2, c] + S[2 * N2 - 2, c] * iw) + ny * (S[N2 - 1, c] + S[2 * N2 - 1, c] * iw)) * x[c]
@@ -497,7 +497,7 @@ def form_cycle(
     solver's stacked view of the bounds (see :func:`assemble`; inf is the
     solver's infinity) and whether every input is finite. obs: the obstacle
     arrays (kind, centre, velocity, wall normal, required distance d, margin
-    δ); opts: the avoidance settings (stop margin, capture-point row, segment
+    δ, widening, stop margin); opts: the avoidance settings (stop margin, capture-point row, segment
     normal, path rows, screening distance) and this cycle's path anchor and
     side point (each: has one, x, y; :func:`wpg_gym.avoidance.path_anchor`).
     near, normals, rho: which obstacles are near (their rows not lazy), every obstacle's normals (K, N, 2)
