@@ -233,3 +233,98 @@ def test_safewalk_scene_fields_are_refused_on_the_crowd_levels_and_training_take
     ):
         with pytest.raises(ConfigError, match=named):
             TrainConfig(**bad)
+
+
+def test_an_obstacle_set_holds_its_objects_values_and_reads_as_they_do() -> None:
+    """ObstacleSet's arrays are the objects' own floats: the sensor's people and a set built from objects
+    agree, and the avoidance task's distances and the model check read the same from either."""
+    from wpg_gym.avoidance import CollisionAvoidance
+    from wpg_gym.obstacles import ObstacleSet, Person
+
+    rng = np.random.default_rng(7)
+    P = 9
+    sensor = Sensor(SensorConfig(range=4.0, noise=0.02), np.random.default_rng(1))
+    model = MotionModel("acceleration", 0.3)
+    checks = [ModelCheck(P, memory=0.5) for _ in range(2)]
+    pos, vel = rng.uniform(-3, 3, (P, 2)), rng.uniform(-1, 1, (P, 2))
+    discs = (Circle((1.0, 2.0), 0.3), Wall((0.0, -5.0), (0.0, 1.0)), Circle((0.0, 3.0), 0.2, (0.1, 0.0)))
+    statics = ObstacleSet.of(discs)
+    av = CollisionAvoidance()
+    for k in range(20):
+        pos = pos + 0.1 * vel
+        truth = CrowdTruth(0.1 * k, pos.copy(), vel.copy(), np.full(P, 0.25))
+        sensor.sense(truth, np.zeros(2), 0.0)
+        people = sensor.beliefs(model, 0.1)
+        assert all(isinstance(p, Person) for p in people)
+        every = ObstacleSet.join(statics, people)
+        again = ObstacleSet.of(tuple(every))  # from the objects
+        for f in ObstacleSet._FIELDS:
+            np.testing.assert_array_equal(getattr(every, f), getattr(again, f))
+        for got, want in zip(av.distances(every, 0.1), av.distances(tuple(every), 0.1), strict=True):
+            np.testing.assert_array_equal(got, want)
+        checks[0].record(people, truth.time)
+        checks[1].record(tuple(people), truth.time)
+        np.testing.assert_array_equal(checks[0]._rows, checks[1]._rows)
+        np.testing.assert_array_equal(checks[0].last_outside, checks[1].last_outside)
+        assert len(checks[0]._times) <= 6  # the last 0.5 s only
+
+
+def test_the_crowd_observation_kernel_equals_the_numpy_layout() -> None:
+    """SafeWalk4's observation from the compiled kernel (statics, walls' points and sensed people as arrays)
+    is the numpy layout's, bit for bit, along a seeded rollout."""
+    env = gym.make("wpg_gym/SafeWalk4-v0", crowd={"density": 0.3})
+    env.reset(seed=3)
+    env.action_space.seed(3)
+    u = env.unwrapped
+    assert u._compiled
+    for _ in range(15):
+        obs, *_, term, trunc, _ = env.step(env.action_space.sample())
+        u._compiled = False
+        ref = u._obs()
+        u._compiled = True
+        np.testing.assert_array_equal(obs, ref)
+        if term or trunc:
+            env.reset()
+
+
+def test_compiled_crowd_contacts_as_numpy() -> None:
+    """crowd_contacts' kernel gives the numpy reference's clearances, contacts and first cycles, bit for bit."""
+    from wpg_gym.crowd.audit import crowd_contacts
+
+    rng = np.random.default_rng(11)
+    n, P, T, w = 8, 12, 0.1, 3.5
+    times = 0.1 * np.arange(n)
+    com = np.zeros((n, 6))
+    com[:, 0], com[:, 1], com[:, 3], com[:, 4] = 0.03 * np.arange(n), 0.3, 0.01 * np.arange(n), 0.1
+    cop = com[:, [0, 3]] + rng.uniform(-0.05, 0.05, (n, 2))
+    starts = rng.uniform(-1.0, 1.0, (n, P, 2))
+    ends = starts + rng.uniform(-0.1, 0.1, (n, P, 2))
+    required = np.full(P, 0.6)
+    a = crowd_contacts(times, com, cop, T, w, starts, ends, required)
+    b = crowd_contacts(times, com, cop, T, w, starts, ends, required, compiled=True)
+    assert a.contact.any() and not a.contact.all()
+    for f in ("min_clearance", "contact", "moving", "first_cycle"):
+        np.testing.assert_array_equal(getattr(b, f), getattr(a, f))
+    assert b.contact_speed == a.contact_speed
+
+
+def test_model_check_in_one_kernel_call_as_check_then_record() -> None:
+    """ModelCheck.check_record on the kernels: the numpy check then record, the same rows and answers."""
+    rng = np.random.default_rng(5)
+    P = 10
+    a, b = ModelCheck(P, memory=1.0), ModelCheck(P, memory=1.0, compiled=True)
+    sensor = Sensor(SensorConfig(range=3.0), np.random.default_rng(0))
+    model = MotionModel("acceleration", 0.3)
+    pos, vel = rng.uniform(-3, 3, (P, 2)), rng.uniform(-1, 1, (P, 2))
+    for k in range(60):  # the buffer fills and is compacted several times
+        vel = vel + rng.uniform(-0.06, 0.06, (P, 2))
+        pos = pos + 0.1 * vel
+        truth = CrowdTruth(0.1 * k, pos.copy(), vel.copy(), np.full(P, 0.25))
+        sensor.sense(truth, np.zeros(2), 0.0)
+        beliefs = sensor.beliefs(model, 0.1)
+        ia = a.check(truth)
+        a.record(beliefs, truth.time)
+        np.testing.assert_array_equal(b.check_record(truth, beliefs), ia)
+        np.testing.assert_array_equal(b.last_outside, a.last_outside)
+        np.testing.assert_array_equal(b._rows, a._rows)
+        np.testing.assert_array_equal(b._times, a._times)

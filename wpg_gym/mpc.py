@@ -39,7 +39,7 @@ from .forming import Former, QPProblem
 from .gait import Feet, Horizon, Schedule, Stance, StanceType, preview_covered, walk_stances
 from .geometry import convex_hull, feet_corners, polygon_edges, project_to_polygon, rot
 from .model import omega
-from .obstacles import Obstacle, from_spec
+from .obstacles import Obstacle, PendingObstacles, from_spec
 from .plan import Plan, plan_from
 from .qp import QPResult, make_backend
 from .records import CSV_COLUMNS, CycleRecord, WalkResult
@@ -125,9 +125,26 @@ class WalkingMPC:
         self.obstacles: tuple[Obstacle, ...] = tuple(from_spec(o) for o in config.obstacles)
         self.reset()
 
-    def set_obstacles(self, obstacles: Sequence[Obstacle]) -> None:
-        """Replace the obstacles (between runs, or between cycles for a changing scene)."""
-        self.obstacles = tuple(obstacles)
+    def set_obstacles(self, obstacles: Sequence[Obstacle] | PendingObstacles) -> None:
+        """Replace the obstacles (between runs, or between cycles for a changing scene); a tuple is kept as it
+        is (an :class:`~wpg_gym.obstacles.ObstacleSet` with its arrays), and so is a
+        :class:`~wpg_gym.obstacles.PendingObstacles` (its objects made when :attr:`obstacles` is read)."""
+        self._obstacles = obstacles if isinstance(obstacles, (tuple, PendingObstacles)) else tuple(obstacles)
+
+    @property
+    def obstacles(self) -> tuple[Obstacle, ...]:
+        """The obstacles (a pending set's objects made now)."""
+        ob = self._obstacles
+        return ob.objects() if isinstance(ob, PendingObstacles) else ob
+
+    @obstacles.setter
+    def obstacles(self, obstacles: Sequence[Obstacle]) -> None:
+        self.set_obstacles(obstacles)
+
+    @property
+    def obstacle_set(self) -> tuple[Obstacle, ...] | PendingObstacles:
+        """The obstacles as given (a pending set stays pending): what an engine that reads arrays takes."""
+        return self._obstacles
 
     @property
     def avoidance(self):
@@ -277,7 +294,7 @@ class WalkingMPC:
         p0 = self.support_position(self.index + h.owner0)
         if force_fallback:
             return PendingCycle(h, p0, None, QPResult.skipped(), time.perf_counter() - t0)
-        if self.engine is not None and self.engine.accepts(self.obstacles):
+        if self.engine is not None and self.engine.accepts(self._obstacles):
             t1 = time.perf_counter()
             problem, data, res, form_time = self.engine.cycle(self, h, p0, self.backend)
             return PendingCycle(h, p0, problem, res, t1 - t0 + form_time, data)
@@ -447,8 +464,16 @@ class WalkingMPC:
                 r = self.config.robot
                 half = np.array([r.foot_length / 2, r.foot_width / 2])
                 hull = convex_hull(feet_corners(self.feet, half))
-                kept = self._support_hull = (key, hull, polygon_edges(hull))
-            return project_to_polygon(z, kept[1], kept[2])
+                edges = polygon_edges(hull)
+                sides = tuple(zip(*(a.tolist() for a in (hull[:, 0], hull[:, 1], edges[:, 0], edges[:, 1]))))
+                kept = self._support_hull = (key, hull, edges, sides)
+            # inside (left of every edge, as project_to_polygon tests it): z itself, tested in floats
+            z = np.array(z, dtype=float)
+            zx, zy = float(z[0]), float(z[1])
+            for ax, ay, ex, ey in kept[3]:
+                if not ex * (zy - ay) - ey * (zx - ax) >= 0:
+                    return project_to_polygon(z, kept[1], kept[2])
+            return z
         c, yaw, half = self.support_rectangle()
         R = rot(yaw)
         local = np.clip(R.T @ (np.asarray(z) - c), -half, half)

@@ -32,13 +32,19 @@ Kinds here:
 
 Register a new kind in :data:`KINDS` (by its ``kind`` name) so configs can
 name it.
+
+:class:`ObstacleSet` is a tuple of these obstacles that also holds their
+fields as arrays, for the readers that work on arrays (the compiled
+engine, the avoidance task's distances, a crowd's model check and
+observation): a crowd's sensor builds its people so, in bulk, every cycle.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -59,7 +65,11 @@ __all__ = [
     "from_spec",
     "clearance",
     "DEGENERATE_NORMAL",
+    "ObstacleSet",
+    "PendingObstacles",
 ]
+
+_new, _set = object.__new__, object.__setattr__
 
 #: normal used where the reference CoM coincides with a circle's centre (pointing backwards along x)
 DEGENERATE_NORMAL = np.array([-1.0, 0.0])
@@ -342,9 +352,20 @@ class Person(Circle):
         ident: int,
     ) -> Person:
         """A person from values already checked (the sensor's: finite floats, ρ ≥ 0): no checks, for speed."""
-        p = object.__new__(cls)
-        # a frozen dataclass refuses setattr, not its __dict__: one update sets every field
-        p.__dict__.update(center=center, radius=radius, velocity=velocity, stamp=stamp, widening=widening, ident=ident)
+        p = _new(cls)
+        # a frozen dataclass refuses setattr, not object's: its __dict__ given at once holds every field
+        _set(
+            p,
+            "__dict__",
+            {
+                "center": center,
+                "radius": radius,
+                "velocity": velocity,
+                "stamp": stamp,
+                "widening": widening,
+                "ident": ident,
+            },
+        )
         return p
 
     @property
@@ -474,3 +495,138 @@ def from_spec(spec) -> Obstacle:
 def clearance(ob: Obstacle, c: np.ndarray, t: float | np.ndarray, required: float) -> np.ndarray:
     """Distance to spare between CoM position(s) c (…, 2) at time(s) t and an obstacle."""
     return ob.clearance(c, t, required)
+
+
+class ObstacleSet(tuple):
+    """A tuple of obstacles that also holds their fields as arrays, one row per obstacle, in its order.
+
+    ``kind`` (K,) int64: 0 a circle or a person, 1 a wall; ``center`` (K, 2) (a wall's point); ``velocity``
+    (K, 2); ``normal`` (K, 2) (a wall's, 0 otherwise); ``radius`` (K,); ``speed`` (K,) (each obstacle's
+    ``speed``); ``widen`` (K, 4): a person's stamp and widening (ρ₀, ρ₁, ρ₂), 0 otherwise; ``ident`` (K,)
+    int64: a person's, −1 otherwise; ``person`` (K,) bool: its ``kind`` is "person". Every array holds
+    exactly the values the objects hold (the same floats), so a reader gets the same answer from either.
+    ``plain``: every obstacle is a Circle, a Person or a Wall (the kinds the arrays describe). Build one with
+    :meth:`of` (from the objects), :meth:`people` (persons and their fields, made together) or :meth:`join`;
+    the arrays are never changed.
+    """
+
+    _FIELDS = ("kind", "center", "velocity", "normal", "radius", "speed", "widen", "ident", "person")
+
+    @classmethod
+    def _make(cls, items: tuple, plain: bool, arrays: Sequence[np.ndarray]) -> ObstacleSet:
+        out = cls(items)
+        out.__dict__.update(zip(cls._FIELDS, arrays))
+        out.plain = plain
+        return out
+
+    @classmethod
+    def of(cls, obstacles: Sequence) -> ObstacleSet:
+        """The set of these obstacle objects (an ObstacleSet is returned as it is)."""
+        if isinstance(obstacles, ObstacleSet):
+            return obstacles
+        items = tuple(obstacles)
+        K = len(items)
+        rows = []
+        for o in items:
+            c, v = o.center, o.velocity
+            p = 1.0 if getattr(o, "kind", None) == "person" else 0.0
+            if isinstance(o, Wall):
+                nx, ny = o.normal
+                rows.append((1.0, c[0], c[1], v[0], v[1], nx, ny, 0.0, 0.0, 0.0, 0.0, 0.0, o.speed, -1.0, p))
+            elif isinstance(o, Person):
+                w0, w1, w2 = o.widening
+                rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, o.stamp, w0, w1, w2, o.radius, o.speed, o.ident, p))
+            else:
+                rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, o.radius, o.speed, -1.0, p))
+        a = np.array(rows, dtype=float).reshape(K, 15)
+        plain = all(type(o) in (Circle, Person, Wall) for o in items)
+        arrays = (
+            a[:, 0].astype(np.int64),
+            np.ascontiguousarray(a[:, 1:3]),
+            np.ascontiguousarray(a[:, 3:5]),
+            np.ascontiguousarray(a[:, 5:7]),
+            np.ascontiguousarray(a[:, 11]),
+            np.ascontiguousarray(a[:, 12]),
+            np.ascontiguousarray(a[:, 7:11]),
+            a[:, 13].astype(np.int64),
+            a[:, 14] != 0.0,
+        )
+        return cls._make(items, plain, arrays)
+
+    @classmethod
+    def people(
+        cls,
+        persons: tuple[Person, ...] | Callable[[], tuple[Person, ...]],
+        center: np.ndarray,
+        velocity: np.ndarray,
+        radius: np.ndarray,
+        speed: np.ndarray,
+        widen: np.ndarray,
+        ident: np.ndarray,
+    ) -> ObstacleSet | PendingObstacles:
+        """Persons made together with their fields' arrays (which must hold the persons' own values:
+        ``speed`` is each one's ``math.hypot`` of its velocity, ``widen`` (K, 4) its stamp and widening).
+        persons: the objects, or what makes them (a :class:`PendingObstacles` is returned, its objects made
+        when asked for)."""
+        K = len(center)
+        arrays = (
+            np.zeros(K, dtype=np.int64),
+            center,
+            velocity,
+            np.zeros((K, 2)),
+            radius,
+            speed,
+            widen,
+            np.asarray(ident, dtype=np.int64),
+            np.ones(K, dtype=bool),
+        )
+        if callable(persons):
+            return PendingObstacles(arrays, True, lambda: cls._make(tuple(persons()), True, arrays))
+        return cls._make(tuple(persons), True, arrays)
+
+    @classmethod
+    def join(cls, *sets: ObstacleSet | PendingObstacles) -> ObstacleSet | PendingObstacles:
+        """The sets one after the other (pending while one of them is: its objects made when asked for)."""
+        if len(sets) == 1:
+            return sets[0]
+        arrays = [np.concatenate([s.__dict__[f] for s in sets]) for f in cls._FIELDS]
+        plain = all(s.plain for s in sets)
+        if any(isinstance(s, PendingObstacles) for s in sets):
+            return PendingObstacles(arrays, plain, lambda: cls._make(_items(sets), plain, arrays))
+        return cls._make(_items(sets), plain, arrays)
+
+
+def _items(sets: Sequence) -> tuple:
+    """The objects of the sets, one after the other (a pending set's made)."""
+    return tuple(itertools.chain.from_iterable(s.objects() if isinstance(s, PendingObstacles) else s for s in sets))
+
+
+def _made(objects: ObstacleSet) -> ObstacleSet:
+    """A pending set unpickles as the ObstacleSet it makes."""
+    return objects
+
+
+class PendingObstacles:
+    """An :class:`ObstacleSet`'s arrays before its objects: :meth:`objects` makes the set (once, when first
+    asked). A crowd's sensed people are given to the filter so, every cycle: the readers of arrays (the
+    compiled engine, the avoidance task's distances, the model check, the observation kernel) never make
+    them; :attr:`wpg_gym.mpc.WalkingMPC.obstacles` and the env's ``beliefs`` do, when read. It has the set's
+    array fields and ``plain``, and its length; it pickles as the ObstacleSet it makes."""
+
+    def __init__(self, arrays: Sequence[np.ndarray], plain: bool, make: Callable[[], ObstacleSet]) -> None:
+        self.__dict__.update(zip(ObstacleSet._FIELDS, arrays))
+        self.plain = plain
+        self._make = make
+        self._objects: ObstacleSet | None = None
+
+    def __len__(self) -> int:
+        return len(self.kind)
+
+    def objects(self) -> ObstacleSet:
+        """The ObstacleSet (made on the first call)."""
+        if self._objects is None:
+            self._objects = self._make()
+        return self._objects
+
+    def __reduce__(self):
+        return (_made, (self.objects(),))

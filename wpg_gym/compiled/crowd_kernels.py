@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["social_force", "in_view", "track", "model_inside", "goal_events"]
+__all__ = ["social_force", "in_view", "track", "model_inside", "goal_events", "contacts", "model_cycle", "view_track"]
 
 
 @njit(cache=True, nogil=True)
@@ -210,13 +210,169 @@ def model_inside(rows: np.ndarray, t: float, positions: np.ndarray, tol: float) 
 
 
 @njit(cache=True, nogil=True)
-def goal_events(positions: np.ndarray, goals: np.ndarray, tasked: np.ndarray, tol: float) -> tuple[np.ndarray, bool]:
-    """(arrived (P,), whether any arrived): the tasked people within tol of their goal (NaN: none)."""
+def goal_events(
+    positions: np.ndarray,
+    goals: np.ndarray,
+    tasked: np.ndarray,
+    tol: float,
+    draws: np.ndarray,
+    rates: np.ndarray,
+    dt: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(arrived, regoal): the indices of the tasked people within tol of their goal (NaN: none), and of the
+    tasked people with a goal whose draw (draws (P,), or empty: none) is below rate·dt (a random change)."""
     P = positions.shape[0]
-    arrived = np.zeros(P, dtype=np.bool_)
-    anyone = False
+    arrived = np.empty(P, dtype=np.int64)
+    regoal = np.empty(P, dtype=np.int64)
+    na = nr = 0
+    drawn = draws.shape[0] == P
     for p in range(P):
-        if tasked[p] and math.hypot(positions[p, 0] - goals[p, 0], positions[p, 1] - goals[p, 1]) < tol:
-            arrived[p] = True
-            anyone = True
-    return arrived, anyone
+        if not tasked[p]:
+            continue
+        if math.hypot(positions[p, 0] - goals[p, 0], positions[p, 1] - goals[p, 1]) < tol:
+            arrived[na] = p
+            na += 1
+        if drawn and draws[p] < rates[p] * dt and not math.isnan(goals[p, 0]):
+            regoal[nr] = p
+            nr += 1
+    return arrived[:na], regoal[:nr]
+
+
+@njit(cache=True, nogil=True)
+def contacts(
+    times: np.ndarray,
+    tt: np.ndarray,
+    pos: np.ndarray,
+    vel: np.ndarray,
+    T: float,
+    starts: np.ndarray,
+    ends: np.ndarray,
+    required: np.ndarray,
+    rest_speed: float,
+    tol: float,
+) -> tuple:
+    """:func:`wpg_gym.crowd.audit.crowd_contacts` on its substep path (tt (n, S), pos, vel (n, S, 2)): per
+    person the least clearance, contact, contact while moving, the first cycle of a contact (−1: none), and
+    the largest CoM speed at a contact; each clearance computed as there (the same floats)."""
+    n, S = tt.shape[0], tt.shape[1]
+    P = starts.shape[1]
+    mn = np.full(P, np.inf)
+    contact = np.zeros(P, dtype=np.bool_)
+    moving = np.zeros(P, dtype=np.bool_)
+    first = np.full(P, -1, dtype=np.int64)
+    vmax = -np.inf
+    for c in range(n):
+        for q in range(S):
+            frac = (tt[c, q] - times[c]) / T
+            speed = math.hypot(vel[c, q, 0], vel[c, q, 1])
+            for p in range(P):
+                mx = starts[c, p, 0] + frac * (ends[c, p, 0] - starts[c, p, 0])
+                my = starts[c, p, 1] + frac * (ends[c, p, 1] - starts[c, p, 1])
+                cl = math.hypot(pos[c, q, 0] - mx, pos[c, q, 1] - my) - required[p]
+                if cl < mn[p]:
+                    mn[p] = cl
+                if cl < -tol:
+                    if not contact[p]:
+                        first[p] = c
+                    contact[p] = True
+                    if speed >= rest_speed:
+                        moving[p] = True
+                    if speed > vmax:
+                        vmax = speed
+    return mn, contact, moving, first, vmax
+
+
+@njit(cache=True, nogil=True)
+def model_cycle(
+    buf: np.ndarray,
+    tbuf: np.ndarray,
+    lo: int,
+    hi: int,
+    t: float,
+    positions: np.ndarray,
+    tol: float,
+    memory: float,
+    ident: np.ndarray,
+    center: np.ndarray,
+    velocity: np.ndarray,
+    widen: np.ndarray,
+    last_outside: np.ndarray,
+) -> tuple:
+    """:meth:`wpg_gym.crowd.audit.ModelCheck.check` at t, then ``record`` of the new predictions at t, on the
+    check's buffer of rows [lo, hi) (buf (C, P, 8), their times tbuf (C,); hi < C): who is inside (P,), and
+    the new (lo, hi). last_outside is updated in place."""
+    P = positions.shape[0]
+    if hi > lo:
+        inside = model_inside(buf[lo:hi], t, positions, tol)
+        for p in range(P):
+            if not inside[p]:
+                last_outside[p] = t
+    else:
+        inside = np.ones(P, dtype=np.bool_)
+    # the live rows: those of the last memory seconds, kept in order at the front of the buffer when it is full
+    keep = t - memory - 1e-9
+    n = 0
+    for r in range(lo, hi):
+        if tbuf[r] >= keep:
+            n += 1
+    start = hi - n
+    suffix = True
+    for r in range(start, hi):
+        if not tbuf[r] >= keep:
+            suffix = False
+    if suffix:
+        lo = start
+    else:  # times out of order: the live ones, in order
+        q = lo
+        for r in range(lo, hi):
+            if tbuf[r] >= keep:
+                buf[q] = buf[r]
+                tbuf[q] = tbuf[r]
+                q += 1
+        hi = q
+    row = buf[hi]
+    row[:] = np.nan
+    sensed = np.zeros(P, dtype=np.bool_)
+    for k in range(ident.shape[0]):
+        p = ident[k]
+        if 0 <= p < P:
+            row[p, 0], row[p, 1] = center[k, 0], center[k, 1]
+            row[p, 2], row[p, 3] = velocity[k, 0], velocity[k, 1]
+            row[p, 4], row[p, 5], row[p, 6] = widen[k, 1], widen[k, 2], widen[k, 3]
+            row[p, 7] = widen[k, 0]
+            sensed[p] = True
+    for p in range(P):
+        if not sensed[p]:
+            last_outside[p] = t
+    tbuf[hi] = t
+    return inside, lo, hi + 1
+
+
+@njit(cache=True, nogil=True)
+def view_track(
+    points: np.ndarray,
+    radii: np.ndarray,
+    eye: np.ndarray,
+    heading: float,
+    rng: float,
+    fov: float,
+    occ_c: np.ndarray,
+    occ_r: np.ndarray,
+    hist: np.ndarray,
+    times: np.ndarray,
+    length: np.ndarray,
+    slot: int,
+    time: float,
+) -> tuple:
+    """:func:`in_view` then :func:`track` of the seen points as measured (a sensor without noise): (seen
+    indices (S,), their positions (S, 2), velocities (S, 2), windows (S,), radii (S,))."""
+    mask = in_view(points, eye, heading, rng, fov, occ_c, occ_r)
+    seen = np.flatnonzero(mask)
+    S = seen.shape[0]
+    measured = np.empty((S, 2))
+    r = np.empty(S)
+    for s in range(S):
+        measured[s, 0], measured[s, 1] = points[seen[s], 0], points[seen[s], 1]
+        r[s] = radii[seen[s]]
+    vel, windows = track(hist, times, length, slot, time, seen, measured)
+    return seen, measured, vel, windows, r

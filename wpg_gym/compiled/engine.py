@@ -36,11 +36,11 @@ from ..avoidance import CollisionAvoidance
 from ..forming import QPProblem
 from ..gait import Horizon
 from ..geometry import feet_corners, hull_halfplanes
-from ..obstacles import Circle, Person, Wall
+from ..obstacles import Circle, ObstacleSet, PendingObstacles, Person, Wall
 from ..plan import Plan
 from ..qp import Backend, DaqpBackend, QPResult, daqp_c
 from ..qp.daqp import _DAQP_STATUS, DAQP_INF
-from ..solving import LAZY_TOL, solve_problem
+from ..solving import LAZY_TOL, NOT_MEASURED, solve_problem
 from ..tasks import Rows
 from . import kernels
 
@@ -217,48 +217,33 @@ class CompiledEngine:
         """Obstacles of the kinds the kernels know (circles, people and walls)."""
         if obstacles is self._obstacles:
             return True
+        if isinstance(obstacles, (ObstacleSet, PendingObstacles)):
+            return obstacles.plain
         return all(type(o) in (Circle, Person, Wall) for o in obstacles)
 
     def _avoidance(self, mpc: WalkingMPC) -> tuple[bool, int]:
         """(rows on this cycle, the shift of the reference plan): the CollisionAvoidance task's rules."""
         av, plan = self.avoid, mpc.plan
-        rows_on = av is not None and bool(mpc.obstacles) and (plan is not None or av.first_cycle_rows)
+        rows_on = av is not None and len(mpc.obstacle_set) > 0 and (plan is not None or av.first_cycle_rows)
         off = max(0, mpc.cycle - plan.cycle) if (plan is not None and av is not None and av.shift) else 0
         return rows_on, off
 
     def _obstacle_arrays(self, obstacles: tuple) -> tuple:
         """(kind, centre, velocity, wall normal, required distance, margin δ, (stamp, ρ₀, ρ₁, ρ₂), stop margin)
-        of the obstacles, for the kernels (a person's widening, zeros for the other kinds)."""
+        of the obstacles, for the kernels (a person's widening, zeros for the other kinds): an
+        :class:`~wpg_gym.obstacles.ObstacleSet`'s own arrays (a crowd's, built with its people)."""
         if obstacles is not self._obstacles:
             av = self.avoid
             K = len(obstacles)
-            # one row per obstacle, one pass (a crowd's people change every cycle): kind, centre, velocity,
-            # wall normal, (stamp, widening); the columns are copied out contiguous
-            rows = []
-            for o in obstacles:
-                c, v = o.center, o.velocity
-                if isinstance(o, Wall):
-                    nx, ny = o.normal
-                    rows.append((1.0, c[0], c[1], v[0], v[1], nx, ny, 0.0, 0.0, 0.0, 0.0))
-                elif isinstance(o, Person):
-                    w0, w1, w2 = o.widening
-                    rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, o.stamp, w0, w1, w2))
-                else:
-                    rows.append((0.0, c[0], c[1], v[0], v[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
-            a = np.array(rows, dtype=float).reshape(K, 11)
-            kind = a[:, 0].astype(np.int64)
-            center = np.ascontiguousarray(a[:, 1:3])
-            vel = np.ascontiguousarray(a[:, 3:5])
-            normal = np.ascontiguousarray(a[:, 5:7])
-            widen = np.ascontiguousarray(a[:, 7:11])
+            cols = obstacles if isinstance(obstacles, PendingObstacles) else ObstacleSet.of(obstacles)
             if av and K:  # the task's required distances and margins (computed together, kept for these obstacles)
-                d, delta = (np.asarray(v, dtype=float) for v in av.distances(obstacles, self.T))
-                stop = np.asarray(av.stop_margins(obstacles, self.T), dtype=float)
+                d, delta = av.distances(cols, self.T)
+                stop = av.stop_margins(cols, self.T)
             else:
                 d = np.zeros(K) if not av else np.array([], dtype=float)
                 delta = np.zeros(K)
                 stop = np.zeros(K)
-            self._arrays = (kind, center, vel, normal, d, delta, widen, stop)
+            self._arrays = (cols.kind, cols.center, cols.velocity, cols.normal, d, delta, cols.widen, stop)
             self._obstacles = obstacles
         return self._arrays
 
@@ -315,7 +300,7 @@ class CompiledEngine:
             off,
             float(mpc.time),
             self.T,
-            self._obstacle_arrays(mpc.obstacles),
+            self._obstacle_arrays(mpc.obstacle_set),
             self.options(mpc, h),
             DAQP_INF,
             *self._structure(h),
@@ -345,8 +330,8 @@ class CompiledEngine:
         """The cycle's QPProblem (as the numpy path forms it) and what :meth:`plan` needs.
 
         args: the kernel's arguments when already built (:meth:`cycle`)."""
-        out = kernels.form_cycle(*(args if args is not None else self._form_args(mpc, h, p0)))
-        s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, clean = out
+        out = kernels.form_cycle(*(args if args is not None else self._form_args(mpc, h, p0)), True)
+        s, S, H, g, lb_x, ub_x, A, lb, ub, lazy_A, lazy_lb, bl, bu, sense, clean = out[:15]
         self._keep_structure(h, S, H)
         lazy = (
             [Rows(lazy_A, lazy_lb, _infs(len(lazy_lb)), lazy=True, label=CollisionAvoidance.name)]
@@ -401,7 +386,9 @@ class CompiledEngine:
         solve is not accepted (not optimal, inaccurate, a lazy row violated,
         non-finite input), :meth:`form` and :meth:`solve`: the same QP, formed
         again, and the full loop that adds lazy rows and measures an infeasible
-        problem.
+        problem. An infeasible first solve (DAQP's exit flag -1) with the phase-1 measure off
+        (``backend.measure_infeasible``, a crowd level's setting) is that loop's answer already: it is
+        returned as it would (infeasible, not measured), without solving the QP twice more.
         The result's solve time is DAQP's own measure of its setup and solve.
         """
         t0 = perf_counter()
@@ -417,6 +404,14 @@ class CompiledEngine:
                 self._accepted = (x, com, cop, steps)
                 self._fused_x = x
                 res = QPResult(x, "solved", True, int(iters), solve_time, float(viol), backend.name, _RAW[flag])
+                return None, (mpc.com.copy(), p0), res, perf_counter() - t0 - solve_time
+            if flag == -1 and not backend.measure_infeasible:
+                # DAQP found the first solve's rows infeasible: the thin path and solve_problem's loop would
+                # solve the same QP again (twice) to the same answer, and the lazy rows only add to it; the
+                # phase-1 measure is off, so the result is theirs: infeasible, not measured
+                solve_time = t_setup + t_solve
+                res = QPResult(None, "infeasible", False, int(iters), solve_time, math.inf, backend.name, _RAW[flag])
+                res.phase1_slack, res.phase1_status = None, NOT_MEASURED
                 return None, (mpc.com.copy(), p0), res, perf_counter() - t0 - solve_time
         problem, data = self.form(mpc, h, p0, args)  # the same arguments: the same QP
         t1 = perf_counter()

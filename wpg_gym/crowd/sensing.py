@@ -19,13 +19,14 @@ declared model (:mod:`.prediction`).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import checks
-from ..obstacles import Circle, Person
+from ..obstacles import Circle, ObstacleSet, PendingObstacles, Person
 from .people import CrowdTruth
 from .prediction import MotionModel, widening
 
@@ -110,6 +111,8 @@ class Sensor:
         self._length = np.zeros(0, dtype=int)
         self._slot = -1
         self.last: Sensed | None = None
+        #: the widenings by track length, for a model without speed in them: ((model, noise, T), tuples, array)
+        self._widenings: tuple | None = None
         self._occluders: tuple = (None,)  # (the statics, their centres, their radii) for the compiled view
 
     def _noisy(self, p: np.ndarray) -> np.ndarray:
@@ -150,7 +153,8 @@ class Sensor:
     def _sense_compiled(
         self, truth: CrowdTruth, eye: np.ndarray, heading: float, statics: tuple[Circle, ...]
     ) -> Sensed:
-        """:meth:`sense` with the view and the tracks in two numba calls (the noise drawn as there)."""
+        """:meth:`sense` with the view and the tracks in numba: one call without noise, two with it (the noise
+        drawn between them, as there)."""
         from ..compiled import crowd_kernels as ck
 
         c = self.config
@@ -166,6 +170,25 @@ class Sensor:
         else:
             occ_c, occ_r = _NO_DISCS, _NO_RADII
         eye = np.asarray(eye, dtype=float)
+        if c.noise <= 0.0:  # nothing drawn: the view and the tracks in one call
+            self._slot = (self._slot + 1) % (c.window + 1)
+            seen, measured, vel, windows, radii = ck.view_track(
+                truth.positions,
+                truth.radii,
+                eye,
+                float(heading),
+                c.range,
+                c.fov,
+                occ_c,
+                occ_r,
+                self._hist,
+                self._times,
+                self._length,
+                self._slot,
+                float(truth.time),
+            )
+            self.last = Sensed(truth.time, seen, measured, vel, radii, windows)
+            return self.last
         seen = np.flatnonzero(ck.in_view(truth.positions, eye, float(heading), c.range, c.fov, occ_c, occ_r))
         measured = self._noisy(truth.positions[seen])
         self._slot = (self._slot + 1) % (c.window + 1)
@@ -173,23 +196,63 @@ class Sensor:
         self.last = Sensed(truth.time, seen, measured, vel, truth.radii[seen].copy(), windows)
         return self.last
 
-    def beliefs(self, model: MotionModel, T: float) -> tuple[Person, ...]:
-        """The last sensed people as the filter's obstacles: predicted at constant velocity, widened by ``model``."""
+    def beliefs(self, model: MotionModel, T: float) -> ObstacleSet:
+        """The last sensed people as the filter's obstacles: predicted at constant velocity, widened by ``model``.
+
+        An :class:`~wpg_gym.obstacles.ObstacleSet` of :class:`~wpg_gym.obstacles.Person`, their fields also
+        as arrays (the compiled engine and the model check read those)."""
+        b = self.belief_arrays(model, T)
+        return b.objects() if isinstance(b, PendingObstacles) else b
+
+    def belief_arrays(self, model: MotionModel, T: float) -> ObstacleSet | PendingObstacles:
+        """:meth:`beliefs`, pending: the arrays now, the Person objects made when first asked for."""
         s = self.last
         if s is None:
-            return ()
+            return _NO_PEOPLE
+        K = len(s.ids)
         noise = self.config.noise
-        centers = (s.positions - s.time * s.velocities).tolist()
+        center = s.positions - s.time * s.velocities
         vels = s.velocities.tolist()
-        speeds = np.hypot(s.velocities[:, 0], s.velocities[:, 1]).tolist()
-        radii, ids, windows, stamp = s.radii.tolist(), s.ids.tolist(), s.windows.tolist(), float(s.time)
-        # one widening per track length and speed: tracks of a full window share theirs (no speed in it)
-        rho = {}
-        out = []
-        for k in range(len(ids)):
-            key = (windows[k], speeds[k] if model.kind == "speed" else 0.0)
-            w = rho.get(key)
-            if w is None:
-                w = rho[key] = widening(model, noise, windows[k], T, speeds[k])
-            out.append(Person.trusted(tuple(centers[k]), radii[k], tuple(vels[k]), stamp, w, ids[k]))
-        return tuple(out)
+        stamp = float(s.time)
+        if model.kind == "speed":  # one widening per track length and speed
+            speeds = np.hypot(s.velocities[:, 0], s.velocities[:, 1]).tolist()
+            windows = s.windows.tolist()
+            rho: dict = {}
+            ws = []
+            for k in range(K):
+                key = (windows[k], speeds[k])
+                w = rho.get(key)
+                if w is None:
+                    w = rho[key] = widening(model, noise, windows[k], T, speeds[k])
+                ws.append(w)
+            rows = np.array(ws, dtype=float).reshape(K, 3)
+        else:  # no speed in it: one widening per track length, kept while the model, noise and T are the same
+            key = (model, noise, float(T))
+            table = self._widenings
+            if table is None or table[0] != key:
+                ws_all = [widening(model, noise, w, T, 0.0) for w in range(self.config.window + 1)]
+                table = self._widenings = (key, ws_all, np.array(ws_all, dtype=float).reshape(-1, 3))
+            ws = [table[1][w] for w in s.windows.tolist()]
+            rows = table[2][s.windows]
+        widen = np.empty((K, 4))
+        widen[:, 0] = stamp
+        widen[:, 1:] = rows
+        speed = np.array([math.hypot(vx, vy) for vx, vy in vels], dtype=float).reshape(K)  # each Person's speed
+
+        def persons() -> tuple[Person, ...]:
+            return tuple(
+                map(
+                    Person.trusted,
+                    map(tuple, center.tolist()),
+                    s.radii.tolist(),
+                    map(tuple, vels),
+                    itertools.repeat(stamp, K),
+                    ws,
+                    s.ids.tolist(),
+                )
+            )
+
+        return ObstacleSet.people(persons, center, s.velocities, s.radii, speed, widen, s.ids)  # pending
+
+
+_NO_PEOPLE = ObstacleSet.people((), np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros((0, 4)), ())

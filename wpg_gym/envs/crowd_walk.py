@@ -47,7 +47,8 @@ from ..crowd.audit import ModelCheck, crowd_contacts
 from ..crowd.people import Crowd, CrowdTruth
 from ..crowd.prediction import MODELS, MotionModel
 from ..crowd.sensing import Sensor, SensorConfig
-from ..obstacles import Circle, Person, Wall
+from ..geometry import required_distance
+from ..obstacles import Circle, ObstacleSet, PendingObstacles, Person, Wall
 from .crowd_scenes import SCENE_KINDS, CrowdScene, draw_scene
 from .observation import ObservationLayout
 from .safe_walk import START, SafeWalkEnv, StepResult
@@ -56,6 +57,8 @@ __all__ = ["CrowdConfig", "CrowdWalkEnv", "DENSITIES", "CROWD_ENV_FIELDS", "chec
 
 #: the room's density presets (people per m²)
 DENSITIES = {"sparse": 0.05, "medium": 0.1, "dense": 0.2, "packed": 0.3}
+
+_ZERO2 = np.zeros(2)
 
 
 @dataclass(frozen=True)
@@ -271,8 +274,9 @@ class CrowdWalkEnv(SafeWalkEnv):
         self.crowd: Crowd | None = None
         self.crowd_alone: Crowd | None = None  # the disturbance's twin crowd (measure_disturbance)
         self.sensor = Sensor(self.crowd_cfg.sensor())
-        self.beliefs: tuple = ()
+        self._belief_set: tuple | PendingObstacles = ()  # the sensed people, their objects made when read
         self.model_check: ModelCheck | None = None
+        self._static_slots: ObstacleSet | None = None
         self._cycle_truth: list[tuple[np.ndarray, np.ndarray]] = []
         self._cycle_outside: list[np.ndarray] = []
         self._crowd_step: dict[str, Any] = {}
@@ -319,7 +323,9 @@ class CrowdWalkEnv(SafeWalkEnv):
         self.crowd_alone = crowd(False) if c.measure_disturbance else None
         self.people_path = np.zeros(len(self.crowd))
         self.people_path_alone = np.zeros(len(self.crowd))
-        self.static_obstacles = (*scene.statics, *scene.walls)
+        # the statics and walls with their arrays, which every cycle's obstacle set starts with
+        self.static_obstacles = ObstacleSet.of((*scene.statics, *scene.walls))
+        self._static_slots = None  # the statics' observation arrays (kept for the episode, see _obs)
         # a contact with a person is bodies touching (CrowdNav's collision); the filter keeps the safety margin too
         self.people_required = self.crowd.radii + self.robot.robot_radius
         N = self.filter.mpc.N
@@ -332,7 +338,7 @@ class CrowdWalkEnv(SafeWalkEnv):
             if self.crowd_alone is not None:
                 self.crowd_alone.step(T, START, still)
             self._sense((k + 1 - c.window) * T)
-        self._crowd_step = {"outside": False, "sensed": len(self.beliefs), "in_model": len(self.crowd)}
+        self._crowd_step = {"outside": False, "sensed": len(self._belief_set), "in_model": len(self.crowd)}
         obs, _ = self._start_episode(np.asarray(scene.goal, dtype=float), self.static_obstacles)
         info = {
             "goal": self.goal.copy(),
@@ -341,6 +347,17 @@ class CrowdWalkEnv(SafeWalkEnv):
             "scene": c.scene,
         }
         return obs, info
+
+    @property
+    def beliefs(self) -> tuple[Person, ...]:
+        """The sensed people given to the filter at the last cycle: :class:`~wpg_gym.obstacles.Person`
+        obstacles (an :class:`~wpg_gym.obstacles.ObstacleSet`), made when first read."""
+        b = self._belief_set
+        return b.objects() if isinstance(b, PendingObstacles) else b
+
+    @beliefs.setter
+    def beliefs(self, people: tuple[Person, ...]) -> None:
+        self._belief_set = people
 
     def _heading(self) -> float:
         return float(self.filter.feet.midpoint()[1])
@@ -352,10 +369,9 @@ class CrowdWalkEnv(SafeWalkEnv):
         eye = self.filter.com[[0, 3]]
         statics = self.scene_drawn.statics if self.crowd_cfg.occlusion else ()
         self.sensor.sense(truth, eye, self._heading(), statics)
-        self.model_check.check(truth)
-        self.beliefs = self.sensor.beliefs(self.model, self.filter.mpc.T)
-        self.model_check.record(self.beliefs, time)
-        self.filter.set_obstacles((*self.static_obstacles, *self.beliefs))
+        self._belief_set = self.sensor.belief_arrays(self.model, self.filter.mpc.T)
+        self.model_check.check_record(truth, self._belief_set)  # the last predictions checked, then these recorded
+        self.filter.set_obstacles(ObstacleSet.join(self.static_obstacles, self._belief_set))
 
     def _on_cycle(self, rec) -> None:
         """After an executed cycle: the people step (the robot where the cycle started), then are sensed."""
@@ -383,7 +399,9 @@ class CrowdWalkEnv(SafeWalkEnv):
         n = len(self._cycle_truth)
         starts = np.array([a for a, _ in self._cycle_truth]).reshape(n, P, 2)
         ends = np.array([b for _, b in self._cycle_truth]).reshape(n, P, 2)
-        cc = crowd_contacts(out.times, out.com, out.cop, m.T, m.omega, starts, ends, self.people_required)
+        cc = crowd_contacts(
+            out.times, out.com, out.cop, m.T, m.omega, starts, ends, self.people_required, compiled=self._compiled
+        )
         # a person outside at the start of the cycle of its contact, or at its end (the contact's own cycle)
         P_idx = np.arange(P)
         j = np.maximum(cc.first_cycle, 0)
@@ -399,7 +417,7 @@ class CrowdWalkEnv(SafeWalkEnv):
         self._crowd_step = {
             "outside": bool(outside.any()),
             "moving_in_model": bool((cc.moving & ~outside).any() or s.moving_contact),
-            "sensed": len(self.beliefs),
+            "sensed": len(self._belief_set),
             "in_model": int((~self.model_check.outside_recently(float(self.filter.time))).sum()),
             "contact_people": np.flatnonzero(cc.contact).tolist(),
             "person_clearance": float(cc.min_clearance.min()) if len(cc.min_clearance) else math.inf,
@@ -427,9 +445,37 @@ class CrowdWalkEnv(SafeWalkEnv):
     # ------------------------------------------------------------------ observation
     def _obs(self) -> np.ndarray:
         c = self.filter.com[[0, 3]]
-        slots = (*self.scene_drawn.statics, *(_nearest_on_wall(w, c) for w in self.scene_drawn.walls), *self.beliefs)
+        walls = tuple(_nearest_on_wall(w, c) for w in self.scene_drawn.walls)
         rr, margin = self.robot.robot_radius, self.robot.safety_margin
-        return self.layout.fill(self._observed(slots, [o.required(rr, margin) for o in slots]))
+        if not self._compiled:
+            slots = (*self.scene_drawn.statics, *walls, *self.beliefs)
+            return self.layout.fill(self._observed(slots, [o.required(rr, margin) for o in slots]))
+        # the same slots as arrays, for the observation kernel: statics, the walls' nearest points, the people
+        if self._static_slots is None:
+            self._static_slots = ObstacleSet.of(self.scene_drawn.statics)
+        slots = ObstacleSet.join(self._static_slots, ObstacleSet.of(walls), self._belief_set)
+        f = self.filter
+        last = self._last or {}
+        return self._kernels.observe(
+            self.goal,
+            f.com,
+            f.feet.of(f.support),
+            f.feet.of("left" if f.support == "right" else "right"),
+            f.support == "left",
+            f.standing,
+            f.time,
+            slots.kind,
+            slots.center,
+            slots.velocity,
+            slots.radius,
+            slots.normal,
+            required_distance(slots.radius, rr, margin),
+            last.get("correction", _ZERO2),
+            bool(last.get("intervened")),
+            self.layout.n_obstacles,
+            self.layout.low,
+            self.layout.high,
+        )
 
     # ------------------------------------------------------------------ rendering
     def _scene(self):
