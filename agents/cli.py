@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import wpg_gym
+from wpg_gym.benchmark.cli import crowd_fields
 from wpg_gym.config import CONFIG_DIR, ConfigError, find_config, shipped_configs
 from wpg_gym.filter import FILTER_NAMES
 
@@ -71,20 +72,10 @@ def _policy_arguments(p: argparse.ArgumentParser, episodes: int) -> None:
     )
     p.add_argument(
         "--crowd",
-        type=_crowd_fields,
+        type=crowd_fields,
         metavar="JSON",
         help="a crowd level's CrowdConfig fields over the level's, e.g. '{\"density\": 0.05}'",
     )
-
-
-def _crowd_fields(s: str) -> dict[str, Any]:
-    try:
-        value = json.loads(s)
-    except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"a JSON mapping of CrowdConfig fields, got {s!r} ({exc.msg})") from None
-    if not isinstance(value, dict):
-        raise argparse.ArgumentTypeError(f"a JSON mapping of CrowdConfig fields, got {s!r}")
-    return value
 
 
 def _policy(a: argparse.Namespace) -> tuple[Any, str, str | None, str]:

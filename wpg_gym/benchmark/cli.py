@@ -31,7 +31,7 @@ from ..filter import FILTER_NAMES
 from .episodes import CROWD_LEVELS, ENV_IDS_BY_LEVEL, PolicySpec
 from .runner import DEFAULT_FILTERS, DEFAULT_POLICIES, BenchConfig
 
-__all__ = ["add_bench_command", "cmd_bench", "config_from_args", "DEFAULT_EPISODES", "FULL_EPISODES"]
+__all__ = ["add_bench_command", "cmd_bench", "config_from_args", "crowd_fields", "DEFAULT_EPISODES", "FULL_EPISODES"]
 
 #: layouts per level of the default run (sized to finish in under 5 minutes on 2 cores)
 DEFAULT_EPISODES = 10
@@ -163,7 +163,7 @@ def add_bench_command(sub: Any) -> argparse.ArgumentParser:
     )
     b.add_argument(
         "--crowd",
-        type=_crowd_fields,
+        type=crowd_fields,
         default=None,
         metavar="JSON",
         help="CrowdConfig fields over the crowd levels' own, e.g. '{\"a_max\": 0.1}' (needs level 3 or 4)",
@@ -196,7 +196,8 @@ class _UsageError(ValueError):
     pass
 
 
-def _crowd_fields(s: str) -> dict[str, Any]:
+def crowd_fields(s: str) -> dict[str, Any]:
+    """An argparse type: a JSON mapping of CrowdConfig fields (``--crowd``; checked against a level later)."""
     try:
         value = json.loads(s)
     except json.JSONDecodeError as exc:
