@@ -58,8 +58,6 @@ __all__ = ["CrowdConfig", "CrowdWalkEnv", "DENSITIES", "CROWD_ENV_FIELDS", "chec
 #: the room's density presets (people per m²)
 DENSITIES = {"sparse": 0.05, "medium": 0.1, "dense": 0.2, "packed": 0.3}
 
-_ZERO2 = np.zeros(2)
-
 
 @dataclass(frozen=True)
 class CrowdConfig:
@@ -454,28 +452,8 @@ class CrowdWalkEnv(SafeWalkEnv):
         if self._static_slots is None:
             self._static_slots = ObstacleSet.of(self.scene_drawn.statics)
         slots = ObstacleSet.join(self._static_slots, ObstacleSet.of(walls), self._belief_set)
-        f = self.filter
-        last = self._last or {}
-        return self._kernels.observe(
-            self.goal,
-            f.com,
-            f.feet.of(f.support),
-            f.feet.of("left" if f.support == "right" else "right"),
-            f.support == "left",
-            f.standing,
-            f.time,
-            slots.kind,
-            slots.center,
-            slots.velocity,
-            slots.radius,
-            slots.normal,
-            required_distance(slots.radius, rr, margin),
-            last.get("correction", _ZERO2),
-            bool(last.get("intervened")),
-            self.layout.n_obstacles,
-            self.layout.low,
-            self.layout.high,
-        )
+        required = required_distance(slots.radius, rr, margin)
+        return self._observe_arrays(slots.kind, slots.center, slots.velocity, slots.radius, slots.normal, required)
 
     # ------------------------------------------------------------------ rendering
     def _scene(self):

@@ -692,26 +692,35 @@ class SafeWalkEnv(gym.Env):
 
     # ------------------------------------------------------------------ observation
     def _obs(self) -> np.ndarray:
+        if self._compiled:
+            return self._observe_arrays(*self._obstacle_arrays, self.required)
+        return self.layout.fill(self._observed(self.obstacles, self.required))
+
+    def _observe_arrays(self, kind, center, velocity, radius, normal, required) -> np.ndarray:
+        """The observation from the compiled kernel, the slots' obstacles as arrays (what :meth:`_observed`
+        and ObservationLayout.fill make on the numpy path)."""
         f = self.filter
         last = self._last or {}
-        if self._compiled:
-            return self._kernels.observe(
-                self.goal,
-                f.com,
-                f.feet.of(f.support),
-                f.feet.of("left" if f.support == "right" else "right"),
-                f.support == "left",
-                f.standing,
-                f.time,
-                *self._obstacle_arrays,
-                self.required,
-                last.get("correction", _ZERO2),
-                bool(last.get("intervened")),
-                self.layout.n_obstacles,
-                self.layout.low,
-                self.layout.high,
-            )
-        return self.layout.fill(self._observed(self.obstacles, self.required))
+        return self._kernels.observe(
+            self.goal,
+            f.com,
+            f.feet.of(f.support),
+            f.feet.of("left" if f.support == "right" else "right"),
+            f.support == "left",
+            f.standing,
+            f.time,
+            kind,
+            center,
+            velocity,
+            radius,
+            normal,
+            required,
+            last.get("correction", _ZERO2),
+            bool(last.get("intervened")),
+            self.layout.n_obstacles,
+            self.layout.low,
+            self.layout.high,
+        )
 
     def _observed(self, obstacles: Sequence, required: Sequence[float]) -> ObservedState:
         """What the observation is made of now, with these obstacles in its slots."""
