@@ -47,6 +47,7 @@ class CycleChecker:
         self.engine = mpc.engine or CompiledEngine(mpc)
         self.cycles = 0
         self.with_rows = 0
+        self.lengths: set[int] = set()  # the horizons' lengths met (a filter's shrink towards its landing)
         self.prepare = mpc.prepare
         mpc.prepare = self
 
@@ -75,6 +76,7 @@ class CycleChecker:
                 assert_close(getattr(p1, name), getattr(p2, name), f"plan.{name}")
             self.cycles += 1
             self.with_rows += len(ref.A) > 0
+            self.lengths.add(h.N)
         return self.prepare(force_fallback)
 
 
@@ -113,6 +115,7 @@ def test_filter_cycles_match(env_id):
     chk = CycleChecker(env.filter.mpc)
     random_rollouts(env, range(3), 25)
     assert chk.cycles > 300 and chk.with_rows > 300
+    assert chk.lengths == set(range(11, 23))  # walking plans end 9 samples after their landing: 18 down to 11
 
 
 def test_hessians_shared_by_left_and_right_steps_are_the_fresh_ones():

@@ -22,6 +22,7 @@ import math
 import numpy as np
 import pytest
 
+from wpg_gym.config import ConfigError, FilterConfig
 from wpg_gym.filter import MPCFilter, PassThroughFilter, RobotState
 from wpg_gym.geometry import rot
 from wpg_gym.obstacles import Circle
@@ -297,7 +298,9 @@ def test_fallback_robot_ends_standing_at_rest():
     assert [o.report.started_from_standing for o in outs] == [False, True, True, True]
     assert all(o.report.fallback and o.report.standing for o in outs)
     cops = np.concatenate([o.cop for o in outs])
-    np.testing.assert_array_equal(cops[:15], committed.cop[1:16])  # the plan, to its end
+    L = len(committed.cop)  # made at the step's last cycle: its landing, then walking_stop_cycles to rest
+    assert L == 2 + f.config.walking_stop_cycles
+    np.testing.assert_array_equal(cops[: L - 1], committed.cop[1:])  # the plan, to its end
     w = f.mpc.omega
     assert np.abs(capture_point(f.com, w) - foot[:2]).max() < 1e-6
     assert np.abs(f.com[[1, 4]]).max() < 1e-3
@@ -551,3 +554,44 @@ def test_fast_robot_reports_figures_or_explained_statuses():
             assert f["phase1_slack"] is not None and math.isfinite(f["phase1_slack"])
         assert not (term or trunc)
     assert infeasible >= 4
+
+
+def _plan_lengths(out) -> list[int]:
+    return [len(r.plan.com) for r in out.records if r.plan is not None]
+
+
+def test_walking_plans_end_at_rest_walking_stop_cycles_after_their_landing():
+    """From standing the preview is the horizon (6 DS, TDS, 7 SS, the landing TDS and 7 samples to rest: 22);
+    walking, each plan ends 9 samples after its landing (18 at a step's first cycle, one fewer at each
+    later one), and every plan ends at rest over its landed foot."""
+    f = MPCFilter()
+    k = f.config.walking_stop_cycles
+    assert k == 9 and f.mpc.N == 22
+    outs = walk_forward(f, 4)
+    assert outs[0].report.started_from_standing and not outs[1].report.started_from_standing
+    assert _plan_lengths(outs[0]) == [min(22, 15 - j + k) for j in range(14)]
+    for o in outs[1:]:
+        assert _plan_lengths(o) == [9 - j + k for j in range(8)]
+    w = f.mpc.omega
+    for o in outs:
+        for r in o.records:
+            c = r.plan.com[-1]
+            assert np.abs(c[[1, 4, 2, 5]]).max() < 1e-8  # at rest: no velocity, no acceleration
+            assert np.abs(capture_point(c, w) - r.plan.cop[-1]).max() < 1e-8
+
+
+def test_walking_stop_cycles_none_keeps_every_plan_the_whole_horizon():
+    f = MPCFilter(config=FilterConfig(walking_stop_cycles=None))
+    outs = walk_forward(f, 3)
+    assert {n for o in outs for n in _plan_lengths(o)} == {22}
+    g = MPCFilter()
+    g_outs = walk_forward(g, 3)
+    # the same robot walks the same steps, ending each plan sooner
+    for a, b in zip(outs, g_outs):
+        np.testing.assert_allclose(a.report.certified, b.report.certified, atol=0.02)
+
+
+@pytest.mark.parametrize("bad", [0, 51, 2.5, "9"])
+def test_walking_stop_cycles_out_of_range_is_refused(bad):
+    with pytest.raises(ConfigError, match="filter.walking_stop_cycles"):
+        FilterConfig(walking_stop_cycles=bad)

@@ -69,9 +69,9 @@ def test_head_on_person_from_the_issue_meets_a_robot_at_rest():
     )
     assert moving_contacts(steps) == []
     info, o = steps[-1]
-    if info["collision"]:  # the person walks into the robot: at rest
+    if info["collision"]:  # the person walks into the robot: at rest (the audit's speed at the contact)
         assert info["collision_standing"]
-        assert np.hypot(o.com[:, 1], o.com[:, 4]).max() < REST_SPEED
+        assert np.hypot(o.com[-1, 1], o.com[-1, 4]) < REST_SPEED
 
 
 def pinned(kind: str, speed: float, offset: float) -> tuple[float, ...]:

@@ -100,9 +100,9 @@ def reference_positions(ctx: FormContext, shift: bool) -> tuple[np.ndarray, np.n
     com = plan.com
     off = max(0, ctx.cycle - plan.cycle) if shift else 0
     L = len(com)
-    if off == 0:
-        ref = com[:N, 0::3]
-    elif off < L:
+    if off + N <= L:
+        ref = com[off : off + N, 0::3]
+    elif off < L:  # the plan ends inside this horizon (a longer one, or the plan shifted): held after its end
         ref = np.empty((N, 2))
         ref[: L - off] = com[off:, 0::3]
         ref[L - off :] = com[-1, 0::3]

@@ -40,6 +40,7 @@ difference between ``humoto`` and ``mpc`` is what this project's additions buy. 
 | ``avoidance.path_rows`` | False | True | stops off people's predicted paths |
 | ``filter.rest`` | False: plans end capturable (ξ_N = z_N) | True: at rest (ċ_N = 0) | people touch it only at rest |
 | ``filter.stop_cycles``, ``mpc.N`` | 1, 16 (HuMoTo's N) | 7, 22 | the samples the rest constraint needs |
+| ``filter.walking_stop_cycles`` | None: every plan spans N | 9 after the landing | 1.8 s ahead at most |
 
 Kept from the project's filter, because they are the filter's frame rather than collision rows: the plan
 ends standing on the landed foot with HuMoTo's terminal constraint (wpg04's "v2"), the certified footstep
@@ -77,7 +78,7 @@ HUMOTO_AVOIDANCE = AvoidanceConfig(
     robot_speed=0.0,
 )
 #: plans that end capturable, not at rest: the 16 samples of HuMoTo's walks suffice
-HUMOTO_FILTER = FilterConfig(rest=False, stop_cycles=1)
+HUMOTO_FILTER = FilterConfig(rest=False, stop_cycles=1, walking_stop_cycles=None)
 
 
 class HumotoFilter(MPCFilter, name="humoto"):

@@ -308,7 +308,12 @@ class FilterConfig:
     only capturable. ``stop_cycles``: the samples a plan has after its
     landing to come to rest; the filter's horizon is start DS + TDS + SS +
     TDS + stop_cycles = 22 by default (with rest, 20 or fewer certify no
-    first step: stopping takes about 6 samples).
+    first step: stopping takes about 6 samples). ``walking_stop_cycles``:
+    the samples a plan has after its landing once the robot walks; its
+    preview ends there, at rest (at most the horizon): 18 samples at a
+    step's first cycle, one fewer at each later cycle, so the widened
+    discs of people are taken 1.8 s ahead at most, not 2.2 s
+    (formulation §5.4). None: every plan spans the whole horizon.
     """
 
     mode: str = "mpc"
@@ -326,9 +331,15 @@ class FilterConfig:
     # plans end at rest, stop_cycles after the landing
     rest: bool = True
     stop_cycles: int = 7
+    # walking, plans end at rest this many samples after their landing (None: every plan spans the horizon)
+    walking_stop_cycles: int | None = 9
 
     def __post_init__(self) -> None:
         _choice("filter.mode", self.mode, ("mpc", "none"))
+        if self.walking_stop_cycles is not None:
+            object.__setattr__(
+                self, "walking_stop_cycles", _int("filter.walking_stop_cycles", self.walking_stop_cycles, 1, 50)
+            )
         object.__setattr__(self, "ss_cycles", _int("filter.ss_cycles", self.ss_cycles, 1, 50))
         object.__setattr__(self, "tds_cycles", _int("filter.tds_cycles", self.tds_cycles, 1, 10))
         object.__setattr__(self, "start_ds_cycles", _int("filter.start_ds_cycles", self.start_ds_cycles, 1, 50))

@@ -270,6 +270,7 @@ class SafetyFilter:
             cfg, stances=[Stance(StanceType.DS, _LONG)], levels=[hard, soft], horizons_kept=_HORIZONS_KEPT
         )
         self.mpc.fallback.gain = c.standing_gain
+        self.mpc.final_samples = c.walking_stop_cycles
         self.step_duration = (c.ss_cycles + c.tds_cycles) * self.mpc_config.T
         #: called after every executed cycle with its record, before the next is formed: the world moves
         #: (people step, the sensor reads them) and may give the filter new obstacles (set_obstacles)

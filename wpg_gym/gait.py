@@ -336,7 +336,18 @@ class Schedule:
     slices it, hashed in C).
     """
 
-    __slots__ = ("stances", "durations", "ends", "patterns", "yaws", "yaw_array", "velocities", "keys", "_windows")
+    __slots__ = (
+        "stances",
+        "durations",
+        "ends",
+        "patterns",
+        "yaws",
+        "yaw_array",
+        "velocities",
+        "keys",
+        "first_final",
+        "_windows",
+    )
 
     def __init__(self, stances: Sequence[Stance]) -> None:
         self.stances = list(stances)
@@ -357,6 +368,8 @@ class Schedule:
         self.yaw_array = np.array(yaws, dtype=float)
         self.velocities = np.array(velocities, dtype=float).reshape(-1, 2)
         self.keys = tuple(keys)
+        #: the index of the first final stance (a plan that ends standing), or None
+        self.first_final = next((i for i, st in enumerate(self.stances) if st.final), None)
         #: per window of stances (index, end): what every preview over it reads (see _window)
         self._windows: dict[tuple[int, int], tuple] = {}
 

@@ -106,6 +106,11 @@ class WalkingMPC:
         self.omega = omega(r.g, r.com_height)
         self.T, self.N = m.T, m.N
         self.pred = prediction_matrices(self.T, self.omega, self.N)
+        self._preds = {self.N: self.pred}
+        #: where each preview ends: None, N samples ahead (a walk's horizon); an int s, s samples into the
+        #: final stance, at most N (the safety filter's plans, which end at rest ``stop_cycles`` after
+        #: their landing: the horizon shrinks as the landing nears)
+        self.final_samples: int | None = None
         self.schedule = Schedule(stances if stances is not None else walk_stances(config.walk, r, self.T))
         if levels is None:
             levels = [[build_task(t, config) for t in level] for level in config.hierarchy]
@@ -214,13 +219,35 @@ class WalkingMPC:
 
     def _horizon_here(self) -> Horizon | None:
         sched, index, elapsed, N = self.schedule, self.index, self.elapsed, self.N
+        if self.final_samples is not None:
+            N = self.horizon_length(index, elapsed)
         end = sched.covered(index, elapsed, N)
         if end is None:
             return None
         return self._horizons.get(
-            sched.key_at(index, elapsed, end),
+            (N, sched.key_at(index, elapsed, end)),
             lambda: preview_covered(sched, index, elapsed, end, N, self.config.robot),
         )
+
+    def horizon_length(self, index: int, elapsed: int) -> int:
+        """The preview's length from (index, elapsed): N, or ``final_samples`` into the schedule's first
+        final stance when that comes sooner (at least 2 samples)."""
+        if self.final_samples is None:
+            return self.N
+        sched = self.schedule
+        final = sched.first_final
+        if final is None:
+            return self.N
+        start = sched.ends[index - 1] if index else 0
+        to_final = max(0, (sched.ends[final - 1] if final else 0) - start - elapsed)
+        return max(2, min(self.N, to_final + self.final_samples))
+
+    def prediction(self, n: int):
+        """The prediction matrices of an n-sample horizon (kept per length)."""
+        pred = self._preds.get(n)
+        if pred is None:
+            pred = self._preds[n] = prediction_matrices(self.T, self.omega, n)
+        return pred
 
     def support_position(self, owner: int | None = None) -> np.ndarray:
         """p0: SS → the support foot; DS → the feet midpoint; TDS → its owner's support."""
@@ -240,7 +267,7 @@ class WalkingMPC:
         cond = h.cache.get("cond")
         if cond is None:
             cond = h.cache["cond"] = _CONDENSED.get(
-                (self.T, self.omega, h.signature()), lambda: condense_structure(self.pred, h)
+                (self.T, self.omega, h.signature()), lambda: condense_structure(self.prediction(h.N), h)
             )
         return cond
 
@@ -249,7 +276,7 @@ class WalkingMPC:
         cond = self.condensed(h)
         if p0 is None:
             p0 = self.support_position(self.index + h.owner0)
-        s = offsets(self.pred, self.com, p0)
+        s = offsets(self.prediction(h.N), self.com, p0)
         return FormContext(
             h,
             cond,

@@ -126,19 +126,15 @@ class CompiledEngine:
         pred = mpc.pred
         self.omega, self.T = float(mpc.omega), float(mpc.T)
         self.A, self.B = np.ascontiguousarray(pred.A), np.ascontiguousarray(pred.B)  # one interval of the model
-        self.K = np.ascontiguousarray(pred.K)
-        self.U = np.ascontiguousarray(np.stack([pred.U_p, pred.U_v, pred.U_a, pred.O_u]))
-        self.CU = np.ascontiguousarray(np.cumsum(self.U[:, :, ::-1], axis=2)[:, :, ::-1])
         gains = {type(t): t.gain * t.gain for t in mpc.soft_levels[0]}
         self.w_v = gains.get(T.CoMVelocity, 0.0)
         self.w_zd = gains.get(T.CoPVelocity, 0.0)
         self.w_z = gains.get(T.CoPPosition, 0.0)
         self.w_p = gains.get(T.FootstepProposal, 0.0)
-        G = self.w_v * (pred.U_v.T @ pred.U_v) + self.w_zd * (pred.O_u.T @ pred.O_u)
-        C = np.cumsum(G[:, ::-1], axis=1)[:, ::-1]
-        self.G = np.ascontiguousarray(G)
-        self.C = np.ascontiguousarray(C)
-        self.D = np.ascontiguousarray(np.cumsum(C[::-1], axis=0)[::-1])
+        #: the kernels' model arrays (K, U, CU, G, C, D) per horizon length (a filter's shrinks, see
+        #: WalkingMPC.final_samples); the MPC's own length first
+        self._models: dict[int, tuple] = {}
+        self.K, self.U, self.CU, self.G, self.C, self.D = self.model(mpc, mpc.N)
         hard = {type(t): t for t in mpc.hard_tasks}
         self.terminal = T.TerminalConstraint in hard
         self.rest = T.RestConstraint in hard
@@ -174,6 +170,26 @@ class CompiledEngine:
         #: patterns), or as few as the MPC keeps horizons (the filter's, with the policy's yaws, never repeat)
         self._hessians = caching.Memo("compiled.hessians", min(64, mpc.horizons_kept))
         self._arrays: tuple = ()
+
+    def model(self, mpc: WalkingMPC, n: int) -> tuple:
+        """(K, U, CU, G, C, D) of an n-sample horizon: the prediction and the objective's structural sums."""
+        kept = self._models.get(n)
+        if kept is None:
+            pred = mpc.prediction(n)
+            U = np.ascontiguousarray(np.stack([pred.U_p, pred.U_v, pred.U_a, pred.O_u]))
+            CU = np.ascontiguousarray(np.cumsum(U[:, :, ::-1], axis=2)[:, :, ::-1])
+            G = self.w_v * (pred.U_v.T @ pred.U_v) + self.w_zd * (pred.O_u.T @ pred.O_u)
+            C = np.cumsum(G[:, ::-1], axis=1)[:, ::-1]
+            D = np.cumsum(C[::-1], axis=0)[::-1]
+            kept = self._models[n] = (
+                np.ascontiguousarray(pred.K),
+                U,
+                CU,
+                np.ascontiguousarray(G),
+                np.ascontiguousarray(C),
+                np.ascontiguousarray(D),
+            )
+        return kept
 
     def __getstate__(self) -> dict:
         """Pickled without the fused cycle's module and the settings struct (restored on unpickling)."""
@@ -262,12 +278,7 @@ class CompiledEngine:
         prop = targets.proposal
         fix = targets.fixed_landing if self.fix else None
         return (
-            self.K,
-            self.U,
-            self.CU,
-            self.G,
-            self.C,
-            self.D,
+            *(self._models.get(h.N) or self.model(mpc, h.N)),
             self.omega,
             mpc.com,
             p0,
