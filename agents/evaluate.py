@@ -35,8 +35,11 @@ def evaluate(
     max_steps: int | None = None,
     seed0: int = 0,
     crowd: dict[str, Any] | None = None,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    kwargs: dict[str, Any] = {"safety_filter": safety_filter}
+    """The figures above over seeded episodes; ``env_kwargs``: more of ``gym.make``'s keywords (e.g.
+    ``{"filter_config": {"walking_stop_cycles": None}}``)."""
+    kwargs: dict[str, Any] = {**(env_kwargs or {}), "safety_filter": safety_filter}
     if crowd:  # a crowd level's CrowdConfig fields, over the level's
         kwargs["crowd"] = dict(crowd)
     if max_steps is not None:
