@@ -14,7 +14,7 @@ from wpg_gym.crowd.audit import ModelCheck
 from wpg_gym.crowd.people import Crowd, CrowdTruth, PersonSpec
 from wpg_gym.crowd.prediction import MotionModel
 from wpg_gym.crowd.sensing import Sensor, SensorConfig, in_view
-from wpg_gym.obstacles import Circle, Wall
+from wpg_gym.obstacles import Circle, ObstacleSet, Wall
 
 
 def _sf_crowd(rng: np.random.Generator, robot_visible: bool, accel: float | None) -> Crowd:
@@ -328,3 +328,55 @@ def test_model_check_in_one_kernel_call_as_check_then_record() -> None:
         np.testing.assert_array_equal(b.last_outside, a.last_outside)
         np.testing.assert_array_equal(b._rows, a._rows)
         np.testing.assert_array_equal(b._times, a._times)
+
+
+def test_py_hypot_is_python_s_math_hypot_bit_for_bit() -> None:
+    """The kernels' py_hypot is CPython's math.hypot, not libm's hypot (which differs in the last bit now and
+    then): random pairs over many scales, and the edge cases."""
+    rng = np.random.default_rng(11)
+    xs = np.concatenate([rng.normal(size=(20000, 2)) * s for s in (1e-300, 1e-8, 1e-3, 1.0, 7.0, 1e5, 1e300)])
+    xs[::9, 1] = 0.0
+    got = np.array([ck.py_hypot(x, y) for x, y in xs])
+    ref = np.array([math.hypot(x, y) for x, y in xs.tolist()])
+    np.testing.assert_array_equal(got, ref)
+    assert (np.hypot(xs[:, 0], xs[:, 1]) != ref).any()  # libm's hypot is not it
+    sub = 5e-324
+    for x, y in [(0.0, 0.0), (-0.0, 3.0), (3.0, 4.0), (sub, sub), (sub, 0.0), (1e-310, 3e-310), (math.inf, math.nan)]:
+        assert ck.py_hypot(x, y) == math.hypot(x, y)
+    assert math.isnan(ck.py_hypot(1.0, math.nan)) and ck.py_hypot(-math.inf, 1.0) == math.inf
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.05])
+@pytest.mark.parametrize("kind", ["acceleration", "speed"])
+def test_sense_beliefs_as_sense_belief_arrays_and_join(noise: float, kind: str) -> None:
+    """Sensor.sense_beliefs (one kernel call, without noise, for a model without speed in its widening)
+    gives the sets that sense, belief_arrays and ObstacleSet.join give on numpy: the same arrays, the same
+    objects, the same tracks."""
+    cfg = SensorConfig(range=3.0, fov=2.5, noise=noise, window=3, occlusion=True)
+    statics = (Circle((0.5, 0.5), 0.4),)
+    prefix = ObstacleSet.of((*statics, Circle((-2.0, 1.0), 0.3), Wall((0.0, -5.0), (0.0, 1.0))))
+    a = Sensor(cfg, np.random.default_rng(5))
+    b = Sensor(cfg, np.random.default_rng(5), compiled=True)
+    rng = np.random.default_rng(2)
+    pos = rng.uniform(-4, 4, (15, 2))
+    vel = rng.uniform(-1, 1, (15, 2))
+    radii = rng.uniform(0.2, 0.3, 15)
+    model = MotionModel(kind, 0.5)
+    seen_counts = set()
+    for k in range(40):
+        pos = pos + 0.1 * vel
+        truth = CrowdTruth(0.1 * k - 0.3, pos.copy(), vel.copy(), radii)
+        a.sense(truth, np.zeros(2), 0.3 * k, statics)
+        ref = a.belief_arrays(model, 0.1)
+        ref_joined = ObstacleSet.join(prefix, ref)
+        got, joined = b.sense_beliefs(truth, np.zeros(2), 0.3 * k, statics, model, 0.1, prefix)
+        for f in ObstacleSet._FIELDS:
+            assert getattr(got, f).dtype == getattr(ref, f).dtype
+            np.testing.assert_array_equal(getattr(got, f), getattr(ref, f))
+            np.testing.assert_array_equal(getattr(joined, f), getattr(ref_joined, f))
+        assert got.objects() == ref.objects() and len(got) == len(ref)
+        assert joined.objects() == ref_joined.objects() and joined.plain == ref_joined.plain
+        np.testing.assert_array_equal(b.last.ids, a.last.ids)
+        np.testing.assert_array_equal(b.last.velocities, a.last.velocities)
+        seen_counts.add(len(a.last.ids))
+    assert len(seen_counts) > 2  # people came and went

@@ -14,7 +14,18 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["social_force", "in_view", "track", "model_inside", "goal_events", "contacts", "model_cycle", "view_track"]
+__all__ = [
+    "social_force",
+    "in_view",
+    "track",
+    "model_inside",
+    "goal_events",
+    "contacts",
+    "model_cycle",
+    "view_track",
+    "py_hypot",
+    "perceive",
+]
 
 
 @njit(cache=True, nogil=True)
@@ -376,3 +387,126 @@ def view_track(
         r[s] = radii[seen[s]]
     vel, windows = track(hist, times, length, slot, time, seen, measured)
     return seen, measured, vel, windows, r
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _square(x: float) -> tuple[float, float]:
+    """x·x as an unevaluated sum (hi, lo), exactly (Veltkamp–Dekker splitting)."""
+    t = x * 134217729.0  # 2**27 + 1
+    hi = t - (t - x)
+    lo = x - hi
+    p = hi * hi
+    q = hi * lo + lo * hi
+    z = p + q
+    return z, p - z + q + lo * lo
+
+
+@njit(cache=True, nogil=True)
+def py_hypot(x: float, y: float) -> float:
+    """Python's ``math.hypot(x, y)``, bit for bit (CPython's ``vector_norm``: lossless scaling, exact squares,
+    compensated sums, a corrected square root), which libm's ``hypot`` (numba's ``math.hypot``) is not: they
+    differ in the last bit for about one pair in 200. A Person's ``speed`` is Python's."""
+    x, y = abs(x), abs(y)
+    if math.isinf(x) or math.isinf(y):
+        return math.inf
+    if math.isnan(x) or math.isnan(y):
+        return math.nan
+    mx = x if x > y else y
+    if mx == 0.0:
+        return mx
+    e = math.frexp(mx)[1]
+    if e < -1023:  # subnormal: scaled up to normal numbers first, as CPython does
+        tiny = 2.2250738585072014e-308
+        return tiny * py_hypot(x / tiny, y / tiny)
+    scale = math.ldexp(1.0, -e)
+    csum, frac1, frac2 = 1.0, 0.0, 0.0
+    for v in (x * scale, y * scale):
+        hi, lo = _square(v)
+        s = csum + hi
+        frac2 += (csum - s) + hi
+        csum = s
+        frac1 += lo
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2))
+    hi, lo = _square(h)
+    hi, lo = -hi, -lo
+    s = csum + hi
+    frac2 += (csum - s) + hi
+    csum = s
+    frac1 += lo
+    r = csum - 1.0 + (frac1 + frac2)
+    h += r / (2.0 * h)
+    return h / scale
+
+
+@njit(cache=True, nogil=True)
+def perceive(
+    points: np.ndarray,
+    radii: np.ndarray,
+    eye: np.ndarray,
+    heading: float,
+    rng: float,
+    fov: float,
+    occ_c: np.ndarray,
+    occ_r: np.ndarray,
+    hist: np.ndarray,
+    times: np.ndarray,
+    length: np.ndarray,
+    slot: int,
+    time: float,
+    table: np.ndarray,
+    pre_kind: np.ndarray,
+    pre_center: np.ndarray,
+    pre_velocity: np.ndarray,
+    pre_normal: np.ndarray,
+    pre_radius: np.ndarray,
+    pre_speed: np.ndarray,
+    pre_widen: np.ndarray,
+    pre_ident: np.ndarray,
+    pre_person: np.ndarray,
+) -> tuple:
+    """:func:`view_track` (a sensor without noise), then the sensed people as the filter's obstacle arrays
+    after the ``pre_`` ones (the statics and walls): :meth:`wpg_gym.crowd.sensing.Sensor.belief_arrays` for a
+    model whose widening depends on the track's length only (``table`` (window + 1, 3): each length's
+    (ρ₀, ρ₁, ρ₂)) and :meth:`wpg_gym.obstacles.ObstacleSet.join`, in one call and with the same floats.
+
+    Returns (seen (S,), measured (S, 2), velocities (S, 2), windows (S,), radii (S,)) and the joined set's
+    arrays (kind, center, velocity, normal, radius, speed, widen, ident, person), the people's rows last."""
+    seen, measured, vel, windows, r = view_track(
+        points, radii, eye, heading, rng, fov, occ_c, occ_r, hist, times, length, slot, time
+    )
+    S = seen.shape[0]
+    K0 = pre_kind.shape[0]
+    K = K0 + S
+    kind = np.zeros(K, dtype=np.int64)
+    center = np.empty((K, 2))
+    velocity = np.empty((K, 2))
+    normal = np.zeros((K, 2))
+    radius = np.empty(K)
+    speed = np.empty(K)
+    widen = np.empty((K, 4))
+    ident = np.empty(K, dtype=np.int64)
+    person = np.ones(K, dtype=np.bool_)
+    for k in range(K0):
+        kind[k] = pre_kind[k]
+        center[k, 0], center[k, 1] = pre_center[k, 0], pre_center[k, 1]
+        velocity[k, 0], velocity[k, 1] = pre_velocity[k, 0], pre_velocity[k, 1]
+        normal[k, 0], normal[k, 1] = pre_normal[k, 0], pre_normal[k, 1]
+        radius[k] = pre_radius[k]
+        speed[k] = pre_speed[k]
+        for c in range(4):
+            widen[k, c] = pre_widen[k, c]
+        ident[k] = pre_ident[k]
+        person[k] = pre_person[k]
+    for s in range(S):
+        k = K0 + s
+        vx, vy = vel[s, 0], vel[s, 1]
+        center[k, 0] = measured[s, 0] - time * vx
+        center[k, 1] = measured[s, 1] - time * vy
+        velocity[k, 0], velocity[k, 1] = vx, vy
+        radius[k] = r[s]
+        speed[k] = py_hypot(vx, vy)
+        widen[k, 0] = time
+        for c in range(3):
+            widen[k, c + 1] = table[windows[s], c]
+        ident[k] = seen[s]
+    return seen, measured, vel, windows, r, (kind, center, velocity, normal, radius, speed, widen, ident, person)

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..audit import REST_SPEED, substep_path
 from ..obstacles import ObstacleSet, PendingObstacles, Person
-from .people import CrowdTruth
+from .people import CrowdTruth, _kernels
 
 __all__ = ["CrowdContacts", "crowd_contacts", "ModelCheck"]
 
@@ -160,8 +160,6 @@ class ModelCheck:
             inside = self.check(truth)
             self.record(beliefs, truth.time)
             return inside
-        from ..compiled import crowd_kernels
-
         P = len(self.last_outside)
         n = self._hi - self._lo
         if self._hi + 1 >= len(self._tbuf):  # room for one more row: the live ones to the front, or a larger buffer
@@ -169,7 +167,7 @@ class ModelCheck:
             buf, tbuf = np.empty((cap, P, 8)), np.empty(cap)
             buf[:n], tbuf[:n] = self._rows, self._times
             self._buf, self._tbuf, self._lo, self._hi = buf, tbuf, 0, n
-        inside, self._lo, self._hi = crowd_kernels.model_cycle(
+        inside, self._lo, self._hi = _kernels().model_cycle(
             self._buf,
             self._tbuf,
             self._lo,

@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import checks
 from ..obstacles import Circle, ObstacleSet, PendingObstacles, Person
-from .people import CrowdTruth
+from .people import CrowdTruth, _kernels
 from .prediction import MotionModel, widening
 
 __all__ = ["SensorConfig", "Sensed", "Sensor", "in_view"]
@@ -155,20 +155,9 @@ class Sensor:
     ) -> Sensed:
         """:meth:`sense` with the view and the tracks in numba: one call without noise, two with it (the noise
         drawn between them, as there)."""
-        from ..compiled import crowd_kernels as ck
-
+        ck = _kernels()
         c = self.config
-        if c.occlusion and statics:
-            occ = self._occluders
-            if occ[0] is not statics:
-                occ = self._occluders = (
-                    statics,
-                    np.array([o.center for o in statics], dtype=float).reshape(-1, 2),
-                    np.array([o.radius for o in statics], dtype=float),
-                )
-            occ_c, occ_r = occ[1], occ[2]
-        else:
-            occ_c, occ_r = _NO_DISCS, _NO_RADII
+        occ_c, occ_r = self._occlusion(statics)
         eye = np.asarray(eye, dtype=float)
         if c.noise <= 0.0:  # nothing drawn: the view and the tracks in one call
             self._slot = (self._slot + 1) % (c.window + 1)
@@ -195,6 +184,96 @@ class Sensor:
         vel, windows = ck.track(self._hist, self._times, self._length, self._slot, float(truth.time), seen, measured)
         self.last = Sensed(truth.time, seen, measured, vel, truth.radii[seen].copy(), windows)
         return self.last
+
+    def _occlusion(self, statics: tuple[Circle, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """The occluding discs' centres and radii for the kernels (kept while the statics are the same)."""
+        if not (self.config.occlusion and statics):
+            return _NO_DISCS, _NO_RADII
+        occ = self._occluders
+        if occ[0] is not statics:
+            occ = self._occluders = (
+                statics,
+                np.array([o.center for o in statics], dtype=float).reshape(-1, 2),
+                np.array([o.radius for o in statics], dtype=float),
+            )
+        return occ[1], occ[2]
+
+    def _widening_table(self, model: MotionModel, T: float) -> tuple:
+        """For a model without speed in its widening: ((model, noise, T), each track length's widening as a
+        tuple, the same as an array (window + 1, 3)), kept while the model, noise and T are the same."""
+        key = (model, self.config.noise, float(T))
+        table = self._widenings
+        if table is None or table[0] != key:
+            ws_all = [widening(model, self.config.noise, w, T, 0.0) for w in range(self.config.window + 1)]
+            table = self._widenings = (key, ws_all, np.array(ws_all, dtype=float).reshape(-1, 3))
+        return table
+
+    def sense_beliefs(
+        self,
+        truth: CrowdTruth,
+        eye: np.ndarray,
+        heading: float,
+        statics: tuple[Circle, ...],
+        model: MotionModel,
+        T: float,
+        prefix: ObstacleSet,
+    ) -> tuple[ObstacleSet | PendingObstacles, ObstacleSet | PendingObstacles]:
+        """:meth:`sense`, then (:meth:`belief_arrays`, ``ObstacleSet.join(prefix, beliefs)``): the sensed people
+        and the filter's whole obstacle set, the prefix's obstacles (the statics and walls) first.
+
+        On the kernels, without noise and for a model whose widening has no speed in it, one call
+        (wpg_gym.compiled.crowd_kernels.perceive: the same sets, the same floats); otherwise the three in turn."""
+        c = self.config
+        if not (self.compiled and c.noise <= 0.0 and model.kind != "speed" and isinstance(prefix, ObstacleSet)):
+            self.sense(truth, eye, heading, statics)
+            beliefs = self.belief_arrays(model, T)
+            return beliefs, ObstacleSet.join(prefix, beliefs)
+        P = len(truth.positions)
+        if self._hist.shape[1] != P:  # a new crowd: no tracks
+            self._hist = np.zeros((c.window + 1, P, 2))
+            self._length = np.zeros(P, dtype=int)
+        occ_c, occ_r = self._occlusion(statics)
+        table = self._widening_table(model, T)
+        self._slot = (self._slot + 1) % (c.window + 1)
+        stamp = float(truth.time)
+        seen, measured, vel, windows, radii, arrays = _kernels().perceive(
+            truth.positions,
+            truth.radii,
+            np.asarray(eye, dtype=float),
+            float(heading),
+            c.range,
+            c.fov,
+            occ_c,
+            occ_r,
+            self._hist,
+            self._times,
+            self._length,
+            self._slot,
+            stamp,
+            table[2],
+            *map(prefix.__dict__.__getitem__, ObstacleSet._FIELDS),
+        )
+        self.last = Sensed(truth.time, seen, measured, vel, radii, windows)
+        K0 = len(prefix)
+        own = [a[K0:] for a in arrays]  # the people's rows: the same floats belief_arrays makes
+        center, ws = own[1], table[1]
+
+        def persons() -> tuple[Person, ...]:
+            S = len(seen)
+            return tuple(
+                map(
+                    Person.trusted,
+                    map(tuple, center.tolist()),
+                    radii.tolist(),
+                    map(tuple, vel.tolist()),
+                    itertools.repeat(stamp, S),
+                    [ws[w] for w in windows.tolist()],
+                    seen.tolist(),
+                )
+            )
+
+        beliefs = PendingObstacles(own, True, lambda: ObstacleSet._make(tuple(persons()), True, own))
+        return beliefs, ObstacleSet.join(prefix, beliefs, arrays=arrays)
 
     def beliefs(self, model: MotionModel, T: float) -> ObstacleSet:
         """The last sensed people as the filter's obstacles: predicted at constant velocity, widened by ``model``.
@@ -227,11 +306,7 @@ class Sensor:
                 ws.append(w)
             rows = np.array(ws, dtype=float).reshape(K, 3)
         else:  # no speed in it: one widening per track length, kept while the model, noise and T are the same
-            key = (model, noise, float(T))
-            table = self._widenings
-            if table is None or table[0] != key:
-                ws_all = [widening(model, noise, w, T, 0.0) for w in range(self.config.window + 1)]
-                table = self._widenings = (key, ws_all, np.array(ws_all, dtype=float).reshape(-1, 3))
+            table = self._widening_table(model, T)
             ws = [table[1][w] for w in s.windows.tolist()]
             rows = table[2][s.windows]
         widen = np.empty((K, 4))

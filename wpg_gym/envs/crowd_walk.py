@@ -366,10 +366,11 @@ class CrowdWalkEnv(SafeWalkEnv):
         truth = CrowdTruth(time, cr.positions, cr.velocities, cr.radii)
         eye = self.filter.com[[0, 3]]
         statics = self.scene_drawn.statics if self.crowd_cfg.occlusion else ()
-        self.sensor.sense(truth, eye, self._heading(), statics)
-        self._belief_set = self.sensor.belief_arrays(self.model, self.filter.mpc.T)
+        self._belief_set, joined = self.sensor.sense_beliefs(
+            truth, eye, self._heading(), statics, self.model, self.filter.mpc.T, self.static_obstacles
+        )
         self.model_check.check_record(truth, self._belief_set)  # the last predictions checked, then these recorded
-        self.filter.set_obstacles(ObstacleSet.join(self.static_obstacles, self._belief_set))
+        self.filter.set_obstacles(joined)
 
     def _on_cycle(self, rec) -> None:
         """After an executed cycle: the people step (the robot where the cycle started), then are sensed."""
