@@ -380,3 +380,58 @@ def test_sense_beliefs_as_sense_belief_arrays_and_join(noise: float, kind: str) 
         np.testing.assert_array_equal(b.last.velocities, a.last.velocities)
         seen_counts.add(len(a.last.ids))
     assert len(seen_counts) > 2  # people came and went
+
+
+def _square_goal(r: np.random.Generator) -> tuple[float, float]:
+    return float(r.uniform(-3, 3)), float(r.uniform(-3, 3))
+
+
+@pytest.mark.parametrize("accel", [None, 0.8])
+def test_compiled_engine_crowd_steps_as_numpy_bit_for_bit(accel: float | None) -> None:
+    """ORCA people among scripted ones (navground's puppets, moved the same on both paths) and a visible
+    robot: the compiled step (rows_f32, engine_advance) gives navground the same float32 rows and takes the
+    same velocities as the numpy one, so both crowds walk the same, exactly, through a pickling mid-walk;
+    with an acceleration bound some of navground's changes are clamped. (Social-force people differ by
+    ~1e-16 between the kernel and numpy, test_social_force_kernel_equals_numpy.)"""
+    import pickle
+
+    rng = np.random.default_rng(8)
+    specs = [
+        PersonSpec(
+            position=(float(rng.uniform(-3, 3)), float(rng.uniform(-3, 3))),
+            speed=float(rng.uniform(0.6, 1.4)),
+            behavior="curve" if i % 3 == 0 else "ORCA",
+            velocity=(float(rng.uniform(-0.5, 0.5)), float(rng.uniform(-0.5, 0.5))),
+            turn_rate=0.4,
+            goals=((float(rng.uniform(-3, 3)), float(rng.uniform(-3, 3))),),
+            on_arrival="new",
+            regoal_rate=0.3,
+            max_accel=accel,
+        )
+        for i in range(12)
+    ]
+    statics = [Circle((1.0, -1.0), 0.4)]
+    walls = [Wall((0.0, -4.0), (0.0, 1.0))]
+    a, b = (
+        Crowd(specs, statics, walls, goal_sampler=_square_goal, rng=np.random.default_rng(1), compiled=c)
+        for c in (False, True)
+    )
+    clamped = 0
+    for k in range(80):
+        if k == 40:
+            a, b = pickle.loads(pickle.dumps(a)), pickle.loads(pickle.dumps(b))
+        robot, robot_v = np.array([0.02 * k - 0.8, 0.3]), np.array([0.2, 0.0])
+        before = b.velocities.copy()
+        a.step(0.1, robot, robot_v)
+        b.step(0.1, robot, robot_v)
+        np.testing.assert_array_equal(b.positions, a.positions)
+        np.testing.assert_array_equal(b.velocities, a.velocities)
+        for ga, gb in zip(a._agent_list, b._agent_list):
+            np.testing.assert_array_equal(gb.position, ga.position)
+            np.testing.assert_array_equal(gb.velocity, ga.velocity)
+        if accel is not None:
+            dv = np.hypot(*(b.velocities - before).T)
+            assert (dv <= accel * 0.1 + 1e-12).all()
+            clamped += int((dv > accel * 0.1 - 1e-9).sum())
+    assert (a._goal_index > 0).any()
+    assert accel is None or clamped > 0

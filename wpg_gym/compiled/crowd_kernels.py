@@ -25,6 +25,8 @@ __all__ = [
     "view_track",
     "py_hypot",
     "perceive",
+    "rows_f32",
+    "engine_advance",
 ]
 
 
@@ -510,3 +512,57 @@ def perceive(
             widen[k, c + 1] = table[windows[s], c]
         ident[k] = seen[s]
     return seen, measured, vel, windows, r, (kind, center, velocity, normal, radius, speed, widen, ident, person)
+
+
+@njit(cache=True, nogil=True)
+def rows_f32(a: np.ndarray, b: np.ndarray, idx: np.ndarray, out_a: np.ndarray, out_b: np.ndarray) -> None:
+    """out_a[k] = a[idx[k]] and out_b[k] = b[idx[k]], cast to float32 (out_a, out_b (K, 2) float32): the rows
+    navground is given, as ``a[idx].astype(np.float32)`` casts them."""
+    for k in range(idx.shape[0]):
+        i = idx[k]
+        out_a[k, 0], out_a[k, 1] = a[i, 0], a[i, 1]
+        out_b[k, 0], out_b[k, 1] = b[i, 0], b[i, 1]
+
+
+@njit(cache=True, nogil=True)
+def engine_advance(
+    positions: np.ndarray,
+    velocities: np.ndarray,
+    new_v: np.ndarray,
+    v: np.ndarray,
+    idx: np.ndarray,
+    accel: np.ndarray,
+    dt: float,
+    bounded: bool,
+    pos32: np.ndarray,
+) -> tuple:
+    """After navground's step (:meth:`wpg_gym.crowd.people.Crowd.step`): the engine people idx (K,) take
+    navground's velocities v (K, 2), each change from ``velocities`` clamped to accel·dt when ``bounded``
+    (v updated in place), into new_v (P, 2) (in place); every person moves by dt·new_v. Returns the new
+    positions (P, 2) and which of the K were clamped; pos32 (K, 2) float32 gets the engine people's new
+    positions, cast as navground holds them. The same floats as the numpy there."""
+    K = idx.shape[0]
+    over = np.empty(K, dtype=np.int64)
+    n_over = 0
+    for k in range(K):
+        i = idx[k]
+        vx, vy = v[k, 0], v[k, 1]
+        if bounded:
+            dvx, dvy = vx - velocities[i, 0], vy - velocities[i, 1]
+            n = math.hypot(dvx, dvy)
+            lim = accel[i] * dt
+            if n > lim:
+                c = lim / n
+                vx, vy = velocities[i, 0] + dvx * c, velocities[i, 1] + dvy * c
+                v[k, 0], v[k, 1] = vx, vy
+                over[n_over] = k
+                n_over += 1
+        new_v[i, 0], new_v[i, 1] = vx, vy
+    P = positions.shape[0]
+    out = np.empty((P, 2))
+    for p in range(P):
+        out[p, 0] = positions[p, 0] + dt * new_v[p, 0]
+        out[p, 1] = positions[p, 1] + dt * new_v[p, 1]
+    for k in range(K):
+        pos32[k, 0], pos32[k, 1] = out[idx[k], 0], out[idx[k], 1]
+    return out, over[:n_over]

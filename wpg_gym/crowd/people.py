@@ -37,6 +37,7 @@ construction, so a crowd reproduces bit for bit under a seed.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -121,6 +122,7 @@ class PersonSpec:
 
 _KERNELS: list = []
 _NO_DRAWS = np.zeros(0)
+_VELOCITY = operator.attrgetter("velocity")
 
 
 def _kernels():
@@ -248,7 +250,21 @@ class Crowd:
         return leaders
 
     # ------------------------------------------------------------------ pickling
-    _WORLD = ("_world", "_agents", "_puppets", "_robot_agent", "_core", "_agent_list", "_puppet_list")
+    _WORLD = (
+        "_world",
+        "_agents",
+        "_puppets",
+        "_robot_agent",
+        "_core",
+        "_agent_list",
+        "_puppet_list",
+        "_pup_pos32",
+        "_pup_vel32",
+        "_eng_pos32",
+        "_pup_pos_rows",
+        "_pup_vel_rows",
+        "_eng_pos_rows",
+    )
 
     def __getstate__(self) -> dict:
         """Pickled without navground's world (its objects do not pickle): rebuilt on unpickling."""
@@ -325,6 +341,15 @@ class Crowd:
         # the agents in the order of _engine_idx and _puppet_idx, for the per-step loops
         self._agent_list = list(self._agents.values())
         self._puppet_list = list(self._puppets.values())
+        # the compiled step's float32 rows for navground, and a view of each row (made once)
+        self._pup_pos32 = np.zeros((len(self._puppet_list), 2), dtype=np.float32)
+        self._pup_vel32 = np.zeros((len(self._puppet_list), 2), dtype=np.float32)
+        self._eng_pos32 = np.zeros((len(self._agent_list), 2), dtype=np.float32)
+        self._pup_pos_rows, self._pup_vel_rows, self._eng_pos_rows = (
+            list(self._pup_pos32),
+            list(self._pup_vel32),
+            list(self._eng_pos32),
+        )
         self._core = core
         for i in self._engine:
             self._set_target(i)
@@ -390,9 +415,13 @@ class Crowd:
         new_v = self.velocities.copy()
         if len(self._sf_idx):
             sf = self._social_force_compiled if self.compiled else self._social_force
-            new_v[self._sf] = sf(dt, robot_position, robot_velocity)
+            new_v[self._sf_idx] = sf(dt, robot_position, robot_velocity)
         for i in self._scripted_idx:
             new_v[i] = self._scripted(i, dt, robot_position)
+        if self._world is not None and self.compiled:
+            self._engine_step_compiled(dt, robot_position, robot_velocity, new_v)
+            self.time += dt
+            return
         if self._world is not None:
             # navground holds float32: the rows are given to it cast (as it would cast them), in one cast each
             pi = self._puppet_idx
@@ -427,6 +456,40 @@ class Crowd:
             for a, p in zip(self._agent_list, self.positions[self._engine_idx].astype(np.float32)):
                 a.position = p
         self.time += dt
+
+    def _engine_step_compiled(
+        self, dt: float, robot_position: np.ndarray, robot_velocity: np.ndarray, new_v: np.ndarray
+    ) -> None:
+        """The navground part of :meth:`step` on the kernels (the same values given to navground and taken from
+        it): the puppets' float32 rows and the engine people's clamp, move and float32 positions in one call
+        each, written into buffers whose row views are given to navground (it copies them)."""
+        k = _kernels()
+        k.rows_f32(self.positions, self.velocities, self._puppet_idx, self._pup_pos32, self._pup_vel32)
+        for a, p, v in zip(self._puppet_list, self._pup_pos_rows, self._pup_vel_rows):
+            a.position = p
+            a.velocity = v
+        if self._robot_agent is not None:
+            self._robot_agent.position = robot_position
+            self._robot_agent.velocity = robot_velocity
+        self._world.update(dt)
+        agents = self._agent_list
+        v = np.array(list(map(_VELOCITY, agents)), dtype=float)
+        self.positions, over = k.engine_advance(
+            self.positions,
+            self.velocities,
+            new_v,
+            v,
+            self._engine_idx,
+            self._accel,
+            float(dt),
+            self._engine_bounded,
+            self._eng_pos32,
+        )
+        for i in over.tolist():  # navground is given the velocity the person really has
+            agents[i].velocity = v[i]
+        self.velocities = new_v
+        for a, p in zip(agents, self._eng_pos_rows):
+            a.position = p
 
     def _scripted(self, i: int, dt: float, robot: np.ndarray) -> np.ndarray:
         s, v = self.specs[i], self.velocities[i]
