@@ -37,7 +37,7 @@ construction, so a crowd reproduces bit for bit under a seed.
 from __future__ import annotations
 
 import math
-import operator
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -122,7 +122,14 @@ class PersonSpec:
 
 _KERNELS: list = []
 _NO_DRAWS = np.zeros(0)
-_VELOCITY = operator.attrgetter("velocity")
+
+
+def _property(cls: type, name: str) -> property:
+    """The property ``name`` of a class (navground's agents' position and velocity, on a base class)."""
+    for k in cls.__mro__:
+        if name in k.__dict__:
+            return k.__dict__[name]
+    raise AttributeError(f"{cls.__name__} has no property {name!r}")
 
 
 def _kernels():
@@ -264,6 +271,7 @@ class Crowd:
         "_pup_pos_rows",
         "_pup_vel_rows",
         "_eng_pos_rows",
+        "_ng_access",
     )
 
     def __getstate__(self) -> dict:
@@ -341,6 +349,8 @@ class Crowd:
         # the agents in the order of _engine_idx and _puppet_idx, for the per-step loops
         self._agent_list = list(self._agents.values())
         self._puppet_list = list(self._puppets.values())
+        position, velocity = _property(sim.Agent, "position"), _property(sim.Agent, "velocity")
+        self._ng_access = (position.fset, velocity.fset, velocity.fget)
         # the compiled step's float32 rows for navground, and a view of each row (made once)
         self._pup_pos32 = np.zeros((len(self._puppet_list), 2), dtype=np.float32)
         self._pup_vel32 = np.zeros((len(self._puppet_list), 2), dtype=np.float32)
@@ -465,15 +475,16 @@ class Crowd:
         each, written into buffers whose row views are given to navground (it copies them)."""
         k = _kernels()
         k.rows_f32(self.positions, self.velocities, self._puppet_idx, self._pup_pos32, self._pup_vel32)
-        for a, p, v in zip(self._puppet_list, self._pup_pos_rows, self._pup_vel_rows):
-            a.position = p
-            a.velocity = v
+        set_position, set_velocity, get_velocity = self._ng_access
+        # the properties' own setters and getter, mapped over the agents (no Python loop, no attribute look-up)
+        deque(map(set_position, self._puppet_list, self._pup_pos_rows), 0)
+        deque(map(set_velocity, self._puppet_list, self._pup_vel_rows), 0)
         if self._robot_agent is not None:
             self._robot_agent.position = robot_position
             self._robot_agent.velocity = robot_velocity
         self._world.update(dt)
         agents = self._agent_list
-        v = np.array(list(map(_VELOCITY, agents)), dtype=float)
+        v = np.array(list(map(get_velocity, agents)), dtype=float)
         self.positions, over = k.engine_advance(
             self.positions,
             self.velocities,
@@ -488,8 +499,7 @@ class Crowd:
         for i in over.tolist():  # navground is given the velocity the person really has
             agents[i].velocity = v[i]
         self.velocities = new_v
-        for a, p in zip(agents, self._eng_pos_rows):
-            a.position = p
+        deque(map(set_position, agents, self._eng_pos_rows), 0)
 
     def _scripted(self, i: int, dt: float, robot: np.ndarray) -> np.ndarray:
         s, v = self.specs[i], self.velocities[i]

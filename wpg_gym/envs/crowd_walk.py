@@ -274,7 +274,7 @@ class CrowdWalkEnv(SafeWalkEnv):
         self.sensor = Sensor(self.crowd_cfg.sensor())
         self._belief_set: tuple | PendingObstacles = ()  # the sensed people, their objects made when read
         self.model_check: ModelCheck | None = None
-        self._static_slots: ObstacleSet | None = None
+        self._static_slots: tuple | None = None  # the statics and walls as the observation reads them
         self._cycle_truth: list[tuple[np.ndarray, np.ndarray]] = []
         self._cycle_outside: list[np.ndarray] = []
         self._crowd_step: dict[str, Any] = {}
@@ -366,8 +366,9 @@ class CrowdWalkEnv(SafeWalkEnv):
         truth = CrowdTruth(time, cr.positions, cr.velocities, cr.radii)
         eye = self.filter.com[[0, 3]]
         statics = self.scene_drawn.statics if self.crowd_cfg.occlusion else ()
+        heading = self._heading() if self.crowd_cfg.fov < 2.0 * math.pi else 0.0  # all around: no heading in it
         self._belief_set, joined = self.sensor.sense_beliefs(
-            truth, eye, self._heading(), statics, self.model, self.filter.mpc.T, self.static_obstacles
+            truth, eye, heading, statics, self.model, self.filter.mpc.T, self.static_obstacles
         )
         self.model_check.check_record(truth, self._belief_set)  # the last predictions checked, then these recorded
         self.filter.set_obstacles(joined)
@@ -444,17 +445,30 @@ class CrowdWalkEnv(SafeWalkEnv):
     # ------------------------------------------------------------------ observation
     def _obs(self) -> np.ndarray:
         c = self.filter.com[[0, 3]]
-        walls = tuple(_nearest_on_wall(w, c) for w in self.scene_drawn.walls)
         rr, margin = self.robot.robot_radius, self.robot.safety_margin
         if not self._compiled:
+            walls = tuple(_nearest_on_wall(w, c) for w in self.scene_drawn.walls)
             slots = (*self.scene_drawn.statics, *walls, *self.beliefs)
             return self.layout.fill(self._observed(slots, [o.required(rr, margin) for o in slots]))
-        # the same slots as arrays, for the observation kernel: statics, the walls' nearest points, the people
+        # the same slots as arrays, for the observation kernel: statics, the walls' nearest points (discs of
+        # radius 0 at rest, computed as _nearest_on_wall does), the people
         if self._static_slots is None:
-            self._static_slots = ObstacleSet.of(self.scene_drawn.statics)
-        slots = ObstacleSet.join(self._static_slots, ObstacleSet.of(walls), self._belief_set)
-        required = required_distance(slots.radius, rr, margin)
-        return self._observe_arrays(slots.kind, slots.center, slots.velocity, slots.radius, slots.normal, required)
+            statics = ObstacleSet.of(self.scene_drawn.statics)
+            walls = [(np.asarray(w.point), np.asarray(w.normal)) for w in self.scene_drawn.walls]
+            W = len(walls)
+            self._static_slots = (statics, walls, np.zeros(W, dtype=np.int64), np.zeros((W, 2)), np.zeros(W))
+        statics, walls, w_kind, w_zeros2, w_zeros = self._static_slots
+        points = np.array([c - ((c - p) @ n) * n for p, n in walls], dtype=float).reshape(-1, 2)
+        b = self._belief_set
+        radius = np.concatenate([statics.radius, w_zeros, b.radius])
+        return self._observe_arrays(
+            np.concatenate([statics.kind, w_kind, b.kind]),
+            np.concatenate([statics.center, points, b.center]),
+            np.concatenate([statics.velocity, w_zeros2, b.velocity]),
+            radius,
+            np.concatenate([statics.normal, w_zeros2, b.normal]),
+            required_distance(radius, rr, margin),
+        )
 
     # ------------------------------------------------------------------ rendering
     def _scene(self):
