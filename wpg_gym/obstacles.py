@@ -585,18 +585,11 @@ class ObstacleSet(tuple):
         return cls._make(tuple(persons), True, arrays)
 
     @classmethod
-    def join(
-        cls, *sets: ObstacleSet | PendingObstacles, arrays: Sequence[np.ndarray] | None = None
-    ) -> ObstacleSet | PendingObstacles:
-        """The sets one after the other (pending while one of them is: its objects made when asked for).
-
-        arrays: the joined set's arrays (in ``_FIELDS`` order) when they are already made, as the sets'
-        own arrays one after the other (a kernel's, :func:`wpg_gym.compiled.crowd_kernels.perceive`): taken
-        as they are."""
-        if len(sets) == 1 and arrays is None:
+    def join(cls, *sets: ObstacleSet | PendingObstacles) -> ObstacleSet | PendingObstacles:
+        """The sets one after the other (pending while one of them is: its objects made when asked for)."""
+        if len(sets) == 1:
             return sets[0]
-        if arrays is None:
-            arrays = [np.concatenate([s.__dict__[f] for s in sets]) for f in cls._FIELDS]
+        arrays = [np.concatenate([s.__dict__[f] for s in sets]) for f in cls._FIELDS]
         plain = all(s.plain for s in sets)
         if any(isinstance(s, PendingObstacles) for s in sets):
             return PendingObstacles(arrays, plain, lambda: cls._make(_items(sets), plain, arrays))

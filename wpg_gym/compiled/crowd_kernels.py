@@ -469,10 +469,12 @@ def perceive(
     """:func:`view_track` (a sensor without noise), then the sensed people as the filter's obstacle arrays
     after the ``pre_`` ones (the statics and walls): :meth:`wpg_gym.crowd.sensing.Sensor.belief_arrays` for a
     model whose widening depends on the track's length only (``table`` (window + 1, 3): each length's
-    (ρ₀, ρ₁, ρ₂)) and :meth:`wpg_gym.obstacles.ObstacleSet.join`, in one call and with the same floats.
+    (ρ₀, ρ₁, ρ₂)) and the arrays of :meth:`wpg_gym.obstacles.ObstacleSet.join`, in one call and with the
+    same floats.
 
     Returns (seen (S,), measured (S, 2), velocities (S, 2), windows (S,), radii (S,)) and the joined set's
-    arrays (kind, center, velocity, normal, radius, speed, widen, ident, person), the people's rows last."""
+    arrays (kind, center, velocity, normal, radius, speed, widen, ident, person: ObstacleSet._FIELDS), the
+    people's rows last."""
     seen, measured, vel, windows, r = view_track(
         points, radii, eye, heading, rng, fov, occ_c, occ_r, hist, times, length, slot, time
     )

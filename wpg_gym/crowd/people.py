@@ -190,6 +190,8 @@ class Crowd:
         self._goals = [list(s.goals) for s in self.specs]
         self._goal_index = np.zeros(P, dtype=int)
         self._leaders = self._group_leaders()
+        #: each leader's group (itself included), in order: who takes its goals
+        self._followers = {int(i): np.flatnonzero(self._leaders == i).tolist() for i in np.unique(self._leaders)}
         #: the people whose goals the crowd follows (leaders, not scripted), their regoal rates
         self._tasked = np.array(
             [self._leaders[i] == i and s.behavior not in SCRIPTED for i, s in enumerate(self.specs)], dtype=bool
@@ -408,10 +410,10 @@ class Crowd:
                 self._goals[i] = self._goals[i][: self._goal_index[i]] + [tuple(self.goal_sampler(self.rng))]
                 changed.append(i)
         for i in changed:
-            for j in np.flatnonzero(self._leaders == i):
-                self._refresh_goal(int(j))
-                if self._world is not None and int(j) in self._agents:
-                    self._set_target(int(j))
+            for j in self._followers[i]:
+                self._refresh_goal(j)
+                if self._world is not None and j in self._agents:
+                    self._set_target(j)
 
     # ------------------------------------------------------------------ step
     def step(self, dt: float, robot_position: np.ndarray, robot_velocity: np.ndarray) -> None:

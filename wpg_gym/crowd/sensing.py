@@ -273,7 +273,12 @@ class Sensor:
             )
 
         beliefs = PendingObstacles(own, True, lambda: ObstacleSet._make(tuple(persons()), True, own))
-        return beliefs, ObstacleSet.join(prefix, beliefs, arrays=arrays)
+        # ObstacleSet.join(prefix, beliefs), its arrays the kernel's
+        plain = prefix.plain
+        joined = PendingObstacles(
+            arrays, plain, lambda: ObstacleSet._make((*prefix, *beliefs.objects()), plain, arrays)
+        )
+        return beliefs, joined
 
     def beliefs(self, model: MotionModel, T: float) -> ObstacleSet:
         """The last sensed people as the filter's obstacles: predicted at constant velocity, widened by ``model``.
