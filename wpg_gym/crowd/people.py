@@ -486,7 +486,7 @@ class Crowd:
             self._robot_agent.velocity = robot_velocity
         self._world.update(dt)
         agents = self._agent_list
-        v = np.array(list(map(get_velocity, agents)), dtype=float)
+        v = np.array(list(map(get_velocity, agents)), dtype=float).reshape(-1, 2)
         self.positions, over = k.engine_advance(
             self.positions,
             self.velocities,
