@@ -14,7 +14,7 @@ from wpg_gym.crowd.audit import ModelCheck
 from wpg_gym.crowd.people import Crowd, CrowdTruth, PersonSpec
 from wpg_gym.crowd.prediction import MotionModel
 from wpg_gym.crowd.sensing import Sensor, SensorConfig, in_view
-from wpg_gym.obstacles import Circle, Wall
+from wpg_gym.obstacles import Circle, ObstacleSet, Wall
 
 
 def _sf_crowd(rng: np.random.Generator, robot_visible: bool, accel: float | None) -> Crowd:
@@ -328,3 +328,110 @@ def test_model_check_in_one_kernel_call_as_check_then_record() -> None:
         np.testing.assert_array_equal(b.last_outside, a.last_outside)
         np.testing.assert_array_equal(b._rows, a._rows)
         np.testing.assert_array_equal(b._times, a._times)
+
+
+def test_py_hypot_is_python_s_math_hypot_bit_for_bit() -> None:
+    """The kernels' py_hypot is CPython's math.hypot, not libm's hypot (which differs in the last bit now and
+    then): random pairs over many scales, and the edge cases."""
+    rng = np.random.default_rng(11)
+    xs = np.concatenate([rng.normal(size=(20000, 2)) * s for s in (1e-300, 1e-8, 1e-3, 1.0, 7.0, 1e5, 1e300)])
+    xs[::9, 1] = 0.0
+    got = np.array([ck.py_hypot(x, y) for x, y in xs])
+    ref = np.array([math.hypot(x, y) for x, y in xs.tolist()])
+    np.testing.assert_array_equal(got, ref)
+    assert (np.hypot(xs[:, 0], xs[:, 1]) != ref).any()  # libm's hypot is not it
+    sub = 5e-324
+    for x, y in [(0.0, 0.0), (-0.0, 3.0), (3.0, 4.0), (sub, sub), (sub, 0.0), (1e-310, 3e-310), (math.inf, math.nan)]:
+        assert ck.py_hypot(x, y) == math.hypot(x, y)
+    assert math.isnan(ck.py_hypot(1.0, math.nan)) and ck.py_hypot(-math.inf, 1.0) == math.inf
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.05])
+@pytest.mark.parametrize("kind", ["acceleration", "speed"])
+def test_sense_beliefs_as_sense_belief_arrays_and_join(noise: float, kind: str) -> None:
+    """Sensor.sense_beliefs (one kernel call, without noise, for a model without speed in its widening)
+    gives the sets that sense, belief_arrays and ObstacleSet.join give on numpy: the same arrays, the same
+    objects, the same tracks."""
+    cfg = SensorConfig(range=3.0, fov=2.5, noise=noise, window=3, occlusion=True)
+    statics = (Circle((0.5, 0.5), 0.4),)
+    prefix = ObstacleSet.of((*statics, Circle((-2.0, 1.0), 0.3), Wall((0.0, -5.0), (0.0, 1.0))))
+    a = Sensor(cfg, np.random.default_rng(5))
+    b = Sensor(cfg, np.random.default_rng(5), compiled=True)
+    rng = np.random.default_rng(2)
+    pos = rng.uniform(-4, 4, (15, 2))
+    vel = rng.uniform(-1, 1, (15, 2))
+    radii = rng.uniform(0.2, 0.3, 15)
+    model = MotionModel(kind, 0.5)
+    seen_counts = set()
+    for k in range(40):
+        pos = pos + 0.1 * vel
+        truth = CrowdTruth(0.1 * k - 0.3, pos.copy(), vel.copy(), radii)
+        a.sense(truth, np.zeros(2), 0.3 * k, statics)
+        ref = a.belief_arrays(model, 0.1)
+        ref_joined = ObstacleSet.join(prefix, ref)
+        got, joined = b.sense_beliefs(truth, np.zeros(2), 0.3 * k, statics, model, 0.1, prefix)
+        for f in ObstacleSet._FIELDS:
+            assert getattr(got, f).dtype == getattr(ref, f).dtype
+            np.testing.assert_array_equal(getattr(got, f), getattr(ref, f))
+            np.testing.assert_array_equal(getattr(joined, f), getattr(ref_joined, f))
+        assert got.objects() == ref.objects() and len(got) == len(ref)
+        assert joined.objects() == ref_joined.objects() and joined.plain == ref_joined.plain
+        np.testing.assert_array_equal(b.last.ids, a.last.ids)
+        np.testing.assert_array_equal(b.last.velocities, a.last.velocities)
+        seen_counts.add(len(a.last.ids))
+    assert len(seen_counts) > 2  # people came and went
+
+
+def _square_goal(r: np.random.Generator) -> tuple[float, float]:
+    return float(r.uniform(-3, 3)), float(r.uniform(-3, 3))
+
+
+@pytest.mark.parametrize("accel", [None, 0.8])
+def test_compiled_engine_crowd_steps_as_numpy_bit_for_bit(accel: float | None) -> None:
+    """ORCA people among scripted ones (navground's puppets, moved the same on both paths) and a visible
+    robot: the compiled step (rows_f32, engine_advance) gives navground the same float32 rows and takes the
+    same velocities as the numpy one, so both crowds walk the same, exactly, through a pickling mid-walk;
+    with an acceleration bound some of navground's changes are clamped. (Social-force people differ by
+    ~1e-16 between the kernel and numpy, test_social_force_kernel_equals_numpy.)"""
+    import pickle
+
+    rng = np.random.default_rng(8)
+    specs = [
+        PersonSpec(
+            position=(float(rng.uniform(-3, 3)), float(rng.uniform(-3, 3))),
+            speed=float(rng.uniform(0.6, 1.4)),
+            behavior="curve" if i % 3 == 0 else "ORCA",
+            velocity=(float(rng.uniform(-0.5, 0.5)), float(rng.uniform(-0.5, 0.5))),
+            turn_rate=0.4,
+            goals=((float(rng.uniform(-3, 3)), float(rng.uniform(-3, 3))),),
+            on_arrival="new",
+            regoal_rate=0.3,
+            max_accel=accel,
+        )
+        for i in range(12)
+    ]
+    statics = [Circle((1.0, -1.0), 0.4)]
+    walls = [Wall((0.0, -4.0), (0.0, 1.0))]
+    a, b = (
+        Crowd(specs, statics, walls, goal_sampler=_square_goal, rng=np.random.default_rng(1), compiled=c)
+        for c in (False, True)
+    )
+    clamped = 0
+    for k in range(80):
+        if k == 40:
+            a, b = pickle.loads(pickle.dumps(a)), pickle.loads(pickle.dumps(b))
+        robot, robot_v = np.array([0.02 * k - 0.8, 0.3]), np.array([0.2, 0.0])
+        before = b.velocities.copy()
+        a.step(0.1, robot, robot_v)
+        b.step(0.1, robot, robot_v)
+        np.testing.assert_array_equal(b.positions, a.positions)
+        np.testing.assert_array_equal(b.velocities, a.velocities)
+        for ga, gb in zip(a._agent_list, b._agent_list):
+            np.testing.assert_array_equal(gb.position, ga.position)
+            np.testing.assert_array_equal(gb.velocity, ga.velocity)
+        if accel is not None:
+            dv = np.hypot(*(b.velocities - before).T)
+            assert (dv <= accel * 0.1 + 1e-12).all()
+            clamped += int((dv > accel * 0.1 - 1e-9).sum())
+    assert (a._goal_index > 0).any()
+    assert accel is None or clamped > 0

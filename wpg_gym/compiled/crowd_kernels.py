@@ -14,7 +14,20 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["social_force", "in_view", "track", "model_inside", "goal_events", "contacts", "model_cycle", "view_track"]
+__all__ = [
+    "social_force",
+    "in_view",
+    "track",
+    "model_inside",
+    "goal_events",
+    "contacts",
+    "model_cycle",
+    "view_track",
+    "py_hypot",
+    "perceive",
+    "rows_f32",
+    "engine_advance",
+]
 
 
 @njit(cache=True, nogil=True)
@@ -376,3 +389,182 @@ def view_track(
         r[s] = radii[seen[s]]
     vel, windows = track(hist, times, length, slot, time, seen, measured)
     return seen, measured, vel, windows, r
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _square(x: float) -> tuple[float, float]:
+    """x·x as an unevaluated sum (hi, lo), exactly (Veltkamp–Dekker splitting)."""
+    t = x * 134217729.0  # 2**27 + 1
+    hi = t - (t - x)
+    lo = x - hi
+    p = hi * hi
+    q = hi * lo + lo * hi
+    z = p + q
+    return z, p - z + q + lo * lo
+
+
+@njit(cache=True, nogil=True)
+def py_hypot(x: float, y: float) -> float:
+    """Python's ``math.hypot(x, y)``, bit for bit (CPython's ``vector_norm``: lossless scaling, exact squares,
+    compensated sums, a corrected square root), which libm's ``hypot`` (numba's ``math.hypot``) is not: they
+    differ in the last bit for about one pair in 200. A Person's ``speed`` is Python's."""
+    x, y = abs(x), abs(y)
+    if math.isinf(x) or math.isinf(y):
+        return math.inf
+    if math.isnan(x) or math.isnan(y):
+        return math.nan
+    mx = x if x > y else y
+    if mx == 0.0:
+        return mx
+    e = math.frexp(mx)[1]
+    if e < -1023:  # subnormal: scaled up to normal numbers first, as CPython does
+        tiny = 2.2250738585072014e-308
+        return tiny * py_hypot(x / tiny, y / tiny)
+    scale = math.ldexp(1.0, -e)
+    csum, frac1, frac2 = 1.0, 0.0, 0.0
+    for v in (x * scale, y * scale):
+        hi, lo = _square(v)
+        s = csum + hi
+        frac2 += (csum - s) + hi
+        csum = s
+        frac1 += lo
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2))
+    hi, lo = _square(h)
+    hi, lo = -hi, -lo
+    s = csum + hi
+    frac2 += (csum - s) + hi
+    csum = s
+    frac1 += lo
+    r = csum - 1.0 + (frac1 + frac2)
+    h += r / (2.0 * h)
+    return h / scale
+
+
+@njit(cache=True, nogil=True)
+def perceive(
+    points: np.ndarray,
+    radii: np.ndarray,
+    eye: np.ndarray,
+    heading: float,
+    rng: float,
+    fov: float,
+    occ_c: np.ndarray,
+    occ_r: np.ndarray,
+    hist: np.ndarray,
+    times: np.ndarray,
+    length: np.ndarray,
+    slot: int,
+    time: float,
+    table: np.ndarray,
+    pre_kind: np.ndarray,
+    pre_center: np.ndarray,
+    pre_velocity: np.ndarray,
+    pre_normal: np.ndarray,
+    pre_radius: np.ndarray,
+    pre_speed: np.ndarray,
+    pre_widen: np.ndarray,
+    pre_ident: np.ndarray,
+    pre_person: np.ndarray,
+) -> tuple:
+    """:func:`view_track` (a sensor without noise), then the sensed people as the filter's obstacle arrays
+    after the ``pre_`` ones (the statics and walls): :meth:`wpg_gym.crowd.sensing.Sensor.belief_arrays` for a
+    model whose widening depends on the track's length only (``table`` (window + 1, 3): each length's
+    (ρ₀, ρ₁, ρ₂)) and the arrays of :meth:`wpg_gym.obstacles.ObstacleSet.join`, in one call and with the
+    same floats.
+
+    Returns (seen (S,), measured (S, 2), velocities (S, 2), windows (S,), radii (S,)) and the joined set's
+    arrays (kind, center, velocity, normal, radius, speed, widen, ident, person: ObstacleSet._FIELDS), the
+    people's rows last."""
+    seen, measured, vel, windows, r = view_track(
+        points, radii, eye, heading, rng, fov, occ_c, occ_r, hist, times, length, slot, time
+    )
+    S = seen.shape[0]
+    K0 = pre_kind.shape[0]
+    K = K0 + S
+    kind = np.zeros(K, dtype=np.int64)
+    center = np.empty((K, 2))
+    velocity = np.empty((K, 2))
+    normal = np.zeros((K, 2))
+    radius = np.empty(K)
+    speed = np.empty(K)
+    widen = np.empty((K, 4))
+    ident = np.empty(K, dtype=np.int64)
+    person = np.ones(K, dtype=np.bool_)
+    for k in range(K0):
+        kind[k] = pre_kind[k]
+        center[k, 0], center[k, 1] = pre_center[k, 0], pre_center[k, 1]
+        velocity[k, 0], velocity[k, 1] = pre_velocity[k, 0], pre_velocity[k, 1]
+        normal[k, 0], normal[k, 1] = pre_normal[k, 0], pre_normal[k, 1]
+        radius[k] = pre_radius[k]
+        speed[k] = pre_speed[k]
+        for c in range(4):
+            widen[k, c] = pre_widen[k, c]
+        ident[k] = pre_ident[k]
+        person[k] = pre_person[k]
+    for s in range(S):
+        k = K0 + s
+        vx, vy = vel[s, 0], vel[s, 1]
+        center[k, 0] = measured[s, 0] - time * vx
+        center[k, 1] = measured[s, 1] - time * vy
+        velocity[k, 0], velocity[k, 1] = vx, vy
+        radius[k] = r[s]
+        speed[k] = py_hypot(vx, vy)
+        widen[k, 0] = time
+        for c in range(3):
+            widen[k, c + 1] = table[windows[s], c]
+        ident[k] = seen[s]
+    return seen, measured, vel, windows, r, (kind, center, velocity, normal, radius, speed, widen, ident, person)
+
+
+@njit(cache=True, nogil=True)
+def rows_f32(a: np.ndarray, b: np.ndarray, idx: np.ndarray, out_a: np.ndarray, out_b: np.ndarray) -> None:
+    """out_a[k] = a[idx[k]] and out_b[k] = b[idx[k]], cast to float32 (out_a, out_b (K, 2) float32): the rows
+    navground is given, as ``a[idx].astype(np.float32)`` casts them."""
+    for k in range(idx.shape[0]):
+        i = idx[k]
+        out_a[k, 0], out_a[k, 1] = a[i, 0], a[i, 1]
+        out_b[k, 0], out_b[k, 1] = b[i, 0], b[i, 1]
+
+
+@njit(cache=True, nogil=True)
+def engine_advance(
+    positions: np.ndarray,
+    velocities: np.ndarray,
+    new_v: np.ndarray,
+    v: np.ndarray,
+    idx: np.ndarray,
+    accel: np.ndarray,
+    dt: float,
+    bounded: bool,
+    pos32: np.ndarray,
+) -> tuple:
+    """After navground's step (:meth:`wpg_gym.crowd.people.Crowd.step`): the engine people idx (K,) take
+    navground's velocities v (K, 2), each change from ``velocities`` clamped to accel·dt when ``bounded``
+    (v updated in place), into new_v (P, 2) (in place); every person moves by dt·new_v. Returns the new
+    positions (P, 2) and which of the K were clamped; pos32 (K, 2) float32 gets the engine people's new
+    positions, cast as navground holds them. The same floats as the numpy there."""
+    K = idx.shape[0]
+    over = np.empty(K, dtype=np.int64)
+    n_over = 0
+    for k in range(K):
+        i = idx[k]
+        vx, vy = v[k, 0], v[k, 1]
+        if bounded:
+            dvx, dvy = vx - velocities[i, 0], vy - velocities[i, 1]
+            n = math.hypot(dvx, dvy)
+            lim = accel[i] * dt
+            if n > lim:
+                c = lim / n
+                vx, vy = velocities[i, 0] + dvx * c, velocities[i, 1] + dvy * c
+                v[k, 0], v[k, 1] = vx, vy
+                over[n_over] = k
+                n_over += 1
+        new_v[i, 0], new_v[i, 1] = vx, vy
+    P = positions.shape[0]
+    out = np.empty((P, 2))
+    for p in range(P):
+        out[p, 0] = positions[p, 0] + dt * new_v[p, 0]
+        out[p, 1] = positions[p, 1] + dt * new_v[p, 1]
+    for k in range(K):
+        pos32[k, 0], pos32[k, 1] = out[idx[k], 0], out[idx[k], 1]
+    return out, over[:n_over]
