@@ -1,7 +1,7 @@
 """Stepping out of a person's path: when does a standing robot in it get out, with and without the filter?
 
     python benchmarks/escape.py [--speeds 0.25 0.5 1] [--times 4 6 8 12 16] [--filters none exact accel]
-                                [--policies walk_out ...] [--sensor-range 5]
+                                [--policies walk_out ...] [--sensor-range 5] [--a-max 0.25]
 
 A person walks straight at the robot standing at the origin (facing +x), head-on (from +x) or from behind
 (from -x), at ``speed``, starting ``speed × time`` away; its time to contact if the robot stayed is
@@ -148,7 +148,10 @@ def main() -> None:
     ap.add_argument("--sides", nargs="+", default=["head-on", "behind"], choices=["head-on", "behind"])
     ap.add_argument("--sensor-range", type=float, default=5.0)
     ap.add_argument("--avoidance", type=json.loads, default=None, help="AvoidanceConfig fields (JSON), to diagnose")
+    ap.add_argument("--a-max", type=float, default=None, help="the accel filter's declared a_max (default 0.25)")
     a = ap.parse_args()
+    if a.a_max is not None:
+        FILTERS["accel"] = ("mpc", {"a_max": a.a_max})
     t0 = time.perf_counter()
     print("| policy | person | speed (m/s) | d (m) | contact in (s) | " + " | ".join(a.filters) + " |")
     print("|---|---|---|---|---|" + "---|" * len(a.filters))

@@ -368,11 +368,7 @@ def _escape(env, behind: bool) -> np.ndarray:
 
 
 #: (motion model, speed (m/s), seconds away): the closest each model gets the robot out (docs/crowds.md)
-_ESCAPES = [("none", v, 6.0) for v in (0.25, 0.5, 1.0)] + [
-    ("acceleration", 0.25, 12.0),
-    ("acceleration", 0.5, 8.0),
-    ("acceleration", 1.0, 8.0),
-]
+_ESCAPES = [("none", v, 6.0) for v in (0.25, 0.5, 1.0)] + [("acceleration", v, 8.0) for v in (0.25, 0.5, 1.0)]
 
 
 @pytest.mark.parametrize("behind", [False, True], ids=["head-on", "from-behind"])
@@ -385,8 +381,8 @@ def test_a_standing_robot_steps_out_of_a_persons_path(model, speed, seconds, beh
     at 1 m/s 4 s away (3.4 s from contact) touches it whatever it does. At 0.25 and 0.5 m/s 4 s away it
     escapes unfiltered only by walking away as fast as the person comes, which no plan that ends at rest
     within one step can certify. With the exact model ("none") the robot gets out from 6 s away; under the
-    acceleration model (a_max 0.25 m/s²) the person's disc grows by 0.7 m over a plan, and the robot gets out
-    from 8 s away at 0.5 and 1 m/s, 12 s at 0.25 m/s."""
+    acceleration model (a_max 0.25 m/s²) the person's disc grows by up to 0.61 m over a plan (0.41 m once
+    walking, whose plans end 9 samples after their landing), and the robot gets out from 8 s away."""
     env = gym.make("wpg_gym/SafeWalk4-v0", crowd={"model": model}).unwrapped
     d = seconds * speed
     person = PersonSpec(
