@@ -61,7 +61,7 @@ from .avoidance import CollisionAvoidance
 from .config import AvoidanceConfig, FilterConfig, MPCConfig, RobotConfig, WalkRunConfig
 from .gait import Feet, Stance, StanceType
 from .geometry import rot
-from .mpc import CycleRecord, PendingCycle, Plan, WalkingMPC
+from .mpc import CycleRecord, CycleRow, PendingCycle, Plan, WalkingMPC
 from .obstacles import Obstacle
 from .standing import StandingState
 from .tasks import (
@@ -173,24 +173,47 @@ class RobotState:
     targets: StepTargets = field(default_factory=StepTargets)
 
 
-@dataclass
 class StepOutcome:
-    """One executed policy step: the report and the cycles it ran."""
+    """One executed policy step: the report and the cycles it ran.
 
-    report: FilterReport
-    records: list[CycleRecord] = field(default_factory=list)
+    records: the cycles' CycleRecords. The filter's accepted cycles come as rows
+    (:class:`~wpg_gym.mpc.CycleRow`) and become records when ``records`` is first read; ``times``, ``com``
+    and ``cop`` read the rows themselves.
+    """
+
+    __slots__ = ("report", "_rows", "_records")
+
+    def __init__(self, report: FilterReport, records: Sequence[CycleRecord | CycleRow] = ()) -> None:
+        self.report = report
+        self._rows = list(records)
+        self._records: list[CycleRecord] | None = None
+
+    @property
+    def records(self) -> list[CycleRecord]:
+        recs = self._records
+        if recs is None:
+            recs = self._records = [r.record() if type(r) is CycleRow else r for r in self._rows]
+            self._rows = recs
+        return recs
+
+    @records.setter
+    def records(self, records: Sequence[CycleRecord]) -> None:
+        self._rows = self._records = list(records)
+
+    def __repr__(self) -> str:
+        return f"StepOutcome(report={self.report!r}, records=<{len(self._rows)} cycles>)"
 
     @property
     def times(self) -> np.ndarray:
-        return np.array([r.time for r in self.records])
+        return np.array([r.time for r in self._rows])
 
     @property
     def com(self) -> np.ndarray:
-        return np.array([r.com for r in self.records]).reshape(-1, 6)
+        return np.array([r.com for r in self._rows]).reshape(-1, 6)
 
     @property
     def cop(self) -> np.ndarray:
-        return np.array([r.cop for r in self.records]).reshape(-1, 2)
+        return np.array([r.cop for r in self._rows]).reshape(-1, 2)
 
 
 def step_velocity(dx: float, dy: float, swing: str, feet_dist: float, duration: float) -> tuple[float, float]:
@@ -217,6 +240,9 @@ class SafetyFilter:
 
     name = "base"
     certifies = True
+    #: a policy step's accepted cycles are applied as rows, their records made when read (see StepOutcome):
+    #: the same walk, less Python per cycle; False makes every record as the cycle runs
+    lean_cycles = True
 
     def __init_subclass__(cls, name: str | None = None, **kwargs: Any) -> None:
         """``class MyFilter(SafetyFilter, name="mine")`` names the filter and registers it in :data:`FILTERS`."""
@@ -484,7 +510,7 @@ class SafetyFilter:
     def step(self, proposal: Sequence[float]) -> StepOutcome:
         """Certify a proposal and walk the policy step; never raises for a failed QP."""
         pending, report, chosen = self._certify(proposal)
-        records: list[CycleRecord] = []
+        records: list[CycleRecord | CycleRow] = []
         c = self.config
         step_solve = report.solve_time
         if chosen is None:
@@ -503,7 +529,11 @@ class SafetyFilter:
         support, cert = chosen
         self.support = support
         self.mpc.targets = StepTargets(cert[:2], cert[:2])
-        rec = self.mpc.commit(pending)
+        # nobody reads a cycle's record before the step ends: the accepted ones come as rows (CycleRow),
+        # made records when read; a hook that reads each record (on_cycle) gets every one made
+        lean = self.lean_cycles and self.on_cycle is None
+        commit, step_cycle = (self.mpc.commit_lean, self.mpc.step_lean) if lean else (self.mpc.commit, self.mpc.step)
+        rec = commit(pending)
         records.append(rec)
         self._cycle_done(rec)
         swing = _OTHER[support]
@@ -514,7 +544,7 @@ class SafetyFilter:
         # a step lands after at most start DS + TDS + SS cycles; the cap only guards the loop
         cap = c.start_ds_cycles + c.tds_cycles + c.ss_cycles + 1
         while not landed and len(records) < cap:
-            rec = self.mpc.step()
+            rec = step_cycle()
             if rec is None:  # pragma: no cover - the final stance outlasts any horizon
                 break
             records.append(rec)

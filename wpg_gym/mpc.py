@@ -47,7 +47,7 @@ from .solving import solve_problem
 from .standing import Fallback, StandingState
 from .tasks import FormContext, StepTargets, Task, build_task
 
-__all__ = ["WalkingMPC", "CycleRecord", "Plan", "WalkResult", "run_walk", "CSV_COLUMNS", "PendingCycle"]
+__all__ = ["WalkingMPC", "CycleRecord", "CycleRow", "Plan", "WalkResult", "run_walk", "CSV_COLUMNS", "PendingCycle"]
 
 _NAN2 = np.full(2, np.nan)
 _NAN2.flags.writeable = False
@@ -73,6 +73,116 @@ class PendingCycle:
     result: QPResult
     form_time: float
     plan_data: object = None
+
+
+class CycleRow:
+    """An accepted cycle of :meth:`WalkingMPC.step_lean`: what its record needs, the record made when read.
+
+    time, com (the state the cycle started from), cop (the applied CoP), landed, solve_time, ok and fallen
+    are read as a :class:`CycleRecord`'s; :meth:`record` is the whole record, as :meth:`WalkingMPC.step`
+    makes it (made once).
+    """
+
+    __slots__ = (
+        "iteration",
+        "time",
+        "com",
+        "cop",
+        "landed",
+        "solve_time",
+        "_pending",
+        "_at",
+        "_feet",
+        "_next",
+        "_record",
+    )
+    ok = True
+    fallen = False
+
+    def __init__(self, mpc: WalkingMPC, pending: PendingCycle, com: np.ndarray, left, right) -> None:
+        self.iteration = mpc.cycle
+        self.time = mpc.time
+        self.com = com
+        self.solve_time = pending.result.solve_time
+        self._pending = pending
+        self._at = (mpc.schedule, mpc.index, mpc.elapsed, mpc.T)
+        self._feet = (left, right)
+        self._record = None
+
+    def finish(self, mpc: WalkingMPC, plan: Plan) -> None:
+        """What the cycle left (after its shift of time): the next state, position and feet, the plan."""
+        feet = mpc.feet
+        self._next = (mpc.com.copy(), mpc.index, feet.left, feet.right, plan)
+
+    def record(self) -> CycleRecord:
+        """The cycle's CycleRecord (the one :meth:`WalkingMPC.step` returns for it)."""
+        rec = self._record
+        if rec is not None:
+            return rec
+        pending = self._pending
+        h, res = pending.horizon, pending.result
+        sched, i, elapsed, T = self._at
+        com_next, i_next, left_next, right_next, plan = self._next
+        N, M = h.N, len(h.step_start)
+        x = res.x
+        rec = CycleRecord(
+            self.iteration,
+            self.time,
+            sched.patterns[i][0],
+            int(round(elapsed * T * 1000)),
+            int(round(sched.durations[i] * T * 1000)),
+            2 * N + 2 * M,
+            M,
+            h.step_start_list,
+            self.com,
+            _NAN2,
+            _NAN2,
+            _NAN2,
+            _NAN2,
+            _NAN2,
+            pending.p0,
+            *self._feet,
+            status=res.status,
+            ok=bool(res.ok),
+            iterations=int(res.iterations),
+            form_time=pending.form_time,
+            solve_time=res.solve_time,
+            phase1_slack=res.phase1_slack,
+            phase1_status=res.phase1_status,
+        )
+        rec.plan = plan
+        rec.cop_local = x[0:2]
+        if M >= 1:
+            rec.step1 = plan.steps[0]
+            rec.step1_rel = x[2 * N : 2 * N + 2]
+            if M >= 2:
+                rec.step2 = plan.steps[1]
+        rec.max_bound_violation = float(res.max_violation)
+        rec.standing = False
+        rec.cop = self.cop
+        rec.landed = self.landed
+        rec.com_next = com_next
+        stances = sched.stances
+        if i_next < len(stances):
+            rec.stance_next = sched.patterns[i_next][0]
+            rec.p0_next = _support_at(stances, i_next, left_next, right_next)
+        else:
+            rec.p0_next = _NAN2
+        rec.lfoot_next = left_next
+        rec.rfoot_next = right_next
+        self._record = rec
+        return rec
+
+
+def _support_at(stances: Sequence[Stance], index: int, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """:meth:`WalkingMPC.support_position` at stance ``index`` with these feet."""
+    owner = index + 1 if stances[index].type == StanceType.TDS else index
+    typ = stances[owner].type
+    if typ == StanceType.LSS:
+        return left[:2].copy()
+    if typ == StanceType.RSS:
+        return right[:2].copy()
+    return 0.5 * (left[:2] + right[:2])
 
 
 class WalkingMPC:
@@ -318,7 +428,10 @@ class WalkingMPC:
         h = self.horizon()
         if h is None:
             return None
-        p0 = self.support_position(self.index + h.owner0)
+        return self._prepare_at(h, self.support_position(self.index + h.owner0), t0, force_fallback)
+
+    def _prepare_at(self, h: Horizon, p0: np.ndarray, t0: float, force_fallback: bool = False) -> PendingCycle:
+        """:meth:`prepare` from its horizon and support position (t0: when the cycle began)."""
         if force_fallback:
             return PendingCycle(h, p0, None, QPResult.skipped(), time.perf_counter() - t0)
         if self.engine is not None and self.engine.accepts(self._obstacles):
@@ -340,6 +453,38 @@ class WalkingMPC:
         """Run one MPC cycle; None once the walk is over (the horizon cannot be filled)."""
         pending = self.prepare(force_fallback)
         return None if pending is None else self.commit(pending)
+
+    def step_lean(self) -> CycleRecord | CycleRow | None:
+        """:meth:`step` for a caller that reads the cycle's record later, or not at all (the safety filter's
+        cycles): an accepted cycle of the fused call is applied without its record object and returned as a
+        :class:`CycleRow` (``row.record()`` is the CycleRecord :meth:`step` returns); any other cycle is
+        :meth:`step`'s own (its CycleRecord). The robot moves exactly as with :meth:`step`."""
+        t0 = time.perf_counter()
+        h = self.horizon()
+        if h is None:
+            return None
+        return self.commit_lean(self._prepare_at(h, self.support_position(self.index + h.owner0), t0))
+
+    def commit_lean(self, pending: PendingCycle) -> CycleRecord | CycleRow:
+        """:meth:`commit`, as a :class:`CycleRow` for a cycle the fused call accepted (see :meth:`step_lean`)."""
+        res = pending.result
+        x = res.x
+        eng = self.engine
+        # what _apply does for an accepted solution the engine vouched for, a walking robot that has not fallen
+        # (resume: standing is False; check_fall: False), without the record's object
+        if x is None or not res.ok or eng is None or not eng.finite_solution(x) or self.fallback.state.fallen:
+            return self._apply(pending)
+        h = pending.horizon
+        com0 = self.com.copy()
+        feet = self.feet
+        row = CycleRow(self, pending, com0, feet.left, feet.right)
+        self.fallback.resume()
+        plan = self.plan = eng.plan(h, pending.plan_data, self.cycle, x)
+        z1 = row.cop = plan.cop[0]
+        eng.integrate(self.pred.A, self.pred.B, self.com, z1)
+        row.landed = self._advance(plan.steps[0] if len(h.step_start) else None)
+        row.finish(self, plan)
+        return row
 
     def _record(self, pending: PendingCycle, M: int) -> CycleRecord:
         h, res, sched, i, T = pending.horizon, pending.result, self.schedule, self.index, self.T
