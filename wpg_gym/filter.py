@@ -530,9 +530,11 @@ class SafetyFilter:
         self.support = support
         self.mpc.targets = StepTargets(cert[:2], cert[:2])
         # nobody reads a cycle's record before the step ends: the accepted ones come as rows (CycleRow),
-        # made records when read; a hook that reads each record (on_cycle) gets every one made
-        lean = self.lean_cycles and self.on_cycle is None
-        commit, step_cycle = (self.mpc.commit_lean, self.mpc.step_lean) if lean else (self.mpc.commit, self.mpc.step)
+        # made records when read; a hook that reads each record (on_cycle) gets every one made, and so does
+        # an MPC whose step or commit was replaced on the instance
+        m = self.mpc
+        lean = self.lean_cycles and self.on_cycle is None and "step" not in m.__dict__ and "commit" not in m.__dict__
+        commit, step_cycle = (m.commit_lean, m.step_lean) if lean else (m.commit, m.step)
         rec = commit(pending)
         records.append(rec)
         self._cycle_done(rec)

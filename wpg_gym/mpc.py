@@ -459,11 +459,8 @@ class WalkingMPC:
         cycles): an accepted cycle of the fused call is applied without its record object and returned as a
         :class:`CycleRow` (``row.record()`` is the CycleRecord :meth:`step` returns); any other cycle is
         :meth:`step`'s own (its CycleRecord). The robot moves exactly as with :meth:`step`."""
-        t0 = time.perf_counter()
-        h = self.horizon()
-        if h is None:
-            return None
-        return self.commit_lean(self._prepare_at(h, self.support_position(self.index + h.owner0), t0))
+        pending = self.prepare()
+        return None if pending is None else self.commit_lean(pending)
 
     def commit_lean(self, pending: PendingCycle) -> CycleRecord | CycleRow:
         """:meth:`commit`, as a :class:`CycleRow` for a cycle the fused call accepted (see :meth:`step_lean`)."""

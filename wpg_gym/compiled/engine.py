@@ -207,14 +207,17 @@ class CompiledEngine:
 
         The anchor and the side point of :func:`~wpg_gym.avoidance.path_anchor`, computed as floats (the same
         arithmetic, without its arrays)."""
-        feet = mpc.feet
         lands = None
-        if feet is not None:
-            for f in reversed(h.step_foot):  # the foot that lands last in the horizon
-                if f == "left" or f == "right":
-                    lands = f
-                    break
-        if lands is None:
+        for f in reversed(h.step_foot):  # the foot that lands last in the horizon
+            if f == "left" or f == "right":
+                lands = f
+                break
+        return self._options(mpc, lands)
+
+    def _options(self, mpc: WalkingMPC, lands: str | None) -> tuple:
+        """:meth:`options` with the foot that lands last in the horizon known."""
+        feet = mpc.feet
+        if lands is None or feet is None:
             return (*self.avoid_options, False, 0.0, 0.0, False, 0.0, 0.0)
         foot, sup = (feet.left, feet.right) if lands == "left" else (feet.right, feet.left)
         targets = mpc.targets
@@ -267,37 +270,33 @@ class CompiledEngine:
     def _form_args(self, mpc: WalkingMPC, h: Horizon, p0: np.ndarray) -> tuple:
         """The arguments of :func:`~wpg_gym.compiled.kernels.form_cycle` for this cycle (sets the
         Hessian's reuse state, see :meth:`_structure`)."""
+        kept = h.cache.get("args")
+        if kept is None or kept[0] is not self:
+            kept = self._horizon_args(mpc, h)
+        _, model, horizon, hull_k, weights, lands = kept
         targets = mpc.targets
-        hull_k = h.hull_intervals if self.hull is not None else _NO_HULL
         if len(hull_k):
             normals, offs = self._hull_rows(mpc.feet)
         else:
             normals, offs = _EMPTY2, _NO_OFFS
         plan = mpc.plan
-        rows_on, off = self._avoidance(mpc)
+        obstacles = mpc.obstacle_set
+        av = self.avoid
+        # the CollisionAvoidance task's rules (see _avoidance): rows on this cycle, the reference plan's shift
+        rows_on = av is not None and len(obstacles) > 0 and (plan is not None or av.first_cycle_rows)
+        off = max(0, mpc.cycle - plan.cycle) if (plan is not None and av is not None and av.shift) else 0
         prop = targets.proposal
         fix = targets.fixed_landing if self.fix else None
         return (
-            *(self._models.get(h.N) or self.model(mpc, h.N)),
+            *model,
             self.omega,
             mpc.com,
             p0,
-            h.yaw,
-            h.step_start,
-            h.step_frame_yaw,
-            h.cop_half,
-            h.step_lb,
-            h.step_ub,
-            h.vref_local,
-            bool(h.is_final[-1]),
+            *horizon,
             hull_k,
             normals,
             offs,
-            self.w_v,
-            self.w_zd,
-            self.w_z,
-            self.w_p,
-            h.landing,
+            *weights,
             _ZERO2 if prop is None else prop,
             prop is not None,
             self.terminal,
@@ -311,11 +310,38 @@ class CompiledEngine:
             off,
             float(mpc.time),
             self.T,
-            self._obstacle_arrays(mpc.obstacle_set),
-            self.options(mpc, h),
+            self._obstacle_arrays(obstacles),
+            self._options(mpc, lands),
             DAQP_INF,
             *self._structure(h),
         )
+
+    def _horizon_args(self, mpc: WalkingMPC, h: Horizon) -> tuple:
+        """(engine, model arrays, the horizon's arrays, hull intervals, weights and landing step, the foot that
+        lands last) of a horizon, for :meth:`_form_args`: kept on the horizon (its arrays do not change)."""
+        lands = None
+        for f in reversed(h.step_foot):  # the foot that lands last in the horizon
+            if f == "left" or f == "right":
+                lands = f
+                break
+        kept = h.cache["args"] = (
+            self,
+            self._models.get(h.N) or self.model(mpc, h.N),
+            (
+                h.yaw,
+                h.step_start,
+                h.step_frame_yaw,
+                h.cop_half,
+                h.step_lb,
+                h.step_ub,
+                h.vref_local,
+                bool(h.is_final[-1]),
+            ),
+            h.hull_intervals if self.hull is not None else _NO_HULL,
+            (self.w_v, self.w_zd, self.w_z, self.w_p, h.landing),
+            lands,
+        )
+        return kept
 
     def _hull_rows(self, feet) -> tuple[np.ndarray, np.ndarray]:
         """The half-planes of both feet's hull (DoubleSupportHull's), kept while the feet stay where they are
