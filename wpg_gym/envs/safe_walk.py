@@ -648,13 +648,17 @@ class SafeWalkEnv(gym.Env):
         t["standing_steps"] += int(report.standing)
         t["correction"] += report.correction
         # the observed correction, in the proposal's frame (a mirrored start is reported in it too)
-        certified = report.certified
-        correction = np.zeros(2) if np.isnan(certified).any() else certified[:2] - step.proposal[:2]
+        c0, c1, c2 = report.certified.tolist()
+        if math.isnan(c0) or math.isnan(c1) or math.isnan(c2):
+            correction = np.zeros(2)
+        else:  # certified - proposed, clipped to [-1, 1] (as np.clip: the same floats)
+            p0, p1 = step.proposal[0], step.proposal[1]
+            correction = np.array([min(max(c0 - p0, -1.0), 1.0), min(max(c1 - p1, -1.0), 1.0)])
         self._last = {
             "proposal": step.proposal,
             "support": step.support,
             "report": report,
-            "correction": np.clip(correction, -1, 1),
+            "correction": correction,
             "intervened": report.intervened,
             "collided": step.audit.contact,
         }
@@ -836,6 +840,10 @@ def _checked_action(action: Any) -> np.ndarray:
     """The action as 3 floats: a list, tuple or array (any int or float dtype) of real numbers."""
     if not isinstance(action, (list, tuple)) and hasattr(action, "__array__"):  # arrays, tensors, NumPy scalars
         action = np.asarray(action)
+        if action.shape == (3,) and action.dtype.kind in "iuf":  # a policy's action: the floats real_vector gives
+            a = action.astype(float)
+            if math.isfinite(a[0]) and math.isfinite(a[1]) and math.isfinite(a[2]):
+                return a
         if action.dtype.kind not in "iuf":  # booleans, complex numbers, objects, strings
             raise ValueError(f"action: expected {_ACTION}, got {checks.got(action)} of dtype {action.dtype}")
     return checks.real_vector("action", action, 3, _ACTION)
