@@ -75,6 +75,40 @@ class PendingCycle:
     plan_data: object = None
 
 
+def _new_record(
+    cycle: int, time: float, sched, i: int, elapsed: int, T: float, pending: PendingCycle, M: int, com, left, right
+) -> CycleRecord:
+    """A cycle's record as formed (the stance's type value and duration as the schedule gathered them:
+    st.type.value, st.duration); what the cycle did is filled in by its caller."""
+    h, res = pending.horizon, pending.result
+    return CycleRecord(
+        cycle,
+        time,
+        sched.patterns[i][0],
+        int(round(elapsed * T * 1000)),
+        int(round(sched.durations[i] * T * 1000)),
+        2 * h.N + 2 * M,
+        M,
+        h.step_start_list,
+        com,
+        _NAN2,
+        _NAN2,
+        _NAN2,
+        _NAN2,
+        _NAN2,
+        pending.p0,
+        left,
+        right,
+        status=res.status,
+        ok=bool(res.ok),
+        iterations=int(res.iterations),
+        form_time=pending.form_time,
+        solve_time=res.solve_time,
+        phase1_slack=res.phase1_slack,
+        phase1_status=res.phase1_status,
+    )
+
+
 class CycleRow:
     """An accepted cycle of :meth:`WalkingMPC.step_lean`: what its record needs, the record made when read.
 
@@ -125,31 +159,7 @@ class CycleRow:
         com_next, i_next, left_next, right_next, plan = self._next
         N, M = h.N, len(h.step_start)
         x = res.x
-        rec = CycleRecord(
-            self.iteration,
-            self.time,
-            sched.patterns[i][0],
-            int(round(elapsed * T * 1000)),
-            int(round(sched.durations[i] * T * 1000)),
-            2 * N + 2 * M,
-            M,
-            h.step_start_list,
-            self.com,
-            _NAN2,
-            _NAN2,
-            _NAN2,
-            _NAN2,
-            _NAN2,
-            pending.p0,
-            *self._feet,
-            status=res.status,
-            ok=bool(res.ok),
-            iterations=int(res.iterations),
-            form_time=pending.form_time,
-            solve_time=res.solve_time,
-            phase1_slack=res.phase1_slack,
-            phase1_status=res.phase1_status,
-        )
+        rec = _new_record(self.iteration, self.time, sched, i, elapsed, T, pending, M, self.com, *self._feet)
         rec.plan = plan
         rec.cop_local = x[0:2]
         if M >= 1:
@@ -484,34 +494,19 @@ class WalkingMPC:
         return row
 
     def _record(self, pending: PendingCycle, M: int) -> CycleRecord:
-        h, res, sched, i, T = pending.horizon, pending.result, self.schedule, self.index, self.T
         feet = self.feet
-        # the stance's type value and duration as the schedule gathered them (st.type.value, st.duration)
-        return CycleRecord(
+        return _new_record(
             self.cycle,
             self.time,
-            sched.patterns[i][0],
-            int(round(self.elapsed * T * 1000)),
-            int(round(sched.durations[i] * T * 1000)),
-            2 * h.N + 2 * M,
+            self.schedule,
+            self.index,
+            self.elapsed,
+            self.T,
+            pending,
             M,
-            h.step_start_list,
             self.com.copy(),
-            _NAN2,
-            _NAN2,
-            _NAN2,
-            _NAN2,
-            _NAN2,
-            pending.p0,
             feet.left,
             feet.right,
-            status=res.status,
-            ok=bool(res.ok),
-            iterations=int(res.iterations),
-            form_time=pending.form_time,
-            solve_time=res.solve_time,
-            phase1_slack=res.phase1_slack,
-            phase1_status=res.phase1_status,
         )
 
     def _apply(self, pending: PendingCycle) -> CycleRecord:
