@@ -454,11 +454,13 @@ def test_the_crowd_env_pickles_and_its_twins_step_as_the_original():
 
 def test_the_freeze_radius_of_a_standing_person_grows_with_the_declared_acceleration():
     """A standing robot 1.1 m from a standing person is certified no step at a_max 0.25 (any of 75 proposals,
-    either foot: every moving plan lasts ~2.3 s, over which the person may close ½·a·t² ≈ 0.66 m), and is at
-    1.3 m, or at 1.1 m when the declared bound is 0.1 (docs/crowds.md's freeze-radius table: 1.20 and 0.75 m
-    ahead, the stop rows keeping no stop margin from a person)."""
+    either foot: a plan from standing lasts 2.2 s, over which the person may close ½·a·t² ≈ 0.61 m), and is at
+    1.3 m, ahead or beside, or at 1.1 m when the declared bound is 0.1 (docs/crowds.md's freeze-radius table:
+    1.20 and 0.75 m ahead, the stop rows keeping no stop margin from a person)."""
     from wpg_gym.benchmark.freeze import can_step, crowd_fields
 
     assert not can_step(crowd_fields("0.25"), 1.1, 0.0)
     assert can_step(crowd_fields("0.25"), 1.3, 0.0)
+    assert not can_step(crowd_fields("0.25"), 1.1, math.pi / 2)
+    assert can_step(crowd_fields("0.25"), 1.3, math.pi / 2)
     assert can_step(crowd_fields("0.1"), 1.1, 0.0)

@@ -1,12 +1,12 @@
 """The freeze radius: how near a standing person a standing robot can still be certified a step.
 
 A robot stands at the origin of an empty SafeWalk4 scene with one person standing d away, at a bearing
-from its heading. After one policy step (the person tracked, its velocity estimated: zero), the filter is
-asked to certify each of :data:`ACTIONS` (75 proposals: Δx, Δy in 5 values of the action box, Δθ in 3; either
-foot may swing). The freeze radius is the largest d at which none is certified: inside it the robot stands
-for as long as the person does, whatever a policy proposes, because every moving plan lasts about 2.3 s
-and the declared model lets the person cover ½·a_max·t² of it (``benchmarks/freeze_radius.py`` prints the
-table in ``docs/crowds.md``).
+from its heading. Right after the reset (which tracked the person over the sensor's window: its velocity
+estimated, zero), the filter is asked to certify each of :data:`ACTIONS` (75 proposals: Δx, Δy in 5 values
+of the action box, Δθ in 3; either foot may swing). The freeze radius is the largest d at which none is
+certified: inside it the robot stands for as long as the person does, whatever a policy proposes, because a
+plan from standing lasts 2.2 s and the declared model lets the person cover ½·a_max·t² of it
+(``benchmarks/freeze_radius.py`` prints the table in ``docs/crowds.md``).
 """
 
 from __future__ import annotations
@@ -38,7 +38,9 @@ def can_step(crowd: dict, d: float, bearing: float) -> bool:
     env = gym.make("wpg_gym/SafeWalk4-v0", crowd=crowd).unwrapped
     person = PersonSpec((d * math.cos(bearing), d * math.sin(bearing)), (), 0.3, 1.0, "ORCA")
     env.reset(seed=0, options={"scene": CrowdScene(np.array([8.0, 0.0]), (), (), (person,))})
-    env.step(np.zeros(3))  # the person is seen once at its first cycle (no velocity yet): refused, tracked
+    # the reset tracked the person over the sensor's window before t = 0 (its velocity estimated: zero); the
+    # robot stands: each proposal is a start from standing, whose plan lasts 2.2 s
+    assert env.filter.standing and len(env.filter.obstacles) == 1
     for a in ACTIONS:
         cert, _ = env.filter.certify(None, env._proposal(a))
         if np.all(np.isfinite(cert)):
