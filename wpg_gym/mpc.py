@@ -184,15 +184,19 @@ class CycleRow:
         return rec
 
 
-def _support_at(stances: Sequence[Stance], index: int, left: np.ndarray, right: np.ndarray) -> np.ndarray:
-    """:meth:`WalkingMPC.support_position` at stance ``index`` with these feet."""
-    owner = index + 1 if stances[index].type == StanceType.TDS else index
-    typ = stances[owner].type
+def _support_of(typ: StanceType, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """p0 of a stance of this type with these feet: SS → the support foot; DS → the feet midpoint."""
     if typ == StanceType.LSS:
         return left[:2].copy()
     if typ == StanceType.RSS:
         return right[:2].copy()
     return 0.5 * (left[:2] + right[:2])
+
+
+def _support_at(stances: Sequence[Stance], index: int, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """:meth:`WalkingMPC.support_position` at stance ``index`` with these feet."""
+    owner = index + 1 if stances[index].type == StanceType.TDS else index
+    return _support_of(stances[owner].type, left, right)
 
 
 class WalkingMPC:
@@ -228,8 +232,8 @@ class WalkingMPC:
         self.pred = prediction_matrices(self.T, self.omega, self.N)
         self._preds = {self.N: self.pred}
         #: where each preview ends: None, N samples ahead (a walk's horizon); an int s, s samples into the
-        #: final stance, at most N (the safety filter's plans, which end at rest ``stop_cycles`` after
-        #: their landing: the horizon shrinks as the landing nears)
+        #: final stance, at most N (the safety filter's plans, which end at rest ``walking_stop_cycles``
+        #: after their landing: the horizon shrinks as the landing nears)
         self.final_samples: int | None = None
         self.schedule = Schedule(stances if stances is not None else walk_stances(config.walk, r, self.T))
         if levels is None:
@@ -374,12 +378,8 @@ class WalkingMPC:
         stances = self.schedule.stances
         if owner is None:
             owner = self.index + 1 if stances[self.index].type == StanceType.TDS else self.index
-        typ = stances[owner].type
-        if typ == StanceType.LSS:
-            return self.feet.left[:2].copy()
-        if typ == StanceType.RSS:
-            return self.feet.right[:2].copy()
-        return self.feet.midpoint()[0]
+        feet = self.feet
+        return _support_of(stances[owner].type, feet.left, feet.right)
 
     # ------------------------------------------------------------------ forming
     def condensed(self, h: Horizon) -> Condensed:

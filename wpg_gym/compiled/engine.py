@@ -113,6 +113,14 @@ def supports(mpc: WalkingMPC) -> str:
     return ""
 
 
+def _landing_foot(h: Horizon) -> str | None:
+    """The foot that lands last in the horizon ("left", "right"), or None."""
+    for f in reversed(h.step_foot):
+        if f == "left" or f == "right":
+            return f
+    return None
+
+
 class CompiledEngine:
     """Forms a cycle's QPProblem and its plan with the numba kernels (see the module docstring)."""
 
@@ -207,12 +215,7 @@ class CompiledEngine:
 
         The anchor and the side point of :func:`~wpg_gym.avoidance.path_anchor`, computed as floats (the same
         arithmetic, without its arrays)."""
-        lands = None
-        for f in reversed(h.step_foot):  # the foot that lands last in the horizon
-            if f == "left" or f == "right":
-                lands = f
-                break
-        return self._options(mpc, lands)
+        return self._options(mpc, _landing_foot(h))
 
     def _options(self, mpc: WalkingMPC, lands: str | None) -> tuple:
         """:meth:`options` with the foot that lands last in the horizon known."""
@@ -281,10 +284,7 @@ class CompiledEngine:
             normals, offs = _EMPTY2, _NO_OFFS
         plan = mpc.plan
         obstacles = mpc.obstacle_set
-        av = self.avoid
-        # the CollisionAvoidance task's rules (see _avoidance): rows on this cycle, the reference plan's shift
-        rows_on = av is not None and len(obstacles) > 0 and (plan is not None or av.first_cycle_rows)
-        off = max(0, mpc.cycle - plan.cycle) if (plan is not None and av is not None and av.shift) else 0
+        rows_on, off = self._avoidance(mpc)
         prop = targets.proposal
         fix = targets.fixed_landing if self.fix else None
         return (
@@ -319,11 +319,7 @@ class CompiledEngine:
     def _horizon_args(self, mpc: WalkingMPC, h: Horizon) -> tuple:
         """(engine, model arrays, the horizon's arrays, hull intervals, weights and landing step, the foot that
         lands last) of a horizon, for :meth:`_form_args`: kept on the horizon (its arrays do not change)."""
-        lands = None
-        for f in reversed(h.step_foot):  # the foot that lands last in the horizon
-            if f == "left" or f == "right":
-                lands = f
-                break
+        lands = _landing_foot(h)
         kept = h.cache["args"] = (
             self,
             self._models.get(h.N) or self.model(mpc, h.N),
