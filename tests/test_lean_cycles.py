@@ -2,8 +2,9 @@
 
 An accepted cycle of the fused call is applied as a :class:`~wpg_gym.mpc.CycleRow` and becomes its
 CycleRecord when ``StepOutcome.records`` is read; every other cycle (the numpy engine, a failed or refused
-solve, a filter with an ``on_cycle`` hook) takes the full path. Seeded rollouts with lean cycles on and off
-must agree on everything a user sees and on every field of every record (wall-clock times aside).
+solve, a filter with an ``on_cycle`` hook that reads records) takes the full path. Seeded rollouts with lean
+cycles on and off must agree on everything a user sees and on every field of every record (wall-clock times
+aside).
 """
 
 from __future__ import annotations
@@ -84,10 +85,9 @@ def test_lean_cycles_walk_the_same_episodes(env_id, monkeypatch):
             assert type(a) is CycleRecord
             assert_records_equal(a, b)
     n_rows = sum(type(r) is CycleRow for rows, _ in lean_out for r in rows)
-    if env_id.endswith("3-v0"):  # a crowd level moves its people with an on_cycle hook: every record is made
-        assert n_rows == 0
-    else:
-        assert n_rows > 0.8 * sum(len(rows) for rows, _ in lean_out)
+    # a crowd level's hook moves its people after every cycle and takes rows; it refuses more proposals
+    share = 0.5 if env_id.endswith("3-v0") else 0.8
+    assert n_rows > share * sum(len(rows) for rows, _ in lean_out)
 
 
 def _walk(f: SafetyFilter, steps: int = 6):
@@ -128,6 +128,21 @@ def test_an_on_cycle_hook_gets_every_record():
     a, b = _walk(f), _walk(g)
     assert all(type(r) is CycleRecord for rows, _ in a for r in rows)
     assert len(seen) == sum(len(rows) for rows, _ in a) and all(type(r) is CycleRecord for r in seen)
+    _same(a, b)
+
+
+def test_a_hook_that_takes_rows_gets_the_accepted_cycles_as_rows():
+    f, g = _filter(True), _filter(False)
+    seen, full = [], []
+    f.on_cycle, f.on_cycle_takes_rows = seen.append, True
+    g.on_cycle = full.append
+    a, b = _walk(f), _walk(g)
+    assert sum(type(r) is CycleRow for r in seen) > 0.8 * len(seen)
+    assert len(seen) == len(full) == sum(len(rows) for rows, _ in a)
+    for r, q in zip(seen, full):  # what a row carries is the record's
+        assert r.time == q.time and r.ok == q.ok and r.fallen == q.fallen and r.landed == q.landed
+        np.testing.assert_allclose(r.com, q.com, rtol=0, atol=TOL)
+        np.testing.assert_allclose(r.cop, q.cop, rtol=0, atol=TOL)
     _same(a, b)
 
 

@@ -301,6 +301,9 @@ class SafetyFilter:
         #: called after every executed cycle with its record, before the next is formed: the world moves
         #: (people step, the sensor reads them) and may give the filter new obstacles (set_obstacles)
         self.on_cycle: Callable[[CycleRecord], None] | None = None
+        #: the on_cycle hook reads only what a :class:`~wpg_gym.mpc.CycleRow` carries (time, com, cop,
+        #: landed, solve_time, ok, fallen): the filter may give it an accepted cycle's row, not its record
+        self.on_cycle_takes_rows = False
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -530,10 +533,15 @@ class SafetyFilter:
         self.support = support
         self.mpc.targets = StepTargets(cert[:2], cert[:2])
         # nobody reads a cycle's record before the step ends: the accepted ones come as rows (CycleRow),
-        # made records when read; a hook that reads each record (on_cycle) gets every one made, and so does
-        # an MPC whose step or commit was replaced on the instance
+        # made records when read; a hook that reads each record (on_cycle, unless it takes rows) gets every
+        # one made, and so does an MPC whose step or commit was replaced on the instance
         m = self.mpc
-        lean = self.lean_cycles and self.on_cycle is None and "step" not in m.__dict__ and "commit" not in m.__dict__
+        lean = (
+            self.lean_cycles
+            and (self.on_cycle is None or self.on_cycle_takes_rows)
+            and "step" not in m.__dict__
+            and "commit" not in m.__dict__
+        )
         commit, step_cycle = (m.commit_lean, m.step_lean) if lean else (m.commit, m.step)
         rec = commit(pending)
         records.append(rec)

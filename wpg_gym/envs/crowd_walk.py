@@ -266,6 +266,7 @@ class CrowdWalkEnv(SafeWalkEnv):
         self.layout = ObservationLayout(self.cfg.n_obs_obstacles + self.crowd_cfg.n_obs_people)
         self.observation_space = self.layout.space()
         self.filter.on_cycle = self._on_cycle
+        self.filter.on_cycle_takes_rows = True  # the hook reads the cycle's starting CoM only
         # a crowd makes many cycles infeasible: their phase-1 measure (a QP as large again) is not taken
         self.filter.mpc.backend.measure_infeasible = False
         self.model = self.crowd_cfg.motion_model()
