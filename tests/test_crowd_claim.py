@@ -275,6 +275,22 @@ def test_a_person_outside_the_field_of_view_is_outside_the_model(scripted):
     assert tot["moving_in_model"] == 0
 
 
+def test_a_straight_walker_is_inside_the_model_none_from_the_first_step(monkeypatch):
+    """The model "none" and a person walking exactly straight, in range throughout: inside the model at every
+    step (the model check records the predictions from t = 0, the first the filter plans with; before, the
+    one made of the single sighting before t = 0, velocity 0, labelled them outside for about 4 s)."""
+    walker = (PersonSpec((0.0, 3.0), (), 0.3, 0.3, "straight", velocity=(0.3, 0.0)),)
+    monkeypatch.setattr(cw, "draw_scene", lambda kind, rng, c: CrowdScene(GOAL, (), (), walker))
+    env = cw.CrowdWalkEnv(crowd={"scene": "corridor", "model": "none"})
+    env.reset(seed=0)
+    inside = []
+    for _ in range(8):  # proposals refused or not, the person walks by 3 m away
+        _, _, term, trunc, info = env.step(np.zeros(3, dtype=np.float32))
+        inside.append(info["people_in_model"])
+        assert not (term or trunc)
+    assert inside == [1] * 8, inside
+
+
 # ------------------------------------------------------------------ the model check and the engines
 def test_model_check_marks_a_person_who_leaves_the_prediction():
     """A straight walker stays inside its widened prediction; one that turns at 4·a_max leaves it."""

@@ -331,12 +331,16 @@ class CrowdWalkEnv(SafeWalkEnv):
         self.model_check = ModelCheck(len(self.crowd), memory=N * T, compiled=self._compiled)
         self.filter.reset(obstacles=self.static_obstacles)
         still = np.zeros(2)
-        self._sense(-c.window * T)
-        for k in range(c.window):  # the people walk before t = 0: the first estimates have velocities
+        # the people walk before t = 0, so that the first estimates have velocities; the model check records
+        # the predictions from t = 0 only, the first the filter plans with (one made of a single sighting
+        # before then, which a walking person leaves at once under the model "none", would label them
+        # outside for the episode's first seconds)
+        self._sense(-c.window * T, record=c.window == 0)
+        for k in range(c.window):
             self.crowd.step(T, START, still)
             if self.crowd_alone is not None:
                 self.crowd_alone.step(T, START, still)
-            self._sense((k + 1 - c.window) * T)
+            self._sense((k + 1 - c.window) * T, record=k == c.window - 1)
         self._crowd_step = {"outside": False, "sensed": len(self._belief_set), "in_model": len(self.crowd)}
         obs, _ = self._start_episode(np.asarray(scene.goal, dtype=float), self.static_obstacles)
         info = {
@@ -361,8 +365,9 @@ class CrowdWalkEnv(SafeWalkEnv):
     def _heading(self) -> float:
         return float(self.filter.feet.midpoint()[1])
 
-    def _sense(self, time: float) -> None:
-        """Read the people now; give the filter the statics, the walls and the sensed people."""
+    def _sense(self, time: float, record: bool = True) -> None:
+        """Read the people now; give the filter the statics, the walls and the sensed people (and the model
+        check these predictions, when ``record``)."""
         cr = self.crowd
         truth = CrowdTruth(time, cr.positions, cr.velocities, cr.radii)
         eye = self.filter.com[[0, 3]]
@@ -371,7 +376,8 @@ class CrowdWalkEnv(SafeWalkEnv):
         self._belief_set, joined = self.sensor.sense_beliefs(
             truth, eye, heading, statics, self.model, self.filter.mpc.T, self.static_obstacles
         )
-        self.model_check.check_record(truth, self._belief_set)  # the last predictions checked, then these recorded
+        if record:  # the last predictions checked, then these recorded
+            self.model_check.check_record(truth, self._belief_set)
         self.filter.set_obstacles(joined)
 
     def _on_cycle(self, rec) -> None:
