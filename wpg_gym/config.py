@@ -263,9 +263,10 @@ class AvoidanceConfig:
     obstacle's predicted path (a robot at rest in a person's path is walked
     into). ``robot_speed`` (m/s): the bound on the CoM speed in the
     between-sample margin of moving obstacles, δ_i = δ + √(d² + (V·T/2)²) − d
-    with V = the obstacle's speed + robot_speed (the filter's CoM stays
-    below about 0.45 m/s). ``stop_margin`` (m): the extra distance of the
-    rows on the stop point and the capture point (room to start again);
+    with V = the obstacle's speed + robot_speed (measured, not enforced: the
+    fastest CoM found is 0.62 m/s, which δ's base covers; docs/safety.md).
+    ``stop_margin`` (m): the extra distance of the rows on the stop point
+    and the capture point (room to start again);
     ``people_stop_margin`` the same for a sensed person (None: stop_margin).
     It is 0: a plan ends at rest, so the rows of its moving samples alone
     keep the moving robot clear, and a robot that must stop 0.1 m further

@@ -38,7 +38,7 @@ TRAIL_POINTS = 500
 #: plausibility bounds of the environment's inputs, from the observation's bounds (see EnvConfig)
 MAX_EXTENT = 20.0  # m: |x|, |y| of the field and of obstacle centres (the observed positions are within ±20 m)
 MAX_RADIUS = 5.0  # m: obstacle radius (the observed radius is within [0, 5])
-MAX_SPEED = 2.5  # m/s: obstacle speed (observed relative velocities are within ±3 m/s; the CoM moves at < 0.6)
+MAX_SPEED = 2.5  # m/s: obstacle speed (observed relative velocities are clipped to ±3 m/s; the CoM: 0.62 at most)
 MAX_GOAL_DISTANCE = 15.0  # m from the start (the observed goal is within ±20 m: 5 m left to walk away from it)
 #: the CoM at the start of every episode
 START = np.zeros(2)
@@ -293,10 +293,9 @@ class SafeWalkEnv(gym.Env):
       not taken (the observation has no place for them). Each must fit the
       observation: centre within ±20 m (``MAX_EXTENT``), radius at most 5 m
       (``MAX_RADIUS``), speed at most 2.5 m/s (``MAX_SPEED``: relative
-      velocities are observed within ±3 m/s, and the CoM moves at less
-      than 0.6 m/s, 0.53 m/s the most measured, ``tests/test_figures.py``;
-      the few cm/s beyond ±3 m/s a relative velocity can reach are
-      clipped). None may hold the CoM's start (0, 0) inside its required
+      velocities are observed within ±3 m/s, and the CoM moves at 0.62
+      m/s at most measured, docs/safety.md; the few cm/s beyond ±3 m/s a
+      relative velocity can reach are clipped). None may hold the CoM's start (0, 0) inside its required
       distance (radius + robot radius + safety margin) at t = 0: the episode
       would start in collision. A moving obstacle that reaches the start only
       later is fine. Otherwise a pinned layout is used as given, even one in
