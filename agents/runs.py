@@ -122,7 +122,9 @@ def resolve_model(spec: str | Path, which: str = "final") -> Path:
             raise ConfigError(f"model: which must be one of {list(choice)}, got {which!r}")
         found = choice[which]
         if found is None or not found.is_file():
-            raise ConfigError(f"{spec}: a run folder without a {which} model ({found or 'no checkpoints'})")
+            others = [k for k, f in choice.items() if k != which and f is not None and f.is_file()]
+            hint = f"; it has: {', '.join(others)} (--which {others[0]})" if others else ""
+            raise ConfigError(f"{spec}: a run folder without a {which} model ({found or 'no checkpoints'}){hint}")
         return found
     if path.is_file():
         return path

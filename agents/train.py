@@ -242,6 +242,7 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
         model.learn(total_timesteps=remaining, callback=CallbackList(callbacks), reset_num_timesteps=checkpoint is None)
     except KeyboardInterrupt:
         saved = checkpoints.save(model)
+        model.logger.close()
         _close(env)  # the subprocess workers got the Ctrl-C too
         print(
             f"\ninterrupted at {model.num_timesteps} env steps; saved {saved}\n"
@@ -256,6 +257,7 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
     if cfg.eval_episodes and not files.best_model.is_file():
         save_model(model, files.best_model)
     env.close()
+    model.logger.close()  # its CSV (and TensorBoard) files
     result = TrainResult(
         out=str(files.root),
         model=str(files.model),

@@ -186,7 +186,10 @@ def task_class(name: str) -> type[Task]:
     for mod in _TASK_MODULES:
         importlib.import_module(mod)
     if name not in TASKS:
-        raise ValueError(f"unknown task {name!r}; allowed: {sorted(TASKS)}")
+        raise ValueError(
+            f"unknown task {name!r}; allowed: {sorted(TASKS)} (a task of your own is registered when the module "
+            "that defines it is imported: import it, then load the config from Python)"
+        )
     return TASKS[name]
 
 
