@@ -16,6 +16,7 @@ import pytest
 
 import wpg_gym  # noqa: F401
 from tests.conftest import CONFIGS, random_rollouts
+from wpg_gym.compiled.engine import TAIL_STATUS
 from wpg_gym.config import load_config
 from wpg_gym.mpc import PendingCycle, WalkingMPC
 from wpg_gym.qp import DaqpBackend, daqp_c
@@ -94,7 +95,8 @@ class _Twin:
 
     def __init__(self, mpc: WalkingMPC) -> None:
         self.mpc, self.prepare = mpc, mpc.prepare
-        self.fused = 0
+        self.fused = self.tails = self.bound = 0
+        self.tail_gap = 0.0  # the largest difference between a taken tail and DAQP's solve of its QP
         mpc.prepare = self
 
     def __call__(self, force_fallback: bool = False):
@@ -105,14 +107,21 @@ class _Twin:
         p0 = m.support_position(m.index + h.owner0)
         got_problem, got_data, got, _ = eng.cycle(m, h, p0, m.backend)
         accepted = eng._accepted
+        if got.ok and got.raw_status != TAIL_STATUS and eng._tail is None:
+            self.bound += 1  # a solve with an avoidance row in its active set: the next cycle must solve
         if got_problem is None:  # the fused call served it: the same QP formed again, DAQP through Python
             problem, _ = eng.form(m, h, p0)
             bl, bu, sense = eng._prepared[:3]
             ref = m.backend.solve_prepared(problem.H, problem.g, problem.A, bl, bu, sense, lambda x: 0.0)
             eng._accepted = accepted
-            self.fused += 1
             assert got.ok and ref.ok
-            assert np.array_equal(got.x, ref.x) and got.iterations == ref.iterations
+            if got.raw_status == TAIL_STATUS:  # the last solution's tail: this QP's optimum, up to rounding
+                self.tails += 1
+                self.tail_gap = max(self.tail_gap, float(np.abs(got.x - ref.x).max()))
+                assert got.iterations == 0
+            else:
+                self.fused += 1
+                assert np.array_equal(got.x, ref.x) and got.iterations == ref.iterations
             plan = eng.plan(h, got_data, m.cycle, got.x)
             eng._accepted = None
             again = eng.plan(h, got_data, m.cycle, got.x)  # computed afresh by plan_of
@@ -136,7 +145,29 @@ def test_fused_cycle_is_the_two_call_path_in_the_filter():
     env = gym.make("wpg_gym/SafeWalk2-v0").unwrapped
     twin = _Twin(env.filter.mpc)
     random_rollouts(env, range(3), 25)
-    assert twin.fused > 300
+    assert twin.fused > 100
+    # most cycles within a step take the last cycle's tail (CompiledEngine._tail_of), and DAQP solving
+    # each of their QPs finds the same point
+    assert twin.tails > 2 * twin.fused and twin.tail_gap < 1e-10, (twin.tails, twin.tail_gap)
+
+
+@needs_c
+def test_a_tail_is_taken_only_where_it_is_the_optimum_among_binding_obstacles():
+    """SafeWalk1 with the hostile policy (the longest step at the nearest obstacle): the avoidance rows bind
+    on many cycles; after each such solve the next cycle solves, and every tail taken is DAQP's answer."""
+    from agents.baselines import hostile_policy
+
+    env = gym.make("wpg_gym/SafeWalk1-v0").unwrapped
+    twin = _Twin(env.filter.mpc)
+    policy = hostile_policy()
+    for seed in range(4):
+        obs, _ = env.reset(seed=seed)
+        for _ in range(25):
+            obs, _, term, trunc, _ = env.step(policy(obs))
+            if term or trunc:
+                break
+    assert twin.bound > 20 and twin.tails > 50, (twin.bound, twin.tails)
+    assert twin.tail_gap < 1e-10, twin.tail_gap
 
 
 def test_the_offsets_are_the_c_layout_of_the_header_fields():

@@ -81,6 +81,8 @@ def _infs(k: int) -> np.ndarray:
 
 #: DAQP's raw status wording by exit flag (the fused cycle accepts 1 and 2 only)
 _RAW = {flag: raw for flag, (_, raw) in _DAQP_STATUS.items()}
+#: the raw status of a cycle whose solution is the last cycle's tail (CompiledEngine._tail_of): not solved
+TAIL_STATUS = "the last solution's tail (its optimum, not solved)"
 
 
 def _fused_module():
@@ -178,6 +180,8 @@ class CompiledEngine:
         #: patterns), or as few as the MPC keeps horizons (the filter's, with the policy's yaws, never repeat)
         self._hessians = caching.Memo("compiled.hessians", min(64, mpc.horizons_kept))
         self._arrays: tuple = ()
+        #: what the next cycle needs to take this one's tail instead of solving (see _tail_of), or None
+        self._tail: tuple | None = None
 
     def model(self, mpc: WalkingMPC, n: int) -> tuple:
         """(K, U, CU, G, C, D) of an n-sample horizon: the prediction and the objective's structural sums."""
@@ -204,6 +208,7 @@ class CompiledEngine:
         state = dict(self.__dict__)
         state["_fused"] = state["_fused"] is not None
         state["_settings"] = None
+        state["_tail"] = None  # a restored MPC solves its next cycle
         return state
 
     def __setstate__(self, state: dict) -> None:
@@ -426,17 +431,44 @@ class CompiledEngine:
         """
         t0 = perf_counter()
         self._accepted = self._fused_x = None
+        start = self._start_sample(mpc)
+        tail = self._tail
+        self._tail = None
+        if tail is not None and self.reuse_tails:
+            x = self._tail_of(tail, mpc, h, p0, start)
+            if x is not None:
+                com, cop, steps = kernels.plan_of(x, mpc.com, p0, self.A, self.B, h.step_of, h.yaw, h.step_frame_yaw)
+                self._accepted = (x, com, cop, steps)
+                self._fused_x = x
+                self._tail = (*tail[:2], mpc.cycle, start, h, x, p0, com[0], tail[8], tail[9], tail[10], tail[11])
+                res = QPResult(x, "solved", True, 0, 0.0, tail[10], backend.name, TAIL_STATUS)
+                return None, (mpc.com.copy(), p0), res, perf_counter() - t0
         args = self._form_args(mpc, h, p0)
         settings = self._fused_settings(backend)
         if settings is not None:
             out = self._fused.form_solve(args, settings, backend.feas_tol, LAZY_TOL, self.A, self.B, h.step_of)
-            S, H, x, com, cop, steps, flag, iters, viol, ok, t_setup, t_solve = out
+            S, H, x, com, cop, steps, flag, iters, viol, ok, t_setup, t_solve, free = out
             self._keep_structure(h, S, H)
             if ok:
                 solve_time = t_setup + t_solve
                 self._accepted = (x, com, cop, steps)
                 self._fused_x = x
                 res = QPResult(x, "solved", True, int(iters), solve_time, float(viol), backend.name, _RAW[flag])
+                if free:
+                    self._tail = (
+                        backend,
+                        mpc.schedule,
+                        mpc.cycle,
+                        start,
+                        h,
+                        x,
+                        p0,
+                        com[0],
+                        mpc.obstacle_set,
+                        mpc.targets,
+                        float(viol),
+                        backend.settings,
+                    )
                 return None, (mpc.com.copy(), p0), res, perf_counter() - t0 - solve_time
             if flag == -1 and not backend.measure_infeasible:
                 # DAQP found the first solve's rows infeasible: the thin path and solve_problem's loop would
@@ -449,6 +481,60 @@ class CompiledEngine:
         problem, data = self.form(mpc, h, p0, args)  # the same arguments: the same QP
         t1 = perf_counter()
         return problem, data, self.solve(problem, backend), t1 - t0
+
+    #: take a cycle's answer from the last one's tail when it is that cycle's optimum (see _tail_of)
+    reuse_tails = True
+
+    @staticmethod
+    def _start_sample(mpc: WalkingMPC) -> int:
+        """The sample of the schedule the cycle's preview starts at."""
+        ends = mpc.schedule.ends
+        return (ends[mpc.index - 1] if mpc.index else 0) + mpc.elapsed
+
+    def _tail_of(self, tail: tuple, mpc: WalkingMPC, h: Horizon, p0: np.ndarray, start: int) -> np.ndarray | None:
+        """This cycle's solution, when it is the last cycle's without its first interval; else None (solve).
+
+        The last cycle was accepted from DAQP (or so taken) with no avoidance row active. When this cycle's
+        preview is the last one's less its first interval (the same schedule, one sample on, the same last
+        sample: a walking plan's end stays put within a step), from the state that cycle predicted, with
+        the same support position, obstacles, targets and settings, its QP is the last one's over the
+        remaining intervals: the same objective terms (each interval's, the CoP's rate from the CoP just
+        applied), bounds, fixed rows and the same terminal rows. The tail of the last optimum is then
+        the optimum of this QP without its avoidance rows (the last x was the optimum without its own, whose
+        multipliers were all 0, and a tail of an optimum is the tail problem's), and it satisfies this
+        QP's avoidance rows: each is linearised around the last plan, which is this tail, and a tangent
+        row of a disc holds at its own reference point whenever the last cycle's row held there (its value
+        is the reference's distance, at least the last row's value). So it is this QP's optimum, unique
+        (H is positive definite), and a solve would return it up to DAQP's rounding (3e-13 m measured).
+        The numpy engine solves every cycle: ``tests/test_compiled.py`` compares the two."""
+        backend, sched, cycle, start0, h0, x0, p00, c_next, obstacles, targets, _, settings = tail
+        N0 = h0.N
+        if (
+            sched is not mpc.schedule
+            or mpc.cycle != cycle + 1
+            or start != start0 + 1
+            or h.N != N0 - 1
+            or h.N < 2
+            or len(h.step_start) != len(h0.step_start)
+            or mpc.obstacle_set is not obstacles
+            or mpc.targets is not targets
+            or backend is not mpc.backend
+            or backend.settings != settings
+        ):
+            return None
+        # the same schedule, one sample on, to the same last sample: each interval is the last preview's next
+        # (previews are made from the schedule's stances alone); the same support position and variable
+        # steps keep the variables' frames (a new first interval of another support moves p0)
+        if not (
+            p0[0] == p00[0]
+            and p0[1] == p00[1]
+            and h.landing == h0.landing
+            and h.yaw[0] == h0.yaw[1]
+            and float(np.abs(mpc.com - c_next).max()) <= 1e-12
+        ):
+            return None
+        N2 = 2 * N0
+        return np.concatenate((x0[2:N2], x0[N2:]))
 
     def finite_solution(self, x: np.ndarray) -> bool:
         """x is the solution the fused call of this cycle accepted: its kernel found every entry finite and

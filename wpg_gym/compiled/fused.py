@@ -98,11 +98,14 @@ def form_solve(form_args, settings, feas_tol, lazy_tol, Amat, Bvec, step_of):
     """One cycle: the QP of form_cycle(*form_args), DAQP's solution and its checks.
 
     Returns (S, H, x, com, cop, steps, flag, iterations, violation, ok,
-    setup_time, solve_time): S and H as form_cycle gives them (kept for a
+    setup_time, solve_time, free): S and H as form_cycle gives them (kept for a
     horizon that comes again), DAQP's x and exit flag, the worst violation of
     every bound and row at x, ok (flag 1 or 2, violation ≤ feas_tol, every
-    lazy row held to lazy_tol) and the plan of x (empty unless ok). DAQP is
-    not called when an input is not finite (flag 0, not ok).
+    lazy row held to lazy_tol), the plan of x (empty unless ok) and free: no
+    avoidance row (a near obstacle's or a path row: the rows after the hull,
+    terminal and rest rows) in DAQP's active set, its multiplier exactly 0,
+    so that x is also the optimum of the QP without them. DAQP is not called
+    when an input is not finite (flag 0, not ok).
     """
     # the far obstacles' rows are not formed: checked on DAQP's solution instead (kernels.far_rows_hold)
     out = kernels.form_cycle(*form_args, False)
@@ -124,11 +127,11 @@ def form_solve(form_args, settings, feas_tol, lazy_tol, Amat, Bvec, step_of):
     x = np.empty(n)
     no6, no2 = np.empty((0, 6)), np.empty((0, 2))
     if not finite:
-        return S, H, x, no6, no2, no2, 0, 0, np.inf, False, 0.0, 0.0
+        return S, H, x, no6, no2, no2, 0, 0, np.inf, False, 0.0, 0.0, False
     lam = np.empty(bu.shape[0])
     flag, iters, setup_time, solve_time, _ = _daqp(H, g, A, bu, bl, sense, settings, x, lam)
     if flag != 1 and flag != 2:
-        return S, H, x, no6, no2, no2, flag, iters, np.inf, False, setup_time, solve_time
+        return S, H, x, no6, no2, no2, flag, iters, np.inf, False, setup_time, solve_time, False
     c0, p0, yaw, frame_yaw = form_args[7], form_args[8], form_args[9], form_args[11]
     v, lazy_held, com, cop, steps = kernels.accept(
         x, A, bl, bu, lazy_A, lazy_lb, lazy_tol, c0, p0, Amat, Bvec, step_of, yaw, frame_yaw
@@ -137,4 +140,12 @@ def form_solve(form_args, settings, feas_tol, lazy_tol, Amat, Bvec, step_of):
         w, time, T, obs, opts = form_args[6], form_args[36], form_args[37], form_args[38], form_args[39]
         lazy_held = kernels.far_rows_hold(S, s, w, time, T, obs, opts, near, nrm, rho, x, lazy_tol)
     ok = v <= feas_tol and lazy_held
-    return S, H, x, com, cop, steps, flag, iters, v, ok, setup_time, solve_time
+    # the avoidance rows: after the n simple bounds and the fixed rows (hull, terminal, rest; form_cycle's order)
+    hull_k, hull_normals, terminal, rest = form_args[17], form_args[18], form_args[27], form_args[28]
+    first = n + hull_k.shape[0] * hull_normals.shape[0] + 2 * int(terminal) + 2 * int(rest)
+    free = True
+    for i in range(first, lam.shape[0]):
+        if lam[i] != 0.0:
+            free = False
+            break
+    return S, H, x, com, cop, steps, flag, iters, v, ok, setup_time, solve_time, free

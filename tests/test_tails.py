@@ -1,0 +1,73 @@
+"""A cycle that takes the last cycle's tail (``CompiledEngine.reuse_tails``) walks the episodes a solve walks.
+
+Within a walking step the filter's plans keep their last sample, so a cycle's QP is the last one's over the
+remaining intervals; when no avoidance row was active, the last solution's tail is its optimum and the
+compiled engine takes it instead of solving (``CompiledEngine._tail_of``; ``tests/test_daqp_c.py`` solves
+each such QP with DAQP too and finds the same point to 1e-10). Seeded rollouts with and without it, and on
+the numpy engine (which solves every cycle), must agree on everything a user sees.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import wpg_gym  # noqa: F401
+from wpg_gym.compiled.engine import TAIL_STATUS, CompiledEngine
+
+TOL = 1e-9
+
+
+def rollout(env_id: str, reuse: bool, monkeypatch, engine: str = "compiled", seed: int = 0, steps: int = 60):
+    monkeypatch.setattr(CompiledEngine, "reuse_tails", reuse)
+    env = gym.make(env_id, mpc={"engine": engine})
+    actions = np.random.default_rng(seed).uniform(-1.0, 1.0, (steps, 3))
+    obs, _ = env.reset(seed=seed)
+    seen, tails, cycles = [obs], 0, 0
+    for a in actions:
+        obs, r, term, trunc, info = env.step(a)
+        out = env.unwrapped.last_outcome
+        seen += [obs, [r, term, trunc], info["filter"]["certified"], out.com.ravel(), out.cop.ravel()]
+        for rec in out.records:
+            cycles += 1
+            tails += rec.status == "solved" and rec.iterations == 0
+        if term or trunc:
+            obs, _ = env.reset()
+            seen.append(obs)
+    env.close()
+    return np.concatenate([np.nan_to_num(np.asarray(v, float).ravel(), nan=7.0) for v in seen]), tails, cycles
+
+
+@pytest.mark.parametrize("env_id", [f"wpg_gym/SafeWalk{k}-v0" for k in range(4)])
+def test_tails_walk_the_episodes_a_solve_walks(env_id, monkeypatch):
+    taken, n_tails, n_cycles = rollout(env_id, True, monkeypatch)
+    solved, none, _ = rollout(env_id, False, monkeypatch)
+    reference, _, _ = rollout(env_id, True, monkeypatch, engine="numpy")
+    assert none == 0
+    assert taken.shape == solved.shape == reference.shape
+    np.testing.assert_allclose(taken, solved, rtol=0, atol=TOL)
+    np.testing.assert_allclose(taken, reference, rtol=0, atol=TOL)
+    if env_id.endswith("3-v0"):  # a crowd's people move between cycles: every cycle's obstacles are new
+        assert n_tails == 0
+    else:
+        assert n_tails > 0.5 * n_cycles, (n_tails, n_cycles)
+
+
+def test_a_tail_is_reported_as_such(monkeypatch):
+    monkeypatch.setattr(CompiledEngine, "reuse_tails", True)
+    env = gym.make("wpg_gym/SafeWalk0-v0")
+    env.reset(seed=0)
+    statuses = set()
+    eng = env.unwrapped.filter.mpc.engine
+    real = eng.cycle
+
+    def cycle(*a):
+        out = real(*a)
+        statuses.add(out[2].raw_status)
+        return out
+
+    eng.cycle = cycle
+    for _ in range(4):
+        env.step(np.array([1.0, -1.0, 0.3], dtype=np.float32))
+    assert TAIL_STATUS in statuses and "optimal" in statuses
