@@ -440,7 +440,7 @@ class CompiledEngine:
                 com, cop, steps = kernels.plan_of(x, mpc.com, p0, self.A, self.B, h.step_of, h.yaw, h.step_frame_yaw)
                 self._accepted = (x, com, cop, steps)
                 self._fused_x = x
-                self._tail = (*tail[:2], mpc.cycle, start, h, x, p0, com[0], tail[8], tail[9], tail[10], tail[11])
+                self._tail = (*tail[:2], mpc.cycle, start, h, x, p0, com[0], tail[8], mpc.targets, *tail[10:])
                 res = QPResult(x, "solved", True, 0, 0.0, tail[10], backend.name, TAIL_STATUS)
                 return None, (mpc.com.copy(), p0), res, perf_counter() - t0
         args = self._form_args(mpc, h, p0)
@@ -468,6 +468,7 @@ class CompiledEngine:
                         mpc.targets,
                         float(viol),
                         backend.settings,
+                        not (len(self._arrays) and self._arrays[2].any()),  # no obstacle moves
                     )
                 return None, (mpc.com.copy(), p0), res, perf_counter() - t0 - solve_time
             if flag == -1 and not backend.measure_infeasible:
@@ -497,8 +498,9 @@ class CompiledEngine:
         The last cycle was accepted from DAQP (or so taken) with no avoidance row active. When this cycle's
         preview is the last one's less its first interval (the same schedule, one sample on, the same last
         sample: a walking plan's end stays put within a step), from the state that cycle predicted, with
-        the same support position, obstacles, targets and settings, its QP is the last one's over the
-        remaining intervals: the same objective terms (each interval's, the CoP's rate from the CoP just
+        the same support position, obstacles, targets (or, among static obstacles, the certified landing
+        pinned where the last solution put it) and settings, its QP is the last one's over the remaining
+        intervals: the same objective terms (each interval's, the CoP's rate from the CoP just
         applied), bounds, fixed rows and the same terminal rows. The tail of the last optimum is then
         the optimum of this QP without its avoidance rows (the last x was the optimum without its own, whose
         multipliers were all 0, and a tail of an optimum is the tail problem's), and it satisfies this
@@ -506,8 +508,9 @@ class CompiledEngine:
         row of a disc holds at its own reference point whenever the last cycle's row held there (its value
         is the reference's distance, at least the last row's value). So it is this QP's optimum, unique
         (H is positive definite), and a solve would return it up to DAQP's rounding (3e-13 m measured).
-        The numpy engine solves every cycle: ``tests/test_compiled.py`` compares the two."""
-        backend, sched, cycle, start0, h0, x0, p00, c_next, obstacles, targets, _, settings = tail
+        The numpy engine solves every cycle: ``tests/test_tails.py`` compares the two, and
+        ``tests/test_daqp_c.py`` solves every QP a tail answered."""
+        backend, sched, cycle, start0, h0, x0, p00, c_next, obstacles, targets, _, settings, static = tail
         N0 = h0.N
         if (
             sched is not mpc.schedule
@@ -517,7 +520,6 @@ class CompiledEngine:
             or h.N < 2
             or len(h.step_start) != len(h0.step_start)
             or mpc.obstacle_set is not obstacles
-            or mpc.targets is not targets
             or backend is not mpc.backend
             or backend.settings != settings
         ):
@@ -534,7 +536,26 @@ class CompiledEngine:
         ):
             return None
         N2 = 2 * N0
-        return np.concatenate((x0[2:N2], x0[N2:]))
+        x = np.concatenate((x0[2:N2], x0[N2:]))
+        new = mpc.targets
+        if new is targets:
+            return x
+        # the filter's certified landing pinned (FootstepFix) where the last solve put it, freely: the QP is the
+        # last one's restricted to that landing, the proposal term constant on it; among static obstacles only
+        # (a moving one's path rows read the proposal), and a hierarchy that pins it
+        fix, j = new.fixed_landing, N2 + 2 * h0.landing
+        if not (
+            static
+            and self.fix
+            and h0.landing >= 0
+            and targets.fixed_landing is None
+            and fix is not None
+            and abs(x0[j] - fix[0]) <= 1e-12
+            and abs(x0[j + 1] - fix[1]) <= 1e-12
+        ):
+            return None
+        x[j - 2 : j] = fix  # within 1e-12 of the last solution's landing: exactly the pinned value
+        return x
 
     def finite_solution(self, x: np.ndarray) -> bool:
         """x is the solution the fused call of this cycle accepted: its kernel found every entry finite and
