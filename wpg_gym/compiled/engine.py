@@ -437,10 +437,16 @@ class CompiledEngine:
         if tail is not None and self.reuse_tails:
             x = self._tail_of(tail, mpc, h, p0, start)
             if x is not None:
-                com, cop, steps = kernels.plan_of(x, mpc.com, p0, self.A, self.B, h.step_of, h.yaw, h.step_frame_yaw)
+                if mpc.targets is tail[9]:  # the last plan less its first sample: what plan_of gives, bit for bit
+                    com, cop, steps = tail[13][1:], tail[14][1:], tail[15]
+                else:  # the landing pinned (within 1e-12 of where it lay)
+                    com, cop, steps = kernels.plan_of(
+                        x, mpc.com, p0, self.A, self.B, h.step_of, h.yaw, h.step_frame_yaw
+                    )
                 self._accepted = (x, com, cop, steps)
                 self._fused_x = x
-                self._tail = (*tail[:2], mpc.cycle, start, h, x, p0, com[0], tail[8], mpc.targets, *tail[10:])
+                self._tail = (*tail[:2], mpc.cycle, start, h, x, p0, com[0], *tail[8:9], mpc.targets, *tail[10:13])
+                self._tail += (com, cop, steps)
                 res = QPResult(x, "solved", True, 0, 0.0, tail[10], backend.name, TAIL_STATUS)
                 return None, (mpc.com.copy(), p0), res, perf_counter() - t0
         args = self._form_args(mpc, h, p0)
@@ -469,6 +475,9 @@ class CompiledEngine:
                         float(viol),
                         backend.settings,
                         not (len(self._arrays) and self._arrays[2].any()),  # no obstacle moves
+                        com,
+                        cop,
+                        steps,
                     )
                 return None, (mpc.com.copy(), p0), res, perf_counter() - t0 - solve_time
             if flag == -1 and not backend.measure_infeasible:
@@ -497,7 +506,8 @@ class CompiledEngine:
 
         The last cycle was accepted from DAQP (or so taken) with no avoidance row active. When this cycle's
         preview is the last one's less its first interval (the same schedule, one sample on, the same last
-        sample: a walking plan's end stays put within a step), from the state that cycle predicted, with
+        sample: a walking plan's end stays put within a step), from the state that cycle predicted (to the
+        bit), with
         the same support position, obstacles, targets (or, among static obstacles, the certified landing
         pinned where the last solution put it) and settings, its QP is the last one's over the remaining
         intervals: the same objective terms (each interval's, the CoP's rate from the CoP just
@@ -510,7 +520,7 @@ class CompiledEngine:
         (H is positive definite), and a solve would return it up to DAQP's rounding (3e-13 m measured).
         The numpy engine solves every cycle: ``tests/test_tails.py`` compares the two, and
         ``tests/test_daqp_c.py`` solves every QP a tail answered."""
-        backend, sched, cycle, start0, h0, x0, p00, c_next, obstacles, targets, _, settings, static = tail
+        backend, sched, cycle, start0, h0, x0, p00, c_next, obstacles, targets, _, settings, static = tail[:13]
         N0 = h0.N
         if (
             sched is not mpc.schedule
@@ -532,7 +542,7 @@ class CompiledEngine:
             and p0[1] == p00[1]
             and h.landing == h0.landing
             and h.yaw[0] == h0.yaw[1]
-            and float(np.abs(mpc.com - c_next).max()) <= 1e-12
+            and mpc.com.tobytes() == c_next.tobytes()  # the state the last plan predicted, exactly
         ):
             return None
         N2 = 2 * N0
