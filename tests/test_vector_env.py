@@ -201,3 +201,55 @@ def test_errors_are_the_same_whatever_the_sharding_and_leave_the_env_usable(shar
             env.step(act)
     finally:
         env.close()
+
+
+def test_batched_infos_are_add_infos_fold():
+    """batch_infos gives what VectorEnv._add_info gives robot by robot: the same keys in the same order, masks,
+    dtypes and values, on a vector env's real infos (episodes ending, so the keys differ on some steps) and on
+    infos whose keys or nesting differ between robots."""
+    from wpg_gym.envs.infos import batch_infos
+
+    env = gym.make_vec("wpg_gym/SafeWalk1-v0", 3, vectorization_mode="vector_entry_point", max_episode_steps=3)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    raw = []
+    real_step = env._stepping
+
+    def stepping(cmd, actions):
+        out = real_step(cmd, actions)
+        raw.append([r[4] for r in out])
+        return out
+
+    env._stepping = stepping
+    for _ in range(7):
+        env.step(env.action_space.sample())
+    made = [  # three robots each, as the env has
+        [{"a": 1, "b": {"c": 2.5}}, {"a": 2, "b": {"c": 1}}, {"a": 3.9, "b": {"c": True}}],
+        [{"a": 1, "b": {"c": 2.5}}, {"a": 2.7, "b": {"c": 1, "d": 2}}, {"a": 0, "b": {"d": 1}}],
+        [{"a": 1}, {"b": np.zeros(2), "a": True}, {}],
+        [{"x": None, "final_obs": np.ones(2)}, {"x": [1, 2], "final_obs": np.zeros(2)}, {"x": "s", "final_obs": 1}],
+    ]
+
+    def fold(infos):
+        out = {}
+        for i, info in enumerate(infos):
+            out = env._add_info(out, info, i)
+        return out
+
+    def same(a, b, path="info"):
+        assert list(a) == list(b), path  # the same keys, in the same order
+        for k in a:
+            x, y = a[k], b[k]
+            if isinstance(x, dict):
+                same(x, y, f"{path}.{k}")
+            else:
+                assert x.dtype == y.dtype and x.shape == y.shape, f"{path}.{k}"
+                if x.dtype == object:
+                    assert all(np.array_equal(p, q) if p is not None else q is None for p, q in zip(x, y)), k
+                else:
+                    np.testing.assert_array_equal(x, y, err_msg=f"{path}.{k}")
+
+    for infos in raw + made:
+        same(batch_infos(infos, env._add_info), fold(infos))
+    assert any(tuple(r[0]) != tuple(r[1]) or len(r[0]) != len(raw[0][0]) for r in raw)  # some steps' keys differ
+    env.close()

@@ -38,6 +38,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space, concatenate, create_empty_array
 
 from .. import checks
+from .infos import batch_infos
 
 __all__ = ["WalkVectorEnv", "safe_walk_vector", "crowd_walk_vector"]
 
@@ -437,14 +438,15 @@ class WalkVectorEnv(VectorEnv):
         if actions.shape != want:
             raise ValueError(f"actions: expected shape {want} (num_envs, 3), got {actions.shape}")
         results = self._stepping("step", actions)
-        obs, infos = [], {}
+        obs, robot_infos = [], []
         rewards = np.zeros(self.num_envs)
         terms = np.zeros(self.num_envs, dtype=bool)
         truncs = np.zeros(self.num_envs, dtype=bool)
         for i, (o, r, te, tr, info) in enumerate(results):
             obs.append(o)
             rewards[i], terms[i], truncs[i] = r, te, tr
-            infos = self._add_info(infos, info, i)
+            robot_infos.append(info)
+        infos = batch_infos(robot_infos, self._add_info)  # what _add_info makes robot by robot, in one pass
         self._observations = concatenate(self.single_observation_space, obs, self._observations)
         self._autoreset = terms | truncs
         out = deepcopy(self._observations) if self.copy else self._observations
