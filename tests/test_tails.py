@@ -71,3 +71,42 @@ def test_a_tail_is_reported_as_such(monkeypatch):
     for _ in range(4):
         env.step(np.array([1.0, -1.0, 0.3], dtype=np.float32))
     assert TAIL_STATUS in statuses and "optimal" in statuses
+
+
+@pytest.mark.parametrize(
+    "kwargs", [{"avoidance": {"shift": False}}, {"filter_config": {"rest": False}}], ids=["no shift", "no rest"]
+)
+def test_no_tail_where_the_argument_does_not_cover_the_rows(kwargs, monkeypatch):
+    """Rows linearised around the unshifted last plan, or plans that do not end at rest (their stop and
+    capture points apart): every cycle solves."""
+    monkeypatch.setattr(CompiledEngine, "reuse_tails", True)
+    env = gym.make("wpg_gym/SafeWalk1-v0", **kwargs)
+    env.reset(seed=0)
+    tails = 0
+    for a in np.random.default_rng(0).uniform(-1.0, 1.0, (30, 3)):
+        *_, term, trunc, _ = env.step(a)
+        tails += sum(r.status == "solved" and r.iterations == 0 for r in env.unwrapped.last_outcome.records)
+        if term or trunc:
+            env.reset()
+    assert tails == 0
+
+
+def test_targets_changed_in_place_make_the_next_cycle_solve(monkeypatch):
+    """The targets are compared by value: a proposal changed in place between two cycles of a step (the filter
+    always makes new ones; a user's code might not) is not taken for the last cycle's."""
+    from wpg_gym.filter import MPCFilter
+
+    monkeypatch.setattr(CompiledEngine, "reuse_tails", True)
+    f = MPCFilter()
+    f.reset()
+    seen = []
+
+    def hook(rec):
+        seen.append(rec.iterations)
+        if len(seen) == 20:  # inside the second step: the next cycle would take a tail
+            f.mpc.targets.proposal[0] += 1e-3
+
+    f.on_cycle = hook
+    f.step((0.1, -0.2, 0.0))
+    f.step((0.1, 0.2, 0.0))
+    assert seen[18] == 0 and seen[20] > 0, seen  # a tail before the change; after it, a solve

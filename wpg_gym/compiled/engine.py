@@ -115,6 +115,17 @@ def supports(mpc: WalkingMPC) -> str:
     return ""
 
 
+def _targets_key(targets) -> tuple:
+    """The proposal and the pinned landing of the filter's StepTargets, by value (None where absent)."""
+    if targets is None:
+        return (None, None)
+    prop, fix = targets.proposal, targets.fixed_landing
+    return (
+        None if prop is None else np.asarray(prop, float).tobytes(),
+        None if fix is None else np.asarray(fix, float).tobytes(),
+    )
+
+
 def _landing_foot(h: Horizon) -> str | None:
     """The foot that lands last in the horizon ("left", "right"), or None."""
     for f in reversed(h.step_foot):
@@ -182,6 +193,9 @@ class CompiledEngine:
         self._arrays: tuple = ()
         #: what the next cycle needs to take this one's tail instead of solving (see _tail_of), or None
         self._tail: tuple | None = None
+        #: the hierarchies _tail_of's argument covers: no avoidance, or avoidance rows linearised around the
+        #: shifted last plan (shift) with every plan ending at rest (its stop and capture points one point)
+        self._tails_covered = av is None or (self.rest and av.shift)
 
     def model(self, mpc: WalkingMPC, n: int) -> tuple:
         """(K, U, CU, G, C, D) of an n-sample horizon: the prediction and the objective's structural sums."""
@@ -435,9 +449,10 @@ class CompiledEngine:
         tail = self._tail
         self._tail = None
         if tail is not None and self.reuse_tails:
-            x = self._tail_of(tail, mpc, h, p0, start)
+            new_key = _targets_key(mpc.targets)
+            x = self._tail_of(tail, mpc, h, p0, start, new_key)
             if x is not None:
-                if mpc.targets is tail[9]:  # the last plan less its first sample: what plan_of gives, bit for bit
+                if new_key == tail[9]:  # the last plan less its first sample: what plan_of gives, bit for bit
                     com, cop, steps = tail[13][1:], tail[14][1:], tail[15]
                 else:  # the landing pinned (within 1e-12 of where it lay)
                     com, cop, steps = kernels.plan_of(
@@ -445,11 +460,12 @@ class CompiledEngine:
                     )
                 self._accepted = (x, com, cop, steps)
                 self._fused_x = x
-                self._tail = (*tail[:2], mpc.cycle, start, h, x, p0, com[0], *tail[8:9], mpc.targets, *tail[10:13])
+                self._tail = (*tail[:2], mpc.cycle, start, h, x, p0, com[0], tail[8], new_key, *tail[10:13])
                 self._tail += (com, cop, steps)
                 res = QPResult(x, "solved", True, 0, 0.0, tail[10], backend.name, TAIL_STATUS)
                 return None, (mpc.com.copy(), p0), res, perf_counter() - t0
         args = self._form_args(mpc, h, p0)
+        rows_on = args[32]  # form_cycle's avoid: the avoidance rows are formed on this cycle
         settings = self._fused_settings(backend)
         if settings is not None:
             out = self._fused.form_solve(args, settings, backend.feas_tol, LAZY_TOL, self.A, self.B, h.step_of)
@@ -460,7 +476,7 @@ class CompiledEngine:
                 self._accepted = (x, com, cop, steps)
                 self._fused_x = x
                 res = QPResult(x, "solved", True, int(iters), solve_time, float(viol), backend.name, _RAW[flag])
-                if free:
+                if free and self._tails_covered and (rows_on or not len(mpc.obstacle_set)):
                     self._tail = (
                         backend,
                         mpc.schedule,
@@ -471,7 +487,7 @@ class CompiledEngine:
                         p0,
                         com[0],
                         mpc.obstacle_set,
-                        mpc.targets,
+                        _targets_key(mpc.targets),
                         float(viol),
                         backend.settings,
                         not (len(self._arrays) and self._arrays[2].any()),  # no obstacle moves
@@ -501,7 +517,9 @@ class CompiledEngine:
         ends = mpc.schedule.ends
         return (ends[mpc.index - 1] if mpc.index else 0) + mpc.elapsed
 
-    def _tail_of(self, tail: tuple, mpc: WalkingMPC, h: Horizon, p0: np.ndarray, start: int) -> np.ndarray | None:
+    def _tail_of(
+        self, tail: tuple, mpc: WalkingMPC, h: Horizon, p0: np.ndarray, start: int, new_key: tuple
+    ) -> np.ndarray | None:
         """This cycle's solution, when it is the last cycle's without its first interval; else None (solve).
 
         The last cycle was accepted from DAQP (or so taken) with no avoidance row active. When this cycle's
@@ -518,6 +536,11 @@ class CompiledEngine:
         row of a disc holds at its own reference point whenever the last cycle's row held there (its value
         is the reference's distance, at least the last row's value). So it is this QP's optimum, unique
         (H is positive definite), and a solve would return it up to DAQP's rounding (3e-13 m measured).
+        That covers static discs and walls; a moving disc's path row starts where the person is predicted
+        now and changes every cycle, and that the tail keeps it is measured (within 2.3e-12 of a solve over
+        about 404,000 tails), not proven. Only hierarchies whose rows are linearised around the shifted last
+        plan and whose plans end at rest take tails (``_tails_covered``). A tail is in any case the rest of
+        the plan the last solve certified, the one the filter follows when a solve fails.
         The numpy engine solves every cycle: ``tests/test_tails.py`` compares the two, and
         ``tests/test_daqp_c.py`` solves every QP a tail answered."""
         backend, sched, cycle, start0, h0, x0, p00, c_next, obstacles, targets, _, settings, static = tail[:13]
@@ -547,9 +570,9 @@ class CompiledEngine:
             return None
         N2 = 2 * N0
         x = np.concatenate((x0[2:N2], x0[N2:]))
-        new = mpc.targets
-        if new is targets:
+        if new_key == targets:  # the same proposal and pinned landing, by value
             return x
+        new = mpc.targets
         # the filter's certified landing pinned (FootstepFix) where the last solve put it, freely: the QP is the
         # last one's restricted to that landing, the proposal term constant on it; among static obstacles only
         # (a moving one's path rows read the proposal), and a hierarchy that pins it
@@ -558,7 +581,7 @@ class CompiledEngine:
             static
             and self.fix
             and h0.landing >= 0
-            and targets.fixed_landing is None
+            and targets[1] is None
             and fix is not None
             and abs(x0[j] - fix[0]) <= 1e-12
             and abs(x0[j + 1] - fix[1]) <= 1e-12
