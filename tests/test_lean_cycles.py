@@ -176,3 +176,27 @@ def test_a_failed_cycle_inside_a_step_takes_the_full_path():
     assert any(type(r) is CycleRow for rows, _ in a for r in rows)
     _same(a, b)
     assert [o[1][-1].landed for o in a] == [o[1][-1].landed for o in b]
+
+
+@pytest.mark.parametrize("env_id", [f"wpg_gym/SafeWalk{k}-v0" for k in range(3)])
+def test_a_chain_of_tails_is_the_cycles_it_stands_for(env_id, monkeypatch):
+    """WalkingMPC.step_tails applies a stance's tail cycles in one go, each row's horizon, result and plan made
+    when its record is read: the same episodes, and every record field, as the cycles taken one by one."""
+    from wpg_gym.mpc import WalkingMPC
+
+    chained, chained_out = rollout(env_id, True, monkeypatch)
+    n_chain = sum(
+        r._lazy is not None or r._pending.result.iterations == 0
+        for rows, _ in chained_out
+        for r in rows
+        if type(r) is CycleRow
+    )
+    monkeypatch.setattr(WalkingMPC, "step_tails", lambda self, limit: [])
+    single, single_out = rollout(env_id, True, monkeypatch)
+    np.testing.assert_allclose(chained, single, rtol=0, atol=0)  # bit for bit
+    for (_, recs), (_, recs1) in zip(chained_out, single_out):
+        assert len(recs) == len(recs1)
+        for a, b in zip(recs, recs1):
+            assert_records_equal(a, b)
+            assert a.iterations == b.iterations and a.status == b.status
+    assert n_chain > 0.5 * sum(len(rows) for rows, _ in chained_out), n_chain

@@ -19,9 +19,11 @@ from wpg_gym.compiled.engine import TAIL_STATUS, CompiledEngine
 TOL = 1e-9
 
 
-def rollout(env_id: str, reuse: bool, monkeypatch, engine: str = "compiled", seed: int = 0, steps: int = 60):
+def rollout(
+    env_id: str, reuse: bool, monkeypatch, engine: str = "compiled", seed: int = 0, steps: int = 60, filt: str = "mpc"
+):
     monkeypatch.setattr(CompiledEngine, "reuse_tails", reuse)
-    env = gym.make(env_id, mpc={"engine": engine})
+    env = gym.make(env_id, mpc={"engine": engine}, safety_filter=filt)
     actions = np.random.default_rng(seed).uniform(-1.0, 1.0, (steps, 3))
     obs, _ = env.reset(seed=seed)
     seen, tails, cycles = [obs], 0, 0
@@ -110,3 +112,13 @@ def test_targets_changed_in_place_make_the_next_cycle_solve(monkeypatch):
     f.step((0.1, -0.2, 0.0))
     f.step((0.1, 0.2, 0.0))
     assert seen[18] == 0 and seen[20] > 0, seen  # a tail before the change; after it, a solve
+
+
+@pytest.mark.parametrize("filt", ["none", "footstep"])
+def test_the_other_filters_take_tails_too(filt, monkeypatch):
+    """Without an avoidance task (the pass-through filter) or with the footstep check, plans still end at rest
+    and keep their last sample within a step: tails, and the same episodes as solving every cycle."""
+    taken, n_tails, n_cycles = rollout("wpg_gym/SafeWalk1-v0", True, monkeypatch, filt=filt)
+    solved, _, _ = rollout("wpg_gym/SafeWalk1-v0", False, monkeypatch, filt=filt)
+    np.testing.assert_allclose(taken, solved, rtol=0, atol=TOL)
+    assert n_tails > 0.5 * n_cycles, (n_tails, n_cycles)

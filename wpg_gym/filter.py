@@ -553,7 +553,14 @@ class SafetyFilter:
         measures: list[tuple[float | None, str]] = []  # the failed cycles' phase-1 (slack, status)
         # a step lands after at most start DS + TDS + SS cycles; the cap only guards the loop
         cap = c.start_ds_cycles + c.tds_cycles + c.ss_cycles + 1
+        chain = m.step_tails if lean and self.on_cycle is None else None
         while not landed and len(records) < cap:
+            if chain is not None:  # the stance's cycles that take the last cycle's tail, in one go
+                rows = chain(cap - len(records))
+                if rows:
+                    records.extend(rows)
+                    landed = rows[-1].landed is not None
+                    continue
             rec = step_cycle()
             if rec is None:  # pragma: no cover - the final stance outlasts any horizon
                 break

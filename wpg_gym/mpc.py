@@ -40,7 +40,7 @@ from .gait import Feet, Horizon, Schedule, Stance, StanceType, preview_covered, 
 from .geometry import convex_hull, feet_corners, polygon_edges, project_to_polygon, rot
 from .model import omega
 from .obstacles import Obstacle, PendingObstacles, from_spec
-from .plan import Plan, plan_from
+from .plan import TAIL_STATUS, Plan, plan_from
 from .qp import QPResult, make_backend
 from .records import CSV_COLUMNS, CycleRecord, WalkResult
 from .solving import solve_problem
@@ -129,6 +129,7 @@ class CycleRow:
         "_feet",
         "_next",
         "_record",
+        "_lazy",
     )
     ok = True
     fallen = False
@@ -142,6 +143,7 @@ class CycleRow:
         self._at = (mpc.schedule, mpc.index, mpc.elapsed, mpc.T)
         self._feet = (left, right)
         self._record = None
+        self._lazy = None
 
     def finish(self, mpc: WalkingMPC, plan: Plan) -> None:
         """What the cycle left (after its shift of time): the next state, position and feet, the plan."""
@@ -153,6 +155,10 @@ class CycleRow:
         rec = self._record
         if rec is not None:
             return rec
+        if self._lazy is not None:  # a cycle of a chain of tails (WalkingMPC.step_tails): its horizon and plan now
+            self._pending, plan = self._lazy()
+            self._next = (*self._next[:4], plan)
+            self._lazy = None
         pending = self._pending
         h, res = pending.horizon, pending.result
         sched, i, elapsed, T = self._at
@@ -182,6 +188,41 @@ class CycleRow:
         rec.rfoot_next = right_next
         self._record = rec
         return rec
+
+
+class _ChainCycle:
+    """What a cycle of a chain of tails (:meth:`WalkingMPC.step_tails`) needs to make its horizon, result and
+    plan when its record is read: (PendingCycle, Plan), the ones :meth:`WalkingMPC.step_lean` would have made."""
+
+    __slots__ = (
+        "cycle",
+        "sched",
+        "index",
+        "elapsed",
+        "N",
+        "robot",
+        "p0",
+        "c0",
+        "x",
+        "com",
+        "cop",
+        "steps",
+        "viol",
+        "backend",
+    )
+
+    def __init__(self, cycle, sched, index, elapsed, N, robot, p0, c0, x, com, cop, steps, viol, backend) -> None:
+        self.cycle, self.sched, self.index, self.elapsed, self.N, self.robot = cycle, sched, index, elapsed, N, robot
+        self.p0, self.c0, self.x, self.com, self.cop, self.steps = p0, c0, x, com, cop, steps
+        self.viol, self.backend = viol, backend
+
+    def __call__(self) -> tuple[PendingCycle, Plan]:
+        s = self.sched
+        end = s.covered(self.index, self.elapsed, self.N)
+        h = preview_covered(s, self.index, self.elapsed, end, self.N, self.robot)
+        res = QPResult(self.x, "solved", True, 0, 0.0, self.viol, self.backend.name, TAIL_STATUS)
+        pending = PendingCycle(h, self.p0, None, res, 0.0, (self.c0, self.p0))
+        return pending, Plan(self.cycle, self.cop, self.com, self.steps, h, self.x)
 
 
 def _support_of(typ: StanceType, left: np.ndarray, right: np.ndarray) -> np.ndarray:
@@ -471,6 +512,74 @@ class WalkingMPC:
         :meth:`step`'s own (its CycleRecord). The robot moves exactly as with :meth:`step`."""
         pending = self.prepare()
         return None if pending is None else self.commit_lean(pending)
+
+    def step_tails(self, limit: int) -> list[CycleRow]:
+        """Up to ``limit`` cycles of the stance being walked that take the last cycle's tail, as
+        :meth:`step_lean` takes them, without a horizon or a plan object for each: their QPs are the last
+        one's less its first interval (the compiled engine's rule, ``CompiledEngine.chain``), so each cycle
+        applies the last plan's next CoP; each row's horizon, result and plan are made when its record is
+        read. The MPC is left as :meth:`step_lean` leaves it (its plan and the engine's tail with the last
+        cycle's horizon). A single support only, after its first cycle; empty when the next cycle would
+        solve."""
+        eng = self.engine
+        begin = getattr(eng, "chain_tail", None)
+        # an MPC whose prepare, or an engine whose cycle, was replaced (instrumented) sees every cycle
+        if begin is None or limit <= 0 or "prepare" in self.__dict__ or "cycle" in eng.__dict__:
+            return []
+        if self.fallback.state.fallen:
+            return []
+        tail = begin(self)
+        if tail is None:
+            return []
+        backend, sched, cycle, start, h0, x, p0, c_next, _, _, viol, _, _, com, cop, steps = tail
+        index = self.index
+        if not self.schedule.stances[index].type.is_ss:
+            return []
+        N = h0.N
+        M = len(h0.step_start)
+        land = steps[0] if M else None
+        A, B = self.pred.A, self.pred.B
+        robot = self.config.robot
+        rows: list[CycleRow] = []
+        while len(rows) < limit:
+            # the last cycle's stance goes on (its first interval's), to the same last sample, from the state
+            # the last plan predicted: this cycle's QP is the last one's less its first interval
+            el = self.elapsed
+            if self.index != index or el < 1 or self.cycle != cycle + 1 or self.com.tobytes() != c_next.tobytes():
+                break
+            n = self.horizon_length(index, el)
+            if n != N - 1 or n < 2:
+                break
+            N2 = 2 * N
+            x = np.concatenate((x[2:N2], x[N2:]))
+            com, cop = com[1:], cop[1:]
+            N, cycle, start = n, self.cycle, start + 1
+            feet = self.feet
+            row = CycleRow.__new__(CycleRow)
+            row.iteration, row.time, row.com, row.solve_time = cycle, self.time, self.com.copy(), 0.0
+            row._pending, row._record = None, None
+            row._at = (self.schedule, index, el, self.T)
+            row._feet = (feet.left, feet.right)
+            row._lazy = _ChainCycle(
+                cycle, self.schedule, index, el, N, robot, p0, row.com, x, com, cop, steps, viol, backend
+            )
+            self.fallback.resume()
+            z1 = row.cop = cop[0]
+            eng.integrate(A, B, self.com, z1)
+            row.landed = self._advance(land)
+            feet = self.feet
+            row._next = (self.com.copy(), self.index, feet.left, feet.right, None)
+            rows.append(row)
+            c_next = com[0]
+            if row.landed is not None:
+                break
+        if rows:  # the last cycle's horizon and plan made now: the MPC and the engine as step_lean leaves them
+            last = rows[-1]
+            pending, plan = last._lazy()
+            last._pending, last._next, last._lazy = pending, (*last._next[:4], plan), None
+            self.plan = plan
+            eng.chain_end(tail, cycle, start, pending.horizon, x, com, cop, steps)
+        return rows
 
     def commit_lean(self, pending: PendingCycle) -> CycleRecord | CycleRow:
         """:meth:`commit`, as a :class:`CycleRow` for a cycle the fused call accepted (see :meth:`step_lean`)."""

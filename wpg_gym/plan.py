@@ -14,7 +14,11 @@ import numpy as np
 from .condensing import Condensed
 from .gait import Horizon
 
-__all__ = ["Plan", "plan_from"]
+__all__ = ["TAIL_STATUS", "Plan", "plan_from"]
+
+
+#: the raw status of a cycle whose solution is the last cycle's tail (CompiledEngine._tail_of): not solved
+TAIL_STATUS = "the last solution's tail (its optimum, not solved)"
 
 
 @dataclass

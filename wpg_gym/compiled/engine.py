@@ -37,7 +37,7 @@ from ..forming import QPProblem
 from ..gait import Horizon
 from ..geometry import feet_corners, hull_halfplanes
 from ..obstacles import Circle, ObstacleSet, PendingObstacles, Person, Wall
-from ..plan import Plan
+from ..plan import TAIL_STATUS, Plan
 from ..qp import Backend, DaqpBackend, QPResult, daqp_c
 from ..qp.daqp import _DAQP_STATUS, DAQP_INF
 from ..solving import LAZY_TOL, NOT_MEASURED, solve_problem
@@ -81,8 +81,6 @@ def _infs(k: int) -> np.ndarray:
 
 #: DAQP's raw status wording by exit flag (the fused cycle accepts 1 and 2 only)
 _RAW = {flag: raw for flag, (_, raw) in _DAQP_STATUS.items()}
-#: the raw status of a cycle whose solution is the last cycle's tail (CompiledEngine._tail_of): not solved
-TAIL_STATUS = "the last solution's tail (its optimum, not solved)"
 
 
 def _fused_module():
@@ -476,7 +474,8 @@ class CompiledEngine:
                 self._accepted = (x, com, cop, steps)
                 self._fused_x = x
                 res = QPResult(x, "solved", True, int(iters), solve_time, float(viol), backend.name, _RAW[flag])
-                if free and self._tails_covered and (rows_on or not len(mpc.obstacle_set)):
+                # (no avoidance task: no rows to cover; with one, a solve whose rows were off starts no chain)
+                if free and self._tails_covered and (self.avoid is None or rows_on or not len(mpc.obstacle_set)):
                     self._tail = (
                         backend,
                         mpc.schedule,
@@ -589,6 +588,42 @@ class CompiledEngine:
             return None
         x[j - 2 : j] = fix  # within 1e-12 of the last solution's landing: exactly the pinned value
         return x
+
+    def chain_tail(self, mpc: WalkingMPC) -> tuple | None:
+        """The tail a chain of tails (:meth:`WalkingMPC.step_tails`) starts from: the last cycle's, when the
+        next cycle is one sample on in the same schedule, obstacles, targets and solver settings (what
+        :meth:`_tail_of` checks that a chain does not change); else None."""
+        tail = self._tail
+        if tail is None or not self.reuse_tails:
+            return None
+        backend, sched, cycle, start, _, _, _, _, obstacles, key, _, settings = tail[:12]
+        if (
+            sched is not mpc.schedule
+            or mpc.cycle != cycle + 1
+            or self._start_sample(mpc) != start + 1
+            or mpc.obstacle_set is not obstacles
+            or backend is not mpc.backend
+            or backend.settings != settings
+            or _targets_key(mpc.targets) != key
+        ):
+            return None
+        return tail
+
+    def chain_end(
+        self,
+        tail: tuple,
+        cycle: int,
+        start: int,
+        h: Horizon,
+        x: np.ndarray,
+        com: np.ndarray,
+        cop: np.ndarray,
+        steps: np.ndarray,
+    ) -> None:
+        """After a chain of tails: the tail of its last cycle, as :meth:`cycle` would have kept it."""
+        self._tail = (*tail[:2], cycle, start, h, x, tail[6], com[0], *tail[8:13], com, cop, steps)
+        self._accepted = (x, com, cop, steps)
+        self._fused_x = x
 
     def finite_solution(self, x: np.ndarray) -> bool:
         """x is the solution the fused call of this cycle accepted: its kernel found every entry finite and
