@@ -200,3 +200,30 @@ def test_a_chain_of_tails_is_the_cycles_it_stands_for(env_id, monkeypatch):
             assert_records_equal(a, b)
             assert a.iterations == b.iterations and a.status == b.status
     assert n_chain > 0.5 * sum(len(rows) for rows, _ in chained_out), n_chain
+
+
+def test_a_chain_leaves_the_memos_as_the_cycles_one_by_one(monkeypatch):
+    """After an earlier episode in the same env (the horizon memos full of its steps), a chain of tails still
+    walks what the cycles one by one walk, bit for bit: it makes each horizon through the MPC's memos."""
+    from agents.baselines import hostile_policy
+    from wpg_gym.mpc import WalkingMPC
+
+    def run():
+        env = gym.make("wpg_gym/SafeWalk1-v0")
+        coms = []
+        for seed in (0, 1):
+            obs, _ = env.reset(seed=seed)
+            policy = hostile_policy()
+            for _ in range(40):
+                obs, _, term, trunc, _ = env.step(policy(obs))
+                coms.append(env.unwrapped.filter.mpc.com.copy())
+                if term or trunc:
+                    break
+        env.close()
+        return np.array(coms)
+
+    chained = run()
+    monkeypatch.setattr(WalkingMPC, "step_tails", lambda self, limit: [])
+    single = run()
+    assert chained.shape == single.shape
+    assert np.array_equal(chained, single)

@@ -191,35 +191,17 @@ class CycleRow:
 
 
 class _ChainCycle:
-    """What a cycle of a chain of tails (:meth:`WalkingMPC.step_tails`) needs to make its horizon, result and
-    plan when its record is read: (PendingCycle, Plan), the ones :meth:`WalkingMPC.step_lean` would have made."""
+    """What a cycle of a chain of tails (:meth:`WalkingMPC.step_tails`) needs to make its result and plan when
+    its record is read: (PendingCycle, Plan), the ones :meth:`WalkingMPC.step_lean` would have made."""
 
-    __slots__ = (
-        "cycle",
-        "sched",
-        "index",
-        "elapsed",
-        "N",
-        "robot",
-        "p0",
-        "c0",
-        "x",
-        "com",
-        "cop",
-        "steps",
-        "viol",
-        "backend",
-    )
+    __slots__ = ("cycle", "h", "p0", "c0", "x", "com", "cop", "steps", "viol", "backend")
 
-    def __init__(self, cycle, sched, index, elapsed, N, robot, p0, c0, x, com, cop, steps, viol, backend) -> None:
-        self.cycle, self.sched, self.index, self.elapsed, self.N, self.robot = cycle, sched, index, elapsed, N, robot
-        self.p0, self.c0, self.x, self.com, self.cop, self.steps = p0, c0, x, com, cop, steps
-        self.viol, self.backend = viol, backend
+    def __init__(self, cycle, h, p0, c0, x, com, cop, steps, viol, backend) -> None:
+        self.cycle, self.h, self.p0, self.c0, self.x = cycle, h, p0, c0, x
+        self.com, self.cop, self.steps, self.viol, self.backend = com, cop, steps, viol, backend
 
     def __call__(self) -> tuple[PendingCycle, Plan]:
-        s = self.sched
-        end = s.covered(self.index, self.elapsed, self.N)
-        h = preview_covered(s, self.index, self.elapsed, end, self.N, self.robot)
+        h = self.h
         res = QPResult(self.x, "solved", True, 0, 0.0, self.viol, self.backend.name, TAIL_STATUS)
         pending = PendingCycle(h, self.p0, None, res, 0.0, (self.c0, self.p0))
         return pending, Plan(self.cycle, self.cop, self.com, self.steps, h, self.x)
@@ -516,9 +498,10 @@ class WalkingMPC:
     def step_tails(self, limit: int) -> list[CycleRow]:
         """Up to ``limit`` cycles of the stance being walked that take the last cycle's tail, as
         :meth:`step_lean` takes them, without a horizon or a plan object for each: their QPs are the last
-        one's less its first interval (the compiled engine's rule, ``CompiledEngine.chain``), so each cycle
-        applies the last plan's next CoP; each row's horizon, result and plan are made when its record is
-        read. The MPC is left as :meth:`step_lean` leaves it (its plan and the engine's tail with the last
+        one's less its first interval (the compiled engine's rule, ``CompiledEngine._tail_of``), so each
+        cycle applies the last plan's next CoP; its horizon is made as :meth:`step_lean` makes it (the MPC's
+        memos see the same horizons, so later cycles find what they would), its result and plan when its
+        record is read. The MPC is left as :meth:`step_lean` leaves it (its plan and the engine's tail with the last
         cycle's horizon). A single support only, after its first cycle; empty when the next cycle would
         solve."""
         eng = self.engine
@@ -539,7 +522,6 @@ class WalkingMPC:
         M = len(h0.step_start)
         land = steps[0] if M else None
         A, B = self.pred.A, self.pred.B
-        robot = self.config.robot
         rows: list[CycleRow] = []
         while len(rows) < limit:
             # the last cycle's stance goes on (its first interval's), to the same last sample, from the state
@@ -550,6 +532,8 @@ class WalkingMPC:
             n = self.horizon_length(index, el)
             if n != N - 1 or n < 2:
                 break
+            # the horizon as step_lean makes it (through the MPC's memos, which later cycles may find it in)
+            h = self.horizon()
             N2 = 2 * N
             x = np.concatenate((x[2:N2], x[N2:]))
             com, cop = com[1:], cop[1:]
@@ -560,9 +544,7 @@ class WalkingMPC:
             row._pending, row._record = None, None
             row._at = (self.schedule, index, el, self.T)
             row._feet = (feet.left, feet.right)
-            row._lazy = _ChainCycle(
-                cycle, self.schedule, index, el, N, robot, p0, row.com, x, com, cop, steps, viol, backend
-            )
+            row._lazy = _ChainCycle(cycle, h, p0, row.com, x, com, cop, steps, viol, backend)
             self.fallback.resume()
             z1 = row.cop = cop[0]
             eng.integrate(A, B, self.com, z1)
