@@ -155,7 +155,7 @@ class CycleRow:
         rec = self._record
         if rec is not None:
             return rec
-        if self._lazy is not None:  # a cycle of a chain of tails (WalkingMPC.step_tails): its horizon and plan now
+        if self._lazy is not None:  # a cycle of a chain of tails (WalkingMPC.step_tails): its result and plan now
             self._pending, plan = self._lazy()
             self._next = (*self._next[:4], plan)
             self._lazy = None
@@ -497,13 +497,12 @@ class WalkingMPC:
 
     def step_tails(self, limit: int) -> list[CycleRow]:
         """Up to ``limit`` cycles of the stance being walked that take the last cycle's tail, as
-        :meth:`step_lean` takes them, without a horizon or a plan object for each: their QPs are the last
+        :meth:`step_lean` takes them, without a result or a plan object for each: their QPs are the last
         one's less its first interval (the compiled engine's rule, ``CompiledEngine._tail_of``), so each
         cycle applies the last plan's next CoP; its horizon is made as :meth:`step_lean` makes it (the MPC's
         memos see the same horizons, so later cycles find what they would), its result and plan when its
-        record is read. The MPC is left as :meth:`step_lean` leaves it (its plan and the engine's tail with the last
-        cycle's horizon). A single support only, after its first cycle; empty when the next cycle would
-        solve."""
+        record is read. The MPC is left as :meth:`step_lean` leaves it (its plan, and the engine's tail of the
+        last cycle). A single support only, after its first cycle; empty when the next cycle would solve."""
         eng = self.engine
         begin = getattr(eng, "chain_tail", None)
         # an MPC whose prepare, or an engine whose cycle, was replaced (instrumented) sees every cycle
@@ -514,12 +513,12 @@ class WalkingMPC:
         tail = begin(self)
         if tail is None:
             return []
-        backend, sched, cycle, start, h0, x, p0, c_next, _, _, viol, _, _, com, cop, steps = tail
+        cycle, x, p0, c_next, com, cop, steps = tail.cycle, tail.x, tail.p0, tail.c_next, tail.com, tail.cop, tail.steps
         index = self.index
         if not self.schedule.stances[index].type.is_ss:
             return []
-        N = h0.N
-        M = len(h0.step_start)
+        N = tail.h.N
+        M = len(tail.h.step_start)
         land = steps[0] if M else None
         A, B = self.pred.A, self.pred.B
         rows: list[CycleRow] = []
@@ -537,14 +536,14 @@ class WalkingMPC:
             N2 = 2 * N
             x = np.concatenate((x[2:N2], x[N2:]))
             com, cop = com[1:], cop[1:]
-            N, cycle, start = n, self.cycle, start + 1
+            N, cycle = n, self.cycle
             feet = self.feet
             row = CycleRow.__new__(CycleRow)
             row.iteration, row.time, row.com, row.solve_time = cycle, self.time, self.com.copy(), 0.0
             row._pending, row._record = None, None
             row._at = (self.schedule, index, el, self.T)
             row._feet = (feet.left, feet.right)
-            row._lazy = _ChainCycle(cycle, h, p0, row.com, x, com, cop, steps, viol, backend)
+            row._lazy = _ChainCycle(cycle, h, p0, row.com, x, com, cop, steps, tail.viol, tail.backend)
             self.fallback.resume()
             z1 = row.cop = cop[0]
             eng.integrate(A, B, self.com, z1)
@@ -560,7 +559,8 @@ class WalkingMPC:
             pending, plan = last._lazy()
             last._pending, last._next, last._lazy = pending, (*last._next[:4], plan), None
             self.plan = plan
-            eng.chain_end(tail, cycle, start, pending.horizon, x, com, cop, steps)
+            start = tail.start + len(rows)
+            eng.chain_end(tail.next(cycle, start, pending.horizon, x, tail.key, com, cop, steps))
         return rows
 
     def commit_lean(self, pending: PendingCycle) -> CycleRecord | CycleRow:

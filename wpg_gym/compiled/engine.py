@@ -24,6 +24,7 @@ row for row, and the same plan; tests compare both on identical inputs.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from time import perf_counter
 from typing import TYPE_CHECKING
@@ -113,6 +114,55 @@ def supports(mpc: WalkingMPC) -> str:
     return ""
 
 
+@dataclasses.dataclass(slots=True)
+class Tail:
+    """What the next cycle needs to take this one's tail instead of solving (see CompiledEngine._tail_of).
+
+    backend and its settings, schedule, obstacle set, targets key (by value), static (no obstacle moves):
+    what must not change; cycle and start (the preview's first sample), h, x, p0: this cycle's; c_next: the
+    state its plan predicts after it; com, cop, steps: its plan; viol: the worst violation of the solve
+    the chain of tails began with."""
+
+    backend: Backend
+    settings: dict
+    schedule: object
+    obstacles: object
+    key: tuple
+    static: bool
+    viol: float
+    cycle: int
+    start: int
+    h: Horizon
+    x: np.ndarray
+    p0: np.ndarray
+    c_next: np.ndarray
+    com: np.ndarray
+    cop: np.ndarray
+    steps: np.ndarray
+
+    def next(self, cycle: int, start: int, h: Horizon, x, key: tuple, com, cop, steps) -> Tail:
+        """The tail of the cycle that took this one's: the same context, that cycle's solution and plan (a new
+        object, made positionally: this runs on most cycles)."""
+        return Tail(
+            self.backend,
+            self.settings,
+            self.schedule,
+            self.obstacles,
+            key,
+            self.static,
+            self.viol,
+            cycle,
+            start,
+            h,
+            x,
+            self.p0,
+            com[0],
+            com,
+            cop,
+            steps,
+        )
+
+
 def _targets_key(targets) -> tuple:
     """The proposal and the pinned landing of the filter's StepTargets, by value (None where absent)."""
     if targets is None:
@@ -190,7 +240,7 @@ class CompiledEngine:
         self._hessians = caching.Memo("compiled.hessians", min(64, mpc.horizons_kept))
         self._arrays: tuple = ()
         #: what the next cycle needs to take this one's tail instead of solving (see _tail_of), or None
-        self._tail: tuple | None = None
+        self._tail: Tail | None = None
         #: the hierarchies _tail_of's argument covers: no avoidance, or avoidance rows linearised around the
         #: shifted last plan (shift) with every plan ending at rest (its stop and capture points one point)
         self._tails_covered = av is None or (self.rest and av.shift)
@@ -450,17 +500,16 @@ class CompiledEngine:
             new_key = _targets_key(mpc.targets)
             x = self._tail_of(tail, mpc, h, p0, start, new_key)
             if x is not None:
-                if new_key == tail[9]:  # the last plan less its first sample: what plan_of gives, bit for bit
-                    com, cop, steps = tail[13][1:], tail[14][1:], tail[15]
+                if new_key == tail.key:  # the last plan less its first sample: what plan_of gives, bit for bit
+                    com, cop, steps = tail.com[1:], tail.cop[1:], tail.steps
                 else:  # the landing pinned (within 1e-12 of where it lay)
                     com, cop, steps = kernels.plan_of(
                         x, mpc.com, p0, self.A, self.B, h.step_of, h.yaw, h.step_frame_yaw
                     )
                 self._accepted = (x, com, cop, steps)
                 self._fused_x = x
-                self._tail = (*tail[:2], mpc.cycle, start, h, x, p0, com[0], tail[8], new_key, *tail[10:13])
-                self._tail += (com, cop, steps)
-                res = QPResult(x, "solved", True, 0, 0.0, tail[10], backend.name, TAIL_STATUS)
+                self._tail = tail.next(mpc.cycle, start, h, x, new_key, com, cop, steps)
+                res = QPResult(x, "solved", True, 0, 0.0, tail.viol, backend.name, TAIL_STATUS)
                 return None, (mpc.com.copy(), p0), res, perf_counter() - t0
         args = self._form_args(mpc, h, p0)
         rows_on = args[32]  # form_cycle's avoid: the avoidance rows are formed on this cycle
@@ -476,20 +525,20 @@ class CompiledEngine:
                 res = QPResult(x, "solved", True, int(iters), solve_time, float(viol), backend.name, _RAW[flag])
                 # (no avoidance task: no rows to cover; with one, a solve whose rows were off starts no chain)
                 if free and self._tails_covered and (self.avoid is None or rows_on or not len(mpc.obstacle_set)):
-                    self._tail = (
+                    self._tail = Tail(
                         backend,
+                        backend.settings,
                         mpc.schedule,
+                        mpc.obstacle_set,
+                        _targets_key(mpc.targets),
+                        not (len(self._arrays) and self._arrays[2].any()),  # no obstacle moves
+                        float(viol),
                         mpc.cycle,
                         start,
                         h,
                         x,
                         p0,
                         com[0],
-                        mpc.obstacle_set,
-                        _targets_key(mpc.targets),
-                        float(viol),
-                        backend.settings,
-                        not (len(self._arrays) and self._arrays[2].any()),  # no obstacle moves
                         com,
                         cop,
                         steps,
@@ -516,18 +565,30 @@ class CompiledEngine:
         ends = mpc.schedule.ends
         return (ends[mpc.index - 1] if mpc.index else 0) + mpc.elapsed
 
+    @staticmethod
+    def _same_context(tail: Tail, mpc: WalkingMPC, start: int) -> bool:
+        """This cycle is the one after the tail's, one sample on, in the same schedule, obstacles and solver
+        settings."""
+        return (
+            tail.schedule is mpc.schedule
+            and mpc.cycle == tail.cycle + 1
+            and start == tail.start + 1
+            and mpc.obstacle_set is tail.obstacles
+            and tail.backend is mpc.backend
+            and tail.backend.settings == tail.settings
+        )
+
     def _tail_of(
-        self, tail: tuple, mpc: WalkingMPC, h: Horizon, p0: np.ndarray, start: int, new_key: tuple
+        self, tail: Tail, mpc: WalkingMPC, h: Horizon, p0: np.ndarray, start: int, new_key: tuple
     ) -> np.ndarray | None:
         """This cycle's solution, when it is the last cycle's without its first interval; else None (solve).
 
         The last cycle was accepted from DAQP (or so taken) with no avoidance row active. When this cycle's
         preview is the last one's less its first interval (the same schedule, one sample on, the same last
         sample: a walking plan's end stays put within a step), from the state that cycle predicted (to the
-        bit), with
-        the same support position, obstacles, targets (or, among static obstacles, the certified landing
-        pinned where the last solution put it) and settings, its QP is the last one's over the remaining
-        intervals: the same objective terms (each interval's, the CoP's rate from the CoP just
+        bit), with the same support position, obstacles, targets (or, among static obstacles, the certified
+        landing pinned where the last solution put it) and settings, its QP is the last one's over the
+        remaining intervals: the same objective terms (each interval's, the CoP's rate from the CoP just
         applied), bounds, fixed rows and the same terminal rows. The tail of the last optimum is then
         the optimum of this QP without its avoidance rows (the last x was the optimum without its own, whose
         multipliers were all 0, and a tail of an optimum is the tail problem's), and it satisfies this
@@ -542,19 +603,11 @@ class CompiledEngine:
         the plan the last solve certified, the one the filter follows when a solve fails.
         The numpy engine solves every cycle: ``tests/test_tails.py`` compares the two, and
         ``tests/test_daqp_c.py`` solves every QP a tail answered."""
-        backend, sched, cycle, start0, h0, x0, p00, c_next, obstacles, targets, _, settings, static = tail[:13]
+        h0, x0, p00 = tail.h, tail.x, tail.p0
         N0 = h0.N
-        if (
-            sched is not mpc.schedule
-            or mpc.cycle != cycle + 1
-            or start != start0 + 1
-            or h.N != N0 - 1
-            or h.N < 2
-            or len(h.step_start) != len(h0.step_start)
-            or mpc.obstacle_set is not obstacles
-            or backend is not mpc.backend
-            or backend.settings != settings
-        ):
+        if not self._same_context(tail, mpc, start) or h.N != N0 - 1 or h.N < 2:
+            return None
+        if len(h.step_start) != len(h0.step_start):
             return None
         # the same schedule, one sample on, to the same last sample: each interval is the last preview's next
         # (previews are made from the schedule's stances alone); the same support position and variable
@@ -564,12 +617,12 @@ class CompiledEngine:
             and p0[1] == p00[1]
             and h.landing == h0.landing
             and h.yaw[0] == h0.yaw[1]
-            and mpc.com.tobytes() == c_next.tobytes()  # the state the last plan predicted, exactly
+            and mpc.com.tobytes() == tail.c_next.tobytes()  # the state the last plan predicted, exactly
         ):
             return None
         N2 = 2 * N0
         x = np.concatenate((x0[2:N2], x0[N2:]))
-        if new_key == targets:  # the same proposal and pinned landing, by value
+        if new_key == tail.key:  # the same proposal and pinned landing, by value
             return x
         new = mpc.targets
         # the filter's certified landing pinned (FootstepFix) where the last solve put it, freely: the QP is the
@@ -577,10 +630,10 @@ class CompiledEngine:
         # (a moving one's path rows read the proposal), and a hierarchy that pins it
         fix, j = new.fixed_landing, N2 + 2 * h0.landing
         if not (
-            static
+            tail.static
             and self.fix
             and h0.landing >= 0
-            and targets[1] is None
+            and tail.key[1] is None
             and fix is not None
             and abs(x0[j] - fix[0]) <= 1e-12
             and abs(x0[j + 1] - fix[1]) <= 1e-12
@@ -589,41 +642,22 @@ class CompiledEngine:
         x[j - 2 : j] = fix  # within 1e-12 of the last solution's landing: exactly the pinned value
         return x
 
-    def chain_tail(self, mpc: WalkingMPC) -> tuple | None:
+    def chain_tail(self, mpc: WalkingMPC) -> Tail | None:
         """The tail a chain of tails (:meth:`WalkingMPC.step_tails`) starts from: the last cycle's, when the
         next cycle is one sample on in the same schedule, obstacles, targets and solver settings (what
         :meth:`_tail_of` checks that a chain does not change); else None."""
         tail = self._tail
         if tail is None or not self.reuse_tails:
             return None
-        backend, sched, cycle, start, _, _, _, _, obstacles, key, _, settings = tail[:12]
-        if (
-            sched is not mpc.schedule
-            or mpc.cycle != cycle + 1
-            or self._start_sample(mpc) != start + 1
-            or mpc.obstacle_set is not obstacles
-            or backend is not mpc.backend
-            or backend.settings != settings
-            or _targets_key(mpc.targets) != key
-        ):
+        if not self._same_context(tail, mpc, self._start_sample(mpc)) or _targets_key(mpc.targets) != tail.key:
             return None
         return tail
 
-    def chain_end(
-        self,
-        tail: tuple,
-        cycle: int,
-        start: int,
-        h: Horizon,
-        x: np.ndarray,
-        com: np.ndarray,
-        cop: np.ndarray,
-        steps: np.ndarray,
-    ) -> None:
-        """After a chain of tails: the tail of its last cycle, as :meth:`cycle` would have kept it."""
-        self._tail = (*tail[:2], cycle, start, h, x, tail[6], com[0], *tail[8:13], com, cop, steps)
-        self._accepted = (x, com, cop, steps)
-        self._fused_x = x
+    def chain_end(self, tail: Tail) -> None:
+        """After a chain of tails: ``tail`` (its last cycle's) kept, as :meth:`cycle` would have kept it."""
+        self._tail = tail
+        self._accepted = (tail.x, tail.com, tail.cop, tail.steps)
+        self._fused_x = tail.x
 
     def finite_solution(self, x: np.ndarray) -> bool:
         """x is the solution the fused call of this cycle accepted: its kernel found every entry finite and
