@@ -167,6 +167,7 @@ class PeriodicEvaluation(BaseCallback):
             cfg.eval_episodes,
             cfg.max_episode_steps,
             seed0=cfg.eval_seed,
+            batched=cfg.prior is None,  # the layouts side by side, one predict per step (a prior acts row by row)
         )
         if self._done_at == steps:  # already evaluated at this step (a resume at the final step)
             return res

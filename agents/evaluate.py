@@ -36,77 +36,123 @@ def evaluate(
     seed0: int = 0,
     crowd: dict[str, Any] | None = None,
     env_kwargs: dict[str, Any] | None = None,
+    batched: bool = False,
 ) -> dict[str, Any]:
     """The figures above over seeded episodes; ``env_kwargs``: more of ``gym.make``'s keywords (e.g.
-    ``{"filter_config": {"walking_stop_cycles": None}}``)."""
+    ``{"filter_config": {"walking_stop_cycles": None}}``).
+
+    ``batched``: ``policy`` maps a stack of observations (k, n) to a stack of actions, and the episodes
+    run side by side, one policy call per step for all that are still running (an SB3 model's
+    ``predict`` costs about what a robot's step does, so this takes about a third less time). The
+    figures are the same sums; a network's batched product rounds differently from its one-row product
+    (about 1e-7 in the action), so an episode can end differently from the one-at-a-time run."""
     kwargs: dict[str, Any] = {**(env_kwargs or {}), "safety_filter": safety_filter}
     if crowd:  # a crowd level's CrowdConfig fields, over the level's
         kwargs["crowd"] = dict(crowd)
     if max_steps is not None:
         kwargs["max_episode_steps"] = max_steps
-    env = gym.make(env_id, **kwargs)
-    out = {
-        "success": 0,
-        "collision_episodes": 0,
-        "collisions_at_rest": 0,
-        "collisions_moving": 0,
-        "collisions_moving_in_model": 0,
-        "falls": 0,
-        "return": 0.0,
-        "length": 0,
-        "interventions": 0,
-        "fallbacks": 0,
-        "standing": 0,
-        "correction": 0.0,
-        "in_step_failures": 0,
-    }
-    steps = 0
-    for ep in range(episodes):
-        obs, _ = env.reset(seed=seed0 + ep)
-        done = False
-        collided = False
-        while not done:
-            obs, r, term, trunc, info = env.step(policy(obs))
-            done = term or trunc
-            steps += 1
-            out["return"] += r
-            f = info["filter"]
-            out["interventions"] += f["intervened"]
-            out["fallbacks"] += f["fallback"]
-            out["standing"] += f["standing"]
-            out["correction"] += f["correction"]
-            out["in_step_failures"] += f["infeasible_cycles"]
-            if info["cost"] > 0:
-                collided = True
-                out["collisions_moving"] += bool(info["collision_moving"])
-                # the crowd levels tell a person inside the declared model from one outside it
-                out["collisions_moving_in_model"] += bool(
-                    info.get("collision_moving_in_model", info["collision_moving"])
-                )
-                out["collisions_at_rest"] += bool(info["collision_standing"])
-            out["falls"] += bool(info["fell"])
-        out["success"] += bool(info["is_success"])
-        out["collision_episodes"] += collided
-    env.close()
-    n = max(1, episodes)
-    return {
-        "env": env_id,
-        "filter": safety_filter,
-        "episodes": episodes,
-        "success_rate": out["success"] / n,
-        "collision_rate": out["collision_episodes"] / n,
-        "collisions_at_rest": out["collisions_at_rest"],
-        "collisions_moving": out["collisions_moving"],
-        "collisions_moving_in_model": out["collisions_moving_in_model"],
-        "falls": out["falls"],
-        "in_step_failures": out["in_step_failures"],
-        "mean_return": out["return"] / n,
-        "mean_length": steps / n,
-        "interventions_per_step": out["interventions"] / max(1, steps),
-        "fallbacks_per_step": out["fallbacks"] / max(1, steps),
-        "standing_per_step": out["standing"] / max(1, steps),
-        "mean_correction": out["correction"] / max(1, steps),
-    }
+    tally = _Tally()
+    if batched:
+        envs = [gym.make(env_id, **kwargs) for _ in range(episodes)]
+        obs = [env.reset(seed=seed0 + ep)[0] for ep, env in enumerate(envs)]
+        live = list(range(episodes))
+        collided = [False] * episodes
+        while live:
+            actions = np.asarray(policy(np.stack([obs[i] for i in live])))
+            still = []
+            for i, action in zip(live, actions):
+                obs[i], r, term, trunc, info = envs[i].step(action)
+                collided[i] |= tally.step(r, info)
+                if term or trunc:
+                    tally.episode(info, collided[i])
+                else:
+                    still.append(i)
+            live = still
+        for env in envs:
+            env.close()
+    else:
+        env = gym.make(env_id, **kwargs)
+        for ep in range(episodes):
+            obs1, _ = env.reset(seed=seed0 + ep)
+            done = collided1 = False
+            while not done:
+                obs1, r, term, trunc, info = env.step(policy(obs1))
+                done = term or trunc
+                collided1 |= tally.step(r, info)
+            tally.episode(info, collided1)
+        env.close()
+    return tally.figures(env_id, safety_filter, episodes)
+
+
+class _Tally:
+    """The sums of evaluate(): one call per step and one per finished episode."""
+
+    def __init__(self) -> None:
+        self.out: dict[str, float] = dict.fromkeys(
+            (
+                "success",
+                "collision_episodes",
+                "collisions_at_rest",
+                "collisions_moving",
+                "collisions_moving_in_model",
+                "falls",
+                "interventions",
+                "fallbacks",
+                "standing",
+                "in_step_failures",
+            ),
+            0,
+        )
+        self.out["return"] = 0.0
+        self.out["correction"] = 0.0
+        self.steps = 0
+
+    def step(self, r: float, info: dict[str, Any]) -> bool:
+        """Add one step; True if it collided."""
+        out = self.out
+        self.steps += 1
+        out["return"] += r
+        f = info["filter"]
+        out["interventions"] += f["intervened"]
+        out["fallbacks"] += f["fallback"]
+        out["standing"] += f["standing"]
+        out["correction"] += f["correction"]
+        out["in_step_failures"] += f["infeasible_cycles"]
+        collided = info["cost"] > 0
+        if collided:
+            out["collisions_moving"] += bool(info["collision_moving"])
+            # the crowd levels tell a person inside the declared model from one outside it
+            out["collisions_moving_in_model"] += bool(info.get("collision_moving_in_model", info["collision_moving"]))
+            out["collisions_at_rest"] += bool(info["collision_standing"])
+        out["falls"] += bool(info["fell"])
+        return collided
+
+    def episode(self, info: dict[str, Any], collided: bool) -> None:
+        """Add a finished episode (``info``: its last step's)."""
+        self.out["success"] += bool(info["is_success"])
+        self.out["collision_episodes"] += collided
+
+    def figures(self, env_id: str, safety_filter: str, episodes: int) -> dict[str, Any]:
+        out, steps = self.out, self.steps
+        n = max(1, episodes)
+        return {
+            "env": env_id,
+            "filter": safety_filter,
+            "episodes": episodes,
+            "success_rate": out["success"] / n,
+            "collision_rate": out["collision_episodes"] / n,
+            "collisions_at_rest": out["collisions_at_rest"],
+            "collisions_moving": out["collisions_moving"],
+            "collisions_moving_in_model": out["collisions_moving_in_model"],
+            "falls": out["falls"],
+            "in_step_failures": out["in_step_failures"],
+            "mean_return": out["return"] / n,
+            "mean_length": steps / n,
+            "interventions_per_step": out["interventions"] / max(1, steps),
+            "fallbacks_per_step": out["fallbacks"] / max(1, steps),
+            "standing_per_step": out["standing"] / max(1, steps),
+            "mean_correction": out["correction"] / max(1, steps),
+        }
 
 
 def main(argv: list[str] | None = None) -> int:

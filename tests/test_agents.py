@@ -19,6 +19,27 @@ def test_goal_baseline_reaches_the_goal_on_safewalk0():
     assert res["success_rate"] == 1.0 and res["collision_rate"] == 0.0 and res["falls"] == 0
 
 
+def test_batched_evaluation_sums_what_one_at_a_time_does():
+    """The episodes side by side (one policy call per step) give the same figures as one after another
+    when the policy acts row by row: episodes of different lengths, collisions and successes included."""
+    policy = BASELINES["goal"]()
+    calls = []
+
+    def rows(obs):
+        calls.append(len(obs))
+        return np.stack([policy(o) for o in obs])
+
+    kw = dict(episodes=4, max_steps=40, seed0=3)
+    one = evaluate(policy, "wpg_gym/SafeWalk1-v0", "none", **kw)
+    side = evaluate(rows, "wpg_gym/SafeWalk1-v0", "none", batched=True, **kw)
+    assert side.keys() == one.keys()
+    for k, v in one.items():  # the float sums are added in another order
+        assert side[k] == (pytest.approx(v, rel=1e-12) if isinstance(v, float) else v), k
+    assert one["collision_rate"] > 0 or one["success_rate"] > 0  # the sums have something to compare
+    assert calls[0] == 4 and all(a >= b for a, b in zip(calls, calls[1:]))  # finished episodes leave the batch
+    assert sum(calls) == round(one["mean_length"] * 4)  # one row per live episode per step
+
+
 @pytest.mark.parametrize("name", sorted(BASELINES))
 def test_baselines_return_valid_actions(name):
     import gymnasium as gym
