@@ -38,19 +38,30 @@ def rollout(
             obs, _ = env.reset()
             seen.append(obs)
     env.close()
-    return np.concatenate([np.nan_to_num(np.asarray(v, float).ravel(), nan=7.0) for v in seen]), tails, cycles
+    flat = [np.nan_to_num(np.asarray(v, float).ravel(), nan=7.0) for v in seen]
+    is_obs = [isinstance(v, np.ndarray) and v.dtype == np.float32 for v in seen]
+    obs32 = np.concatenate([f for f, o in zip(flat, is_obs) if o])
+    rest = np.concatenate([f for f, o in zip(flat, is_obs) if not o])
+    return (obs32, rest), tails, cycles
 
 
-@pytest.mark.parametrize("env_id", [f"wpg_gym/SafeWalk{k}-v0" for k in range(4)])
+def assert_same(a, b):
+    """The float64 quantities (rewards, footsteps, CoM and CoP paths) to TOL; the float32 observations to TOL
+    or two of their ulps (a float64 difference of 1e-15 can round a float32 to its neighbour)."""
+    assert a[0].shape == b[0].shape and a[1].shape == b[1].shape
+    np.testing.assert_allclose(a[1], b[1], rtol=0, atol=TOL)
+    np.testing.assert_allclose(a[0], b[0], rtol=2.0 * np.finfo(np.float32).eps, atol=TOL)
+
+
+@pytest.mark.parametrize("env_id", [f"wpg_gym/SafeWalk{k}-v0" for k in range(5)])
 def test_tails_walk_the_episodes_a_solve_walks(env_id, monkeypatch):
     taken, n_tails, n_cycles = rollout(env_id, True, monkeypatch)
     solved, none, _ = rollout(env_id, False, monkeypatch)
     reference, _, _ = rollout(env_id, True, monkeypatch, engine="numpy")
     assert none == 0
-    assert taken.shape == solved.shape == reference.shape
-    np.testing.assert_allclose(taken, solved, rtol=0, atol=TOL)
-    np.testing.assert_allclose(taken, reference, rtol=0, atol=TOL)
-    if env_id.endswith("3-v0"):  # a crowd's people move between cycles: every cycle's obstacles are new
+    assert_same(taken, solved)
+    assert_same(taken, reference)
+    if env_id.endswith(("3-v0", "4-v0")):  # a crowd's people move between cycles: every cycle's obstacles are new
         assert n_tails == 0
     else:
         assert n_tails > 0.5 * n_cycles, (n_tails, n_cycles)
@@ -120,5 +131,5 @@ def test_the_other_filters_take_tails_too(filt, monkeypatch):
     and keep their last sample within a step: tails, and the same episodes as solving every cycle."""
     taken, n_tails, n_cycles = rollout("wpg_gym/SafeWalk1-v0", True, monkeypatch, filt=filt)
     solved, _, _ = rollout("wpg_gym/SafeWalk1-v0", False, monkeypatch, filt=filt)
-    np.testing.assert_allclose(taken, solved, rtol=0, atol=TOL)
+    assert_same(taken, solved)
     assert n_tails > 0.5 * n_cycles, (n_tails, n_cycles)
