@@ -81,3 +81,20 @@ def test_a_checkout_without_an_install_finds_the_folder(tmp_path):
     folder, sac = out.stdout.split()
     assert Path(folder).resolve() == (REPO / "configs").resolve()
     assert Path(sac).resolve() == (REPO / "configs" / "zoo" / "sac.yml").resolve()
+
+
+def test_a_second_checkout_reads_its_own_configs(tmp_path):
+    """A checkout on sys.path (a git worktree, say) reads its own configs/, not those of the checkout installed
+    in editable mode (whose folder the package name wpg_gym.configs is mapped to)."""
+    import shutil
+
+    root = CONFIG_DIR.parent
+    other = tmp_path / "checkout"
+    shutil.copytree(root / "wpg_gym", other / "wpg_gym", ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    shutil.copytree(CONFIG_DIR, other / "configs", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(root / "pyproject.toml", other / "pyproject.toml")
+    code = "import wpg_gym.config as c; print(c.CONFIG_DIR); print(c.find_config('ppo_safewalk1', 'train'))"
+    out = subprocess.run([sys.executable, "-c", code], cwd=other, capture_output=True, text=True, check=True)
+    lines = out.stdout.split()
+    assert lines[0] == str(other / "configs"), out.stdout
+    assert lines[1] == str(other / "configs" / "train" / "ppo_safewalk1.yaml")

@@ -534,12 +534,16 @@ def load_config(path: str | Path) -> WalkRunConfig:
 
 def _config_dir() -> Path:
     """The shipped configs: the checkout's top-level ``configs/`` folder, installed as the package ``wpg_gym.configs``
-    (pyproject's ``package-dir``; in the wheel, and mapped to the folder by an editable install). A checkout on
-    ``sys.path`` without an install has the folder beside the package."""
+    (pyproject's ``package-dir``; in the wheel, and mapped to the folder by an editable install). The package
+    imported from a checkout reads that checkout's folder, so that a second checkout (a git worktree) on
+    ``sys.path`` does not read the configs of the one installed in editable mode."""
+    root = Path(__file__).resolve().parents[1]
+    if (root / "pyproject.toml").is_file() and (root / "configs" / "train").is_dir():
+        return root / "configs"
     try:
         return Path(str(importlib.resources.files("wpg_gym.configs")))
     except ModuleNotFoundError:
-        return Path(__file__).resolve().parents[1] / "configs"
+        return root / "configs"
 
 
 #: the configs shipped in the package: walks and scenarios here, ``train/`` for agents, ``zoo/`` for rl-zoo3
