@@ -54,33 +54,42 @@ def evaluate(
     tally = _Tally()
     if batched:
         envs = [gym.make(env_id, **kwargs) for _ in range(episodes)]
-        obs = [env.reset(seed=seed0 + ep)[0] for ep, env in enumerate(envs)]
-        live = list(range(episodes))
-        collided = [False] * episodes
-        while live:
-            actions = np.asarray(policy(np.stack([obs[i] for i in live])))
-            still = []
-            for i, action in zip(live, actions):
-                obs[i], r, term, trunc, info = envs[i].step(action)
-                collided[i] |= tally.step(r, info)
-                if term or trunc:
-                    tally.episode(info, collided[i])
-                else:
-                    still.append(i)
-            live = still
-        for env in envs:
-            env.close()
+        try:
+            obs = [env.reset(seed=seed0 + ep)[0] for ep, env in enumerate(envs)]
+            live = list(range(episodes))
+            collided = [False] * episodes
+            while live:
+                actions = np.asarray(policy(np.stack([obs[i] for i in live])))
+                if actions.ndim != 2 or actions.shape[0] != len(live):
+                    raise ValueError(
+                        f"evaluate(batched=True): the policy must return one action per row, shape "
+                        f"({len(live)}, n), for a stack of {len(live)} observations; got shape {actions.shape}"
+                    )
+                still = []
+                for i, action in zip(live, actions, strict=True):
+                    obs[i], r, term, trunc, info = envs[i].step(action)
+                    collided[i] |= tally.step(r, info)
+                    if term or trunc:
+                        tally.episode(info, collided[i])
+                    else:
+                        still.append(i)
+                live = still
+        finally:
+            for env in envs:
+                env.close()
     else:
         env = gym.make(env_id, **kwargs)
-        for ep in range(episodes):
-            obs1, _ = env.reset(seed=seed0 + ep)
-            done = collided1 = False
-            while not done:
-                obs1, r, term, trunc, info = env.step(policy(obs1))
-                done = term or trunc
-                collided1 |= tally.step(r, info)
-            tally.episode(info, collided1)
-        env.close()
+        try:
+            for ep in range(episodes):
+                obs1, _ = env.reset(seed=seed0 + ep)
+                done = collided1 = False
+                while not done:
+                    obs1, r, term, trunc, info = env.step(policy(obs1))
+                    done = term or trunc
+                    collided1 |= tally.step(r, info)
+                tally.episode(info, collided1)
+        finally:
+            env.close()
     return tally.figures(env_id, safety_filter, episodes)
 
 

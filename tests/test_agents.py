@@ -19,7 +19,8 @@ def test_goal_baseline_reaches_the_goal_on_safewalk0():
     assert res["success_rate"] == 1.0 and res["collision_rate"] == 0.0 and res["falls"] == 0
 
 
-def test_batched_evaluation_sums_what_one_at_a_time_does():
+@pytest.mark.parametrize("safety_filter", ["none", "mpc"])
+def test_batched_evaluation_sums_what_one_at_a_time_does(safety_filter):
     """The episodes side by side (one policy call per step) give the same figures as one after another
     when the policy acts row by row: episodes of different lengths, collisions and successes included."""
     policy = BASELINES["goal"]()
@@ -30,14 +31,19 @@ def test_batched_evaluation_sums_what_one_at_a_time_does():
         return np.stack([policy(o) for o in obs])
 
     kw = dict(episodes=4, max_steps=40, seed0=3)
-    one = evaluate(policy, "wpg_gym/SafeWalk1-v0", "none", **kw)
-    side = evaluate(rows, "wpg_gym/SafeWalk1-v0", "none", batched=True, **kw)
+    one = evaluate(policy, "wpg_gym/SafeWalk1-v0", safety_filter, **kw)
+    side = evaluate(rows, "wpg_gym/SafeWalk1-v0", safety_filter, batched=True, **kw)
     assert side.keys() == one.keys()
     for k, v in one.items():  # the float sums are added in another order
         assert side[k] == (pytest.approx(v, rel=1e-12) if isinstance(v, float) else v), k
     assert one["collision_rate"] > 0 or one["success_rate"] > 0  # the sums have something to compare
     assert calls[0] == 4 and all(a >= b for a, b in zip(calls, calls[1:]))  # finished episodes leave the batch
     assert sum(calls) == round(one["mean_length"] * 4)  # one row per live episode per step
+
+
+def test_batched_evaluation_refuses_a_policy_that_acts_on_one_row():
+    with pytest.raises(ValueError, match=r"one action per row, shape \(2, n\)"):
+        evaluate(lambda obs: np.zeros(3), "wpg_gym/SafeWalk0-v0", "mpc", episodes=2, batched=True)
 
 
 @pytest.mark.parametrize("name", sorted(BASELINES))

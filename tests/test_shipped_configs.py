@@ -85,16 +85,22 @@ def test_a_checkout_without_an_install_finds_the_folder(tmp_path):
 
 def test_a_second_checkout_reads_its_own_configs(tmp_path):
     """A checkout on sys.path (a git worktree, say) reads its own configs/, not those of the checkout installed
-    in editable mode (whose folder the package name wpg_gym.configs is mapped to)."""
+    in editable mode (whose folder the package name wpg_gym.configs is mapped to); a folder that only looks
+    like one (another project's pyproject.toml beside the package) is not taken for it."""
     import shutil
 
-    root = CONFIG_DIR.parent
-    other = tmp_path / "checkout"
-    shutil.copytree(root / "wpg_gym", other / "wpg_gym", ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
-    shutil.copytree(CONFIG_DIR, other / "configs", ignore=shutil.ignore_patterns("__pycache__"))
-    shutil.copy(root / "pyproject.toml", other / "pyproject.toml")
-    code = "import wpg_gym.config as c; print(c.CONFIG_DIR); print(c.find_config('ppo_safewalk1', 'train'))"
-    out = subprocess.run([sys.executable, "-c", code], cwd=other, capture_output=True, text=True, check=True)
-    lines = out.stdout.split()
-    assert lines[0] == str(other / "configs"), out.stdout
-    assert lines[1] == str(other / "configs" / "train" / "ppo_safewalk1.yaml")
+    def checkout(where: Path, pyproject: str) -> Path:
+        ignore = shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc")
+        shutil.copytree(REPO / "wpg_gym", where / "wpg_gym", ignore=ignore)
+        shutil.copytree(REPO / "configs", where / "configs", ignore=ignore)
+        (where / "pyproject.toml").write_text(pyproject)
+        return where
+
+    code = "import wpg_gym.config as c; print(c.CONFIG_DIR)"
+    ours = checkout(tmp_path / "checkout", (REPO / "pyproject.toml").read_text())
+    stray = checkout(tmp_path / "site", '[project]\nname = "another"\n')
+    for where, expected in ((ours, ours / "configs"), (stray, CONFIG_DIR)):
+        env = {**os.environ, "PYTHONPATH": str(where)}
+        out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr
+        assert Path(out.stdout.strip()) == expected, (where, out.stdout)

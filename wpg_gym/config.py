@@ -538,12 +538,21 @@ def _config_dir() -> Path:
     imported from a checkout reads that checkout's folder, so that a second checkout (a git worktree) on
     ``sys.path`` does not read the configs of the one installed in editable mode."""
     root = Path(__file__).resolve().parents[1]
-    if (root / "pyproject.toml").is_file() and (root / "configs" / "train").is_dir():
+    if _is_checkout(root):
         return root / "configs"
     try:
         return Path(str(importlib.resources.files("wpg_gym.configs")))
     except ModuleNotFoundError:
         return root / "configs"
+
+
+def _is_checkout(root: Path) -> bool:
+    """root is a wpg-gym checkout: its pyproject.toml names the project, its configs/ has the training configs."""
+    try:
+        meta = (root / "pyproject.toml").read_text(encoding="utf-8")
+    except OSError:
+        return False
+    return 'name = "wpg-gym"' in meta and (root / "configs" / "train" / "ppo_safewalk1.yaml").is_file()
 
 
 #: the configs shipped in the package: walks and scenarios here, ``train/`` for agents, ``zoo/`` for rl-zoo3
