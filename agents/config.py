@@ -139,6 +139,9 @@ class TrainConfig:
     env_config: Mapping[str, Any] = field(default_factory=dict)
     #: CrowdConfig fields for the training envs of a crowd level (a sparser room, a curriculum's density)
     crowd: Mapping[str, Any] = field(default_factory=dict)
+    #: the training envs' mpc.measure_infeasible (None: the level's): the phase-1 measure of an infeasible
+    #: cycle is reported, never acted on, so false gives the same rollouts, faster; evaluations keep the level's
+    measure_infeasible: bool | None = None
     normalize: NormalizeConfig | None = None
     hyperparameters: Mapping[str, Any] = field(default_factory=dict)
     #: evaluate every eval_freq env steps (0: never) on eval_episodes layouts seeded eval_seed, eval_seed + 1, ...
@@ -208,6 +211,8 @@ class TrainConfig:
                 "(evaluation runs on it)"
             )
         object.__setattr__(self, "crowd", dict(_mapping("train.crowd", self.crowd)))
+        if self.measure_infeasible is not None:
+            checks.flag("train.measure_infeasible", self.measure_infeasible, err=ConfigError)
         self.env_settings()  # EnvConfig checks every field, naming it
         self.crowd_settings()
         check_hyperparameters(self.algo, self.policy, self.hyperparameters)

@@ -103,6 +103,8 @@ def make_env(cfg: TrainConfig, seed: int, vec_normalize: Path | None = None):
 
     vec_cls = SubprocVecEnv if cfg.vec_env == "subproc" and cfg.n_envs > 1 else DummyVecEnv
     env_kwargs: dict[str, Any] = {"safety_filter": cfg.safety_filter, "max_episode_steps": cfg.max_episode_steps}
+    if cfg.measure_infeasible is not None:
+        env_kwargs["mpc"] = {"measure_infeasible": bool(cfg.measure_infeasible)}
     if cfg.env_config:
         env_kwargs["config"] = dict(cfg.env_config)
     if cfg.crowd:  # a crowd level's people (evaluation keeps the registered level's)

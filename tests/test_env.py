@@ -493,3 +493,43 @@ def test_env_pickles_and_deep_copies_and_the_copies_step_identically():
         for (o1, r1), (o2, r2) in zip(ref, got):
             np.testing.assert_array_equal(o1, o2)
             assert r1 == r2
+
+
+def test_the_phase1_measure_off_changes_no_motion_only_the_reports():
+    """mpc.measure_infeasible only reports: seeded goal-seeking episodes of SafeWalk2 (which fall back
+    often) walk the same with it off, bit for bit, and their infeasible steps say "not measured"."""
+    from agents.baselines import BASELINES
+
+    def run(measure):
+        env = gym.make("wpg_gym/SafeWalk2-v0", mpc={"measure_infeasible": measure})
+        policy = BASELINES["goal"]()
+        obs, _ = env.reset(seed=2)
+        seen, failed = [obs], []
+        for _ in range(80):
+            obs, r, term, trunc, info = env.step(policy(obs))
+            f = info["filter"]
+            seen += [obs, [r], f["certified"], env.unwrapped.last_outcome.com.ravel()]
+            if f["status"] == "infeasible":  # the proposal's certification, or a cycle of the step
+                failed.append((f["phase1_slack"], f["phase1_status"]))
+            if term or trunc:
+                obs, _ = env.reset()
+                seen.append(obs)
+        env.close()
+        return np.concatenate([np.nan_to_num(np.asarray(v, float).ravel(), nan=7.0) for v in seen]), failed
+
+    on, failed_on = run(True)
+    off, failed_off = run(False)
+    assert failed_on and len(failed_on) == len(failed_off)
+    np.testing.assert_array_equal(on, off)
+    assert all(isinstance(slack, float) and math.isfinite(slack) for slack, _ in failed_on)
+    assert all(slack is None and status.startswith("not measured") for slack, status in failed_off)
+
+
+def test_measure_infeasible_is_the_levels_unless_asked():
+    safe, crowd = gym.make("wpg_gym/SafeWalk1-v0"), gym.make("wpg_gym/SafeWalk3-v0")
+    asked = gym.make("wpg_gym/SafeWalk3-v0", mpc={"measure_infeasible": True})
+    assert safe.unwrapped.filter.mpc.backend.measure_infeasible is True
+    assert crowd.unwrapped.filter.mpc.backend.measure_infeasible is False  # a crowd's cycles: often infeasible
+    assert asked.unwrapped.filter.mpc.backend.measure_infeasible is True
+    with pytest.raises(ConfigError, match="mpc.measure_infeasible: expected true or false, got 1"):
+        gym.make("wpg_gym/SafeWalk1-v0", mpc={"measure_infeasible": 1})

@@ -448,3 +448,19 @@ def test_a_warm_start_is_checked_before_any_worker(tmp_path):
                 init_from=str(tmp_path / "b"),
             )
         )
+
+
+def test_measure_infeasible_reaches_the_training_envs_only():
+    """train.measure_infeasible sets the training envs' mpc.measure_infeasible (the periodic evaluations make
+    the registered env, which measures); a value that is not a boolean is refused, naming the field."""
+    from agents.train import make_env
+
+    for value, expected in ((False, False), (None, True)):
+        env = make_env(TrainConfig(**{**TINY, "measure_infeasible": value}), 0)
+        inner = env
+        while hasattr(inner, "venv"):
+            inner = inner.venv
+        assert [e.unwrapped.filter.mpc.backend.measure_infeasible for e in inner.envs] == [expected] * 2
+        env.close()
+    with pytest.raises(ConfigError, match="train.measure_infeasible: expected true or false"):
+        TrainConfig(**{**TINY, "measure_infeasible": "no"})

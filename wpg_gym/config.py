@@ -141,6 +141,11 @@ class MPCConfig:
     can, numpy otherwise). ``osqp_form``, with the OSQP solver: "sparse" (the
     non-condensed formulation of :mod:`wpg_gym.sparse`; it needs the compiled
     engine), "condensed", or "auto" (sparse when the compiled engine runs).
+    ``measure_infeasible``: whether an infeasible cycle's hard rows are measured
+    (its ``phase1_slack``: a QP as large again); the measure is reported, never
+    acted on, so turning it off changes no motion, only the reports (their
+    ``phase1_status`` then says "not measured"). None: the level's choice (on,
+    but off on the crowd levels, whose cycles are often infeasible).
     """
 
     T: float = 0.1
@@ -148,6 +153,7 @@ class MPCConfig:
     solver: str = "daqp"
     engine: str = "auto"
     osqp_form: str = "auto"
+    measure_infeasible: bool | None = None
 
     def __post_init__(self) -> None:
         _range("mpc.T", self.T, 1e-4, 10.0)
@@ -157,6 +163,8 @@ class MPCConfig:
         _choice("mpc.solver", self.solver, ("daqp", "osqp"))
         _choice("mpc.engine", self.engine, ("auto", "numpy", "compiled"))
         _choice("mpc.osqp_form", self.osqp_form, ("auto", "sparse", "condensed"))  # wpg_gym.sparse.FORMS
+        if self.measure_infeasible is not None:
+            object.__setattr__(self, "measure_infeasible", _flag("mpc.measure_infeasible", self.measure_infeasible))
 
 
 @dataclass(frozen=True)

@@ -271,6 +271,7 @@ class WalkingMPC:
         self._positions = Memo("mpc.positions", 8 * self._horizons.size)
         self.horizons_kept = self._horizons.size
         self.backend = make_backend(m.solver)
+        self.backend.measure_infeasible = m.measure_infeasible is not False  # None: on
         self.engine = (engine_factory or default_factory())(self)
         self.fallback = Fallback(self.omega)
         self.targets = StepTargets()

@@ -9,3 +9,4 @@ out: runs/ppo_safewalk2
 n_envs: 16
 vec_env: native
 hyperparameters: {n_steps: 64}
+measure_infeasible: false   # the training envs skip the phase-1 measure of infeasible cycles: reported, never acted on

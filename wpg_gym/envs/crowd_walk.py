@@ -267,8 +267,9 @@ class CrowdWalkEnv(SafeWalkEnv):
         self.observation_space = self.layout.space()
         self.filter.on_cycle = self._on_cycle
         self.filter.on_cycle_takes_rows = True  # the hook reads the cycle's starting CoM only
-        # a crowd makes many cycles infeasible: their phase-1 measure (a QP as large again) is not taken
-        self.filter.mpc.backend.measure_infeasible = False
+        # a crowd makes many cycles infeasible: their phase-1 measure (a QP as large again) is not taken,
+        # unless mpc.measure_infeasible asks for it
+        self.filter.mpc.backend.measure_infeasible = self.filter.mpc.config.mpc.measure_infeasible is True
         self.model = self.crowd_cfg.motion_model()
         self.crowd: Crowd | None = None
         self.crowd_alone: Crowd | None = None  # the disturbance's twin crowd (measure_disturbance)
