@@ -13,6 +13,7 @@ mean correction. Episodes are seeded 0..episodes−1, so runs are comparable.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from collections.abc import Callable
@@ -37,6 +38,7 @@ def evaluate(
     crowd: dict[str, Any] | None = None,
     env_kwargs: dict[str, Any] | None = None,
     batched: bool = False,
+    measure_infeasible: bool | None = False,
 ) -> dict[str, Any]:
     """The figures above over seeded episodes; ``env_kwargs``: more of ``gym.make``'s keywords (e.g.
     ``{"filter_config": {"walking_stop_cycles": None}}``).
@@ -45,8 +47,18 @@ def evaluate(
     run side by side, one policy call per step for all that are still running (an SB3 model's
     ``predict`` costs about what a robot's step does, so this takes about a third less time). The
     figures are the same sums; a network's batched product rounds differently from its one-row product
-    (about 1e-7 in the action), so an episode can end differently from the one-at-a-time run."""
+    (about 1e-7 in the action), so an episode can end differently from the one-at-a-time run.
+
+    ``measure_infeasible``: the envs' ``mpc.measure_infeasible`` (None: the level's). Off by default: none of
+    these figures reads the phase-1 measure of an infeasible cycle, which is never acted on, so the episodes
+    are the same, in less time."""
     kwargs: dict[str, Any] = {**(env_kwargs or {}), "safety_filter": safety_filter}
+    if measure_infeasible is not None:
+        mpc = kwargs.get("mpc")
+        if mpc is None or isinstance(mpc, dict):
+            kwargs["mpc"] = {**(mpc or {}), "measure_infeasible": measure_infeasible}
+        else:  # an MPCConfig
+            kwargs["mpc"] = dataclasses.replace(mpc, measure_infeasible=measure_infeasible)
     if crowd:  # a crowd level's CrowdConfig fields, over the level's
         kwargs["crowd"] = dict(crowd)
     if max_steps is not None:

@@ -104,3 +104,12 @@ def test_short_ppo_run_saves_and_evaluates(tmp_path):
     res = train(cfg)
     assert (tmp_path / "run" / "model.zip").is_file()
     assert res.final["episodes"] == 1 and res.final["collision_rate"] == 0.0
+
+
+def test_evaluation_skips_the_phase1_measure_and_gets_the_same_figures():
+    """evaluate() reads nothing of the phase-1 measure: off (its default) or on, the same figures (SafeWalk2's
+    goal-seeker, whose certifications are often infeasible)."""
+    kw = dict(episodes=3, max_steps=40, seed0=2)
+    off = evaluate(BASELINES["goal"](), "wpg_gym/SafeWalk2-v0", "mpc", **kw)
+    on = evaluate(BASELINES["goal"](), "wpg_gym/SafeWalk2-v0", "mpc", measure_infeasible=True, **kw)
+    assert off == on and off["fallbacks_per_step"] > 0
