@@ -103,7 +103,8 @@ def test_the_wheel_runs_walk_train_eval_from_an_empty_folder(installed, tmp_path
     wpg = str(bin_dir / "wpg-gym")
     out = _run([wpg, "walk", "humoto_default"], work, env)
     assert "cycles            74" in out and "failed cycles     0" in out
-    # a shipped training config by name, cut down: 2 subprocess envs, one PPO rollout (2 x 512 steps)
+    # a shipped training config by name, cut down: one PPO rollout (16 robots x 64 steps in the native vector
+    # env, its worker processes started from the installed wheel)
     _run(
         [
             wpg,
@@ -125,7 +126,8 @@ def test_the_wheel_runs_walk_train_eval_from_an_empty_folder(installed, tmp_path
         env,
     )
     summary = json.loads((work / "run" / "summary.json").read_text())
-    assert summary["timesteps"] == 1024 and summary["config"]["n_envs"] == 2
+    assert summary["timesteps"] == 1024 and summary["config"]["n_envs"] == 16
+    assert summary["config"]["vec_env"] == "native" and summary["config"]["measure_infeasible"] is False
     assert (work / "run" / "vecnormalize.pkl").is_file() and (work / "run" / "checkpoints").is_dir()
     _run([wpg, "eval", "run", "--episodes", "1", "--max-steps", "5", "--json", "eval.json"], work, env)
     res = json.loads((work / "eval.json").read_text())
