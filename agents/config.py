@@ -140,7 +140,8 @@ class TrainConfig:
     #: CrowdConfig fields for the training envs of a crowd level (a sparser room, a curriculum's density)
     crowd: Mapping[str, Any] = field(default_factory=dict)
     #: the training envs' mpc.measure_infeasible (None: the level's): the phase-1 measure of an infeasible
-    #: cycle is reported, never acted on, so false gives the same rollouts, faster; evaluations keep the level's
+    #: cycle is reported, never acted on, so false gives the same rollouts with DAQP, faster; evaluations keep
+    #: the level's
     measure_infeasible: bool | None = None
     normalize: NormalizeConfig | None = None
     hyperparameters: Mapping[str, Any] = field(default_factory=dict)

@@ -51,7 +51,8 @@ def evaluate(
 
     ``measure_infeasible``: the envs' ``mpc.measure_infeasible`` (None: the level's). Off by default: none of
     these figures reads the phase-1 measure of an infeasible cycle, which is never acted on, so the episodes
-    are the same, in less time."""
+    are the same with DAQP, in less time (with OSQP on the condensed form the measure's solves warm-start the
+    next ones: the motion moves within OSQP's tolerance)."""
     kwargs: dict[str, Any] = {**(env_kwargs or {}), "safety_filter": safety_filter}
     if measure_infeasible is not None:
         mpc = kwargs.get("mpc")

@@ -143,9 +143,11 @@ class MPCConfig:
     engine), "condensed", or "auto" (sparse when the compiled engine runs).
     ``measure_infeasible``: whether an infeasible cycle's hard rows are measured
     (its ``phase1_slack``: a QP as large again); the measure is reported, never
-    acted on, so turning it off changes no motion, only the reports (their
-    ``phase1_status`` then says "not measured"). None: the level's choice (on,
-    but off on the crowd levels, whose cycles are often infeasible).
+    acted on, so with DAQP turning it off changes no motion, only the reports
+    (their ``phase1_status`` then says "not measured"). With OSQP on the
+    condensed form the measure's own solves warm-start the next ones, so the
+    motion moves within OSQP's tolerance (5e-6 m measured). None: the level's
+    choice (on, but off on the crowd levels, whose cycles are often infeasible).
     """
 
     T: float = 0.1
