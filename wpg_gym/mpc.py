@@ -156,9 +156,7 @@ class CycleRow:
         if rec is not None:
             return rec
         if self._lazy is not None:  # a cycle of a chain of tails (WalkingMPC.step_tails): its result and plan now
-            self._pending, plan = self._lazy()
-            self._next = (*self._next[:4], plan)
-            self._lazy = None
+            self._make_lazy()
         pending = self._pending
         h, res = pending.horizon, pending.result
         sched, i, elapsed, T = self._at
@@ -188,6 +186,13 @@ class CycleRow:
         rec.rfoot_next = right_next
         self._record = rec
         return rec
+
+    def _make_lazy(self) -> Plan:
+        """A chain cycle's result and plan, made now (from its _ChainCycle); the plan."""
+        self._pending, plan = self._lazy()
+        self._next = (*self._next[:4], plan)
+        self._lazy = None
+        return plan
 
 
 class _ChainCycle:
@@ -557,11 +562,9 @@ class WalkingMPC:
                 break
         if rows:  # the last cycle's horizon and plan made now: the MPC and the engine as step_lean leaves them
             last = rows[-1]
-            pending, plan = last._lazy()
-            last._pending, last._next, last._lazy = pending, (*last._next[:4], plan), None
-            self.plan = plan
+            self.plan = last._make_lazy()
             start = tail.start + len(rows)
-            eng.chain_end(tail.next(cycle, start, pending.horizon, x, tail.key, com, cop, steps))
+            eng.chain_end(tail.next(cycle, start, last._pending.horizon, x, tail.key, com, cop, steps))
         return rows
 
     def commit_lean(self, pending: PendingCycle) -> CycleRecord | CycleRow:

@@ -496,6 +496,7 @@ class CompiledEngine:
         start = self._start_sample(mpc)
         tail = self._tail
         self._tail = None
+        new_key = None  # the targets by value: made when a tail is looked at, or a new one kept
         if tail is not None and self.reuse_tails:
             new_key = _targets_key(mpc.targets)
             x = self._tail_of(tail, mpc, h, p0, start, new_key)
@@ -530,7 +531,7 @@ class CompiledEngine:
                         backend.settings,
                         mpc.schedule,
                         mpc.obstacle_set,
-                        _targets_key(mpc.targets),
+                        _targets_key(mpc.targets) if new_key is None else new_key,
                         not (len(self._arrays) and self._arrays[2].any()),  # no obstacle moves
                         float(viol),
                         mpc.cycle,

@@ -39,9 +39,7 @@ def batch_infos(infos: Sequence[dict[str, Any]], add_info: AddInfo) -> dict[str,
         values = [info[key] for info in infos]
         v0 = values[0]
         if key == "final_obs":
-            array: Any = np.full(n, fill_value=None, dtype=object)
-            for i, v in enumerate(values):
-                array[i] = v
+            array: Any = _objects(values)
         elif isinstance(v0, dict):
             if all(isinstance(v, dict) for v in values):
                 array = batch_infos(values, add_info)
@@ -65,8 +63,14 @@ def batch_infos(infos: Sequence[dict[str, Any]], add_info: AddInfo) -> dict[str,
                 for i, v in enumerate(values):
                     array[i] = v
             else:
-                array = np.full(n, fill_value=None, dtype=object)
-                for i, v in enumerate(values):
-                    array[i] = v
+                array = _objects(values)
         out[key], out[f"_{key}"] = array, np.ones(n, dtype=np.bool_)
     return out
+
+
+def _objects(values: Sequence[Any]) -> np.ndarray:
+    """The values in an object array, each kept as it is (as _add_info stores what it does not stack)."""
+    array = np.full(len(values), fill_value=None, dtype=object)
+    for i, v in enumerate(values):
+        array[i] = v
+    return array
