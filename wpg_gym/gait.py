@@ -269,7 +269,12 @@ class Horizon:
         """
         v = self.cache.get("rotation")
         if v is None:
-            v = self.cache["rotation"] = (self.relative_signature(), self.landing)
+            shape = self.cache.get("shape")  # preview()'s: the skeleton's side-free shape
+            if shape is None:
+                v = (self.relative_signature(), self.landing)
+            else:
+                v = (shape, self.relative_signature()[1])
+            self.cache["rotation"] = v
         return v
 
     def _memo(self, key: str, build):
@@ -374,24 +379,17 @@ class Schedule:
         self._windows: dict[tuple[int, int], tuple] = {}
 
     def _window(self, index: int, end: int) -> tuple:
-        """(patterns, yaws as a tuple, yaws as an array, velocities, relative yaws) of stances index..end−1,
-        sliced once per window (a schedule's previews cover a few windows, one per elapsed sample)."""
+        """(patterns, yaws as a tuple, yaws as an array, velocities) of stances index..end−1, sliced once per
+        window (a schedule's previews cover a few windows, one per elapsed sample)."""
         v = self._windows.get((index, end))
         if v is None:
-            y = self.yaws
-            y0 = y[index]
             v = self._windows[(index, end)] = (
                 self.patterns[index:end],
-                tuple(y[index:end]),
+                tuple(self.yaws[index:end]),
                 self.yaw_array[index:end],
                 self.velocities[index:end],
-                tuple([round(y[i] - y0, 12) for i in range(index, end)]),
             )
         return v
-
-    def relative_yaws(self, index: int, end: int) -> tuple[float, ...]:
-        """The yaws of stances index..end−1 relative to the first, rounded to 1e-12 (computed once)."""
-        return self._window(index, end)[4]
 
     def key_at(self, index: int, elapsed: int, end: int) -> tuple:
         """:func:`structure_key` with the end of the covered stances known."""
@@ -427,7 +425,7 @@ def preview(stances: list[Stance] | Schedule, index: int, elapsed: int, N: int, 
 def preview_covered(sched: Schedule, index: int, elapsed: int, end: int, N: int, robot: StepLimits) -> Horizon:
     """:func:`preview` with the end of the covered stances known (``sched.covered(index, elapsed, N)``)."""
     w = sched._windows.get((index, end))
-    pats, yaw_t, yaws, velocities, rel = w if w is not None else sched._window(index, end)
+    pats, yaw_t, yaws, velocities = w if w is not None else sched._window(index, end)
     sk = _SKELETONS.get((N, elapsed, robot, pats), lambda: _skeleton(sched.stances[index:end], elapsed, N, robot))
     skc = sk.cache
     owner = sk.owner
@@ -446,8 +444,9 @@ def preview_covered(sched: Schedule, index: int, elapsed: int, end: int, N: int,
     d["yaw0"] = yaw_t[sk.owner0]
     serial = skc["serial"]
     d["key"] = (serial, yaw_t)
-    #: relsig: see Horizon.relative_signature; rotation: the same with the skeleton's side-free shape
-    d["cache"] = {"relsig": (serial, rel), "rotation": (skc["shape"], rel)}
+    #: shape: the skeleton's side-free shape, for Horizon.rotation_signature (made, with the relative yaws
+    #: from key, when a Hessian is looked up: a cycle that takes a tail never needs them)
+    d["cache"] = {"shape": skc["shape"]}
     return h
 
 

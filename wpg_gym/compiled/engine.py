@@ -239,6 +239,7 @@ class CompiledEngine:
         #: patterns), or as few as the MPC keeps horizons (the filter's, with the policy's yaws, never repeat)
         self._hessians = caching.Memo("compiled.hessians", min(64, mpc.horizons_kept))
         self._arrays: tuple = ()
+        self._static = True  # no obstacle of self._arrays moves (their velocities are all zero)
         #: what the next cycle needs to take this one's tail instead of solving (see _tail_of), or None
         self._tail: Tail | None = None
         #: the hierarchies _tail_of's argument covers: no avoidance, or avoidance rows linearised around the
@@ -333,6 +334,7 @@ class CompiledEngine:
                 delta = np.zeros(K)
                 stop = np.zeros(K)
             self._arrays = (cols.kind, cols.center, cols.velocity, cols.normal, d, delta, cols.widen, stop)
+            self._static = not (K and cols.velocity.any())
             self._obstacles = obstacles
         return self._arrays
 
@@ -532,7 +534,7 @@ class CompiledEngine:
                         mpc.schedule,
                         mpc.obstacle_set,
                         _targets_key(mpc.targets) if new_key is None else new_key,
-                        not (len(self._arrays) and self._arrays[2].any()),  # no obstacle moves
+                        self._static,  # no obstacle moves
                         float(viol),
                         mpc.cycle,
                         start,
