@@ -5,7 +5,9 @@
 Blocks of the same work alternate between the settings (ABBA), in one run: each block is ``steps``
 vector steps of seeded random actions, so ``envs x steps`` env steps. Prints each setting's median env
 steps/s and the median of the paired ratios. Settings: ``workers=1`` (the robots stepped in this
-process), ``workers=K`` (K = the cores this process may use), ``threads=K``, and, when stable-baselines3 is installed,
+process), ``workers=K`` (K = the cores this process may use), the same with ``parent_share=True`` (this
+process steps one share, K - 1 worker processes the others), ``threads=K``, and, when
+stable-baselines3 is installed,
 its VecEnv protocol on the native env with K workers (``train.vec_env: native``) and SB3's SubprocVecEnv
 with one process per env (``train.vec_env: subproc``).
 """
@@ -40,8 +42,8 @@ def _timed(env, n: int):
     return block
 
 
-def _native(env_id: str, n: int, workers: int, threads: int = 1):
-    env = gym.make_vec(env_id, n, workers=workers, threads=threads)
+def _native(env_id: str, n: int, workers: int, threads: int = 1, parent_share: bool = False):
+    env = gym.make_vec(env_id, n, workers=workers, threads=threads, parent_share=parent_share)
     env.reset(seed=0)
     return env, _timed(env, n)
 
@@ -75,6 +77,7 @@ def main() -> int:
     settings = {"native, workers=1": _native(a.id, a.envs, 1)}
     if cores > 1:
         settings[f"native, workers={cores}"] = _native(a.id, a.envs, cores)
+        settings[f"native, workers={cores}, parent_share=True"] = _native(a.id, a.envs, cores, parent_share=True)
         settings[f"native, threads={cores}"] = _native(a.id, a.envs, 1, cores)
     try:
         settings[f"SB3 NativeVecEnv, workers={cores}"] = _native_sb3(a.id, a.envs, cores)
@@ -96,7 +99,7 @@ def main() -> int:
     base = rates[names[0]]
     for k in names:
         ratio = statistics.median(r / b for r, b in zip(rates[k], base, strict=True))
-        print(f"  {k:34s} {statistics.median(rates[k]):7.0f} env steps/s   x{ratio:.2f} of workers=1 (paired)")
+        print(f"  {k:44s} {statistics.median(rates[k]):7.0f} env steps/s   x{ratio:.2f} of workers=1 (paired)")
     for env, _ in settings.values():
         env.close()
     return 0

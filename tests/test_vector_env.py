@@ -84,9 +84,13 @@ def test_native_vector_env_default_for_make_vec_and_crowd_levels() -> None:
         _same_step(native, sync, act)
 
 
-@pytest.mark.parametrize("shards", [{"workers": 2}, {"threads": 2}])
+@pytest.mark.parametrize(
+    "shards",
+    [{"workers": 2}, {"workers": 2, "parent_share": True}, {"workers": 3, "parent_share": True}, {"threads": 2}],
+)
 def test_workers_and_threads_shard_the_robots_and_give_the_same_rollout(shards: dict) -> None:
-    """Three robots over two worker processes, or two threads, step as three in one (reset_mask, calls)."""
+    """Three robots over two worker processes, two or three shares with this process stepping the first
+    (parent_share), or two threads, step as three in one (reset_mask, calls)."""
     one = gym.make_vec("wpg_gym/SafeWalk1-v0", 3, max_episode_steps=3)
     two = gym.make_vec("wpg_gym/SafeWalk1-v0", 3, max_episode_steps=3, **shards)
     try:
@@ -170,7 +174,7 @@ def test_sb3_adapter_steps_as_dummy_vec_env() -> None:
         ref.close()
 
 
-@pytest.mark.parametrize("shards", [{}, {"workers": 2}])
+@pytest.mark.parametrize("shards", [{}, {"workers": 2}, {"workers": 2, "parent_share": True}])
 def test_errors_are_the_same_whatever_the_sharding_and_leave_the_env_usable(shards: dict) -> None:
     """A bad action is refused, naming the robot, before any robot steps; step before reset, a disabled
     autoreset and a closed env are refused alike with and without worker processes."""
@@ -199,8 +203,30 @@ def test_errors_are_the_same_whatever_the_sharding_and_leave_the_env_usable(shar
         env.reset(options={"reset_mask": np.array([True, True, False, True])})
         with pytest.raises(RuntimeError, match="robot 2: it ended its episode"):
             env.step(act)
+        env.reset(seed=0)  # every robot again (the failed step left them out of step)
+        env.step(act)
+        env.reset(options={"reset_mask": np.array([False, True, True, True])})  # robot 0: this process's share
+        with pytest.raises(RuntimeError, match="robot 0: it ended its episode"):
+            env.step(act)
     finally:
         env.close()
+
+
+def test_parent_share_steps_one_share_in_this_process() -> None:
+    """workers=K: K worker processes step the robots (the default), or, with parent_share, this process steps
+    the first share and K - 1 worker processes the others; parent_share must be a boolean."""
+    import multiprocessing as mp
+
+    before = len(mp.active_children())
+    for parent_share, processes in ((True, 1), (False, 2)):
+        env = gym.make_vec("wpg_gym/SafeWalk1-v0", 4, workers=2, parent_share=parent_share)
+        try:
+            assert len(mp.active_children()) - before == processes
+            assert env.parent_share is parent_share
+        finally:
+            env.close()
+    with pytest.raises(ValueError, match="parent_share"):
+        gym.make_vec("wpg_gym/SafeWalk1-v0", 4, workers=2, parent_share="yes")
 
 
 def test_batched_infos_are_add_infos_fold():

@@ -11,10 +11,13 @@ disabled), ``info`` as a dict of arrays with ``_key`` masks; ``tests/test_vector
 rollouts equal. Env keyword arguments (``safety_filter``, ``config``, ``crowd``, ...) go to every robot.
 
 ``workers`` (default 1) shards the robots over that many worker processes, each stepping its share
-serially: one message per worker per step, whatever N. ``threads`` (default 1) shards them over threads
-of this process instead: no process, no pickling, and the compiled cycle (about half of a step) releases
-the GIL, so two threads overlap one robot's QP with another's Python; the rest of a step is Python,
-which only processes run in parallel (measured, threads do not pay yet: ``docs/speed.md``). The rollouts
+serially: one message per worker per step, whatever N. With ``parent_share=True`` this process steps the
+first share itself while ``workers - 1`` processes step the others: a plain loop of env steps runs faster
+(1.13-1.22x with 16 robots on 2 cores), a PPO run with its policy in this process does not (0.97x and 1.00x
+in two pairs of 200k-step runs: ``docs/speed.md``), so it is off by default. ``threads`` (default 1) shards
+them over threads of this process instead: no process, no pickling, and the compiled cycle (about half of
+a step) releases the GIL, so two threads overlap one robot's QP with another's Python; the rest of a step
+is Python, which only processes run in parallel (measured, threads do not pay yet: ``docs/speed.md``). The rollouts
 are the same either way (the tests). Worker processes start a fresh Python (forkserver): a script that
 makes a vector env with workers runs from a file, its env-making code under ``if __name__ == "__main__":``.
 :class:`~agents.vec.NativeVecEnv` (``train.vec_env: native``) gives it to stable-baselines3.
@@ -274,6 +277,7 @@ class WalkVectorEnv(VectorEnv):
         threads: int = 1,
         start_method: str | None = None,
         copy: bool = True,
+        parent_share: bool = False,
     ) -> None:
         self.num_envs = checks.integer("num_envs", num_envs, 1, 4096)
         workers = checks.integer("workers", workers, 1, 256)
@@ -289,6 +293,7 @@ class WalkVectorEnv(VectorEnv):
         self.autoreset_mode = _autoreset_mode(autoreset_mode)
         self.copy = bool(copy)
         self.workers, self.threads = workers, threads
+        self.parent_share = checks.flag("parent_share", parent_share)
         kwargs = dict(env_kwargs or {})
         probe = make(**kwargs)  # the spaces and metadata, and bad settings refused here, before any worker starts
         self.single_observation_space = probe.observation_space
@@ -310,19 +315,25 @@ class WalkVectorEnv(VectorEnv):
             self._remotes: list[_Remote] = []
             if threads > 1:
                 self._pool = cf.ThreadPoolExecutor(threads, thread_name_prefix="wpg_gym-vector")
-        else:
+        else:  # with parent_share, the first share in this process, stepped while the workers step theirs
             method = start_method or ("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
             ctx = mp.get_context(method)
-            self._locals = []
+            here = 1 if self.parent_share else 0
+            self._locals = [
+                _Share(make, kwargs, n, self.max_episode_steps, self.autoreset_mode, off)
+                for n, off in zip(sizes[:here], offsets[:here], strict=True)
+            ]
             self._remotes = [
                 _Remote(ctx, make, kwargs, n, self.max_episode_steps, self.autoreset_mode, off)
-                for n, off in zip(sizes, offsets, strict=True)
+                for n, off in zip(sizes[here:], offsets[here:], strict=True)
             ]
             built = [r.receive() for r in self._remotes]
             for ok, exc in built:
                 if not ok:
                     for r in self._remotes:
                         r.close()
+                    for sh in self._locals:
+                        sh.close()
                     raise exc
         self._observations = create_empty_array(self.single_observation_space, self.num_envs)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
@@ -347,15 +358,14 @@ class WalkVectorEnv(VectorEnv):
             except Exception as exc:
                 return False, exc
 
-        if self._locals:
-            if self._pool is None:
-                got = [one(sh, args) for sh, args in zip(self._locals, per_share, strict=True)]
-            else:  # each thread steps its share; the compiled cycle releases the GIL for the others
-                got = list(self._pool.map(lambda sa: one(*sa), zip(self._locals, per_share)))
-        else:
-            for r, args in zip(self._remotes, per_share, strict=True):
-                r.send(cmd, *args)
-            got = [r.receive() for r in self._remotes]
+        here = len(self._locals)  # the local shares come first, in robot order
+        for r, args in zip(self._remotes, per_share[here:], strict=True):
+            r.send(cmd, *args)  # the workers step their shares while this process steps its own
+        if self._pool is None:
+            got = [one(sh, args) for sh, args in zip(self._locals, per_share[:here], strict=True)]
+        else:  # each thread steps its share; the compiled cycle releases the GIL for the others
+            got = list(self._pool.map(lambda sa: one(*sa), zip(self._locals, per_share)))
+        got += [r.receive() for r in self._remotes]
         for ok, exc in got:
             if not ok:
                 raise exc
@@ -480,18 +490,20 @@ class WalkVectorEnv(VectorEnv):
         self._check_open()
         parts = self._which(indices)
         results = [None] * sum(len(p[1]) for p in parts)
-        if self._locals:  # attribute calls run in this thread, share by share
-            got = [
-                getattr(sh, cmd)(*make_args(local, pos)) for sh, (local, pos) in zip(self._locals, parts, strict=True)
-            ]
-        else:
-            for r, (local, pos) in zip(self._remotes, parts, strict=True):
-                r.send(cmd, *make_args(local, pos))
-            replies = [r.receive() for r in self._remotes]  # every reply read before an error is raised
-            for ok, exc in replies:
-                if not ok:
-                    raise exc
-            got = [res for _, res in replies]
+        here = len(self._locals)  # the local shares first; attribute calls run in this thread
+        for r, (local, pos) in zip(self._remotes, parts[here:], strict=True):
+            r.send(cmd, *make_args(local, pos))
+        mine: list[tuple[bool, Any]] = []
+        for sh, (local, pos) in zip(self._locals, parts[:here], strict=True):
+            try:
+                mine.append((True, getattr(sh, cmd)(*make_args(local, pos))))
+            except Exception as exc:
+                mine.append((False, exc))
+        replies = mine + [r.receive() for r in self._remotes]  # every reply read before an error is raised
+        for ok, exc in replies:
+            if not ok:
+                raise exc
+        got = [res for _, res in replies]
         for (_, pos), res in zip(parts, got, strict=True):
             for k, v in zip(pos, res or [None] * len(pos), strict=True):
                 results[k] = v
@@ -534,7 +546,7 @@ class WalkVectorEnv(VectorEnv):
 
 
 def _vector(make: Any, num_envs: int, kwargs: dict[str, Any]) -> WalkVectorEnv:
-    names = ("max_episode_steps", "autoreset_mode", "workers", "threads", "start_method", "copy")
+    names = ("max_episode_steps", "autoreset_mode", "workers", "threads", "start_method", "copy", "parent_share")
     opts = {k: kwargs.pop(k) for k in names if k in kwargs}
     return WalkVectorEnv(num_envs, make, kwargs, **opts)
 
