@@ -132,12 +132,26 @@ def test_the_gallery_shows_goal_or_else_the_first_policy():
     assert gallery("--policies", "sidestep,random", "--gallery-policy", "random") == "random"
 
 
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
 def test_the_progress_bar():
-    buf = io.StringIO()
+    """Redrawn in place on a terminal; on a file or pipe (a log), whole lines: none before 10 s, then the end."""
+    buf = _Terminal()
     bar = Progress(4, stream=buf, width=8)
     for _ in range(4):
         bar.update()
+    assert buf.getvalue().startswith("\r") and "\n" not in buf.getvalue()[:-1]
     assert buf.getvalue().endswith("[########] 4/4 episodes  0m00s elapsed, ~0m00s left\n")
+    log = io.StringIO()
+    bar = Progress(4, stream=log, width=8)
+    for _ in range(3):
+        bar.update()
+    assert log.getvalue() == ""  # not yet 10 s
+    bar.update()
+    assert log.getvalue() == "[########] 4/4 episodes  0m00s elapsed, ~0m00s left\n"
     assert "?" in Progress(3, stream=buf).line(1.0)  # nothing done: no estimate
 
 

@@ -128,21 +128,28 @@ def make_tasks(cfg: BenchConfig, layouts: dict[int, list[Layout]]) -> list[Episo
 
 
 class Progress:
-    """A one-line progress bar on a stream (stderr by default), redrawn at most every 0.2 s."""
+    """A progress bar on a stream (stderr by default): on a terminal one line, redrawn at most every 0.2 s;
+    on a file or a pipe (a log) a line of its own every 10 s and at the end, so a log reads line by line."""
 
     def __init__(self, total: int, stream: TextIO | None = None, width: int = 30) -> None:
         self.total, self.done, self.width = total, 0, width
         self.stream = stream if stream is not None else sys.stderr
+        isatty = getattr(self.stream, "isatty", None)
+        self.tty = bool(isatty()) if callable(isatty) else False
+        self.every = 0.2 if self.tty else 10.0
         self.t0 = self._last = time.perf_counter()
 
     def update(self, n: int = 1) -> None:
         self.done += n
         now = time.perf_counter()
-        if now - self._last >= 0.2 or self.done >= self.total:
+        if now - self._last >= self.every or self.done >= self.total:
             self._last = now
-            self.stream.write("\r" + self.line(now - self.t0))
-            if self.done >= self.total:
-                self.stream.write("\n")
+            if self.tty:
+                self.stream.write("\r" + self.line(now - self.t0))
+                if self.done >= self.total:
+                    self.stream.write("\n")
+            else:
+                self.stream.write(self.line(now - self.t0) + "\n")
             self.stream.flush()
 
     def line(self, elapsed: float) -> str:
