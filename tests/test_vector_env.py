@@ -279,3 +279,32 @@ def test_batched_infos_are_add_infos_fold():
         same(batch_infos(infos, env._add_info), fold(infos))
     assert any(tuple(r[0]) != tuple(r[1]) or len(r[0]) != len(raw[0][0]) for r in raw)  # some steps' keys differ
     env.close()
+
+
+def test_an_interrupted_step_leaves_no_reply_behind() -> None:
+    """A Ctrl-C (KeyboardInterrupt) in the middle of a step, here raised in this process's share while the worker
+    steps its own: the robots are out of step until a reset, and the worker's late reply is not taken for the
+    reset's (the rollout after it equals a fresh env's)."""
+    ref = gym.make_vec("wpg_gym/SafeWalk1-v0", 4)
+    env = gym.make_vec("wpg_gym/SafeWalk1-v0", 4, workers=2, parent_share=True)
+    try:
+        env.reset(seed=3)
+        share = env.unwrapped._locals[0]
+        step = share.step
+
+        def interrupted(actions):
+            raise KeyboardInterrupt
+
+        share.step = interrupted
+        act = np.full((4, 3), 0.2, dtype=np.float32)
+        with pytest.raises(KeyboardInterrupt):
+            env.step(act)
+        share.step = step
+        with pytest.raises(RuntimeError, match="out of step"):
+            env.step(act)
+        np.testing.assert_array_equal(env.reset(seed=5)[0], ref.reset(seed=5)[0])
+        for _ in range(2):
+            np.testing.assert_array_equal(env.step(act)[0], ref.step(act)[0])
+    finally:
+        env.close()
+        ref.close()

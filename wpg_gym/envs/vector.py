@@ -215,15 +215,23 @@ class _Remote:
         self.proc.start()
         child.close()
         self.closed = False
+        #: replies the worker owes: its first (built), and one per command sent and not yet received (a
+        #: Ctrl-C in the parent can leave one behind; the next command reads it first, so replies never shift)
+        self.pending = 1
 
     def send(self, cmd: str, *payload: Any) -> None:
+        while self.pending:  # a reply left behind by an interrupted call: not this command's
+            self.receive()
         self.conn.send((cmd, payload))
+        self.pending = 1
 
     def receive(self) -> tuple[bool, Any]:
         """(True, the result) or (False, the exception the worker raised, its traceback in __notes__)."""
         try:
             status, result = self.conn.recv()
+            self.pending = 0
         except EOFError:
+            self.pending = 0
             return False, RuntimeError(
                 "a WalkVectorEnv worker process died (see its output above). Workers start a fresh Python: "
                 "run the script from a file, its env-making code under `if __name__ == '__main__':`"
@@ -394,7 +402,7 @@ class WalkVectorEnv(VectorEnv):
                 raise ValueError(f"robot {i}: {exc}") from None
         try:
             return self._all(cmd, [(a,) for a in self._split(acts)])
-        except Exception as exc:
+        except BaseException as exc:  # an error, or a Ctrl-C: some robots may have stepped, others not
             self._broken = f"robot step failed: {type(exc).__name__}: {exc}".splitlines()[0]
             raise
 
