@@ -308,3 +308,28 @@ def test_an_interrupted_step_leaves_no_reply_behind() -> None:
     finally:
         env.close()
         ref.close()
+
+
+def test_an_interrupted_reset_leaves_the_robots_out_of_step_until_a_reset() -> None:
+    ref = gym.make_vec("wpg_gym/SafeWalk1-v0", 4)
+    env = gym.make_vec("wpg_gym/SafeWalk1-v0", 4, workers=2, parent_share=True)
+    try:
+        env.reset(seed=3)
+        share = env.unwrapped._locals[0]
+        reset = share.reset
+
+        def interrupted(*args):
+            raise KeyboardInterrupt
+
+        share.reset = interrupted
+        with pytest.raises(KeyboardInterrupt):
+            env.reset(seed=4)
+        share.reset = reset
+        act = np.full((4, 3), 0.2, dtype=np.float32)
+        with pytest.raises(RuntimeError, match="out of step.*reset failed"):
+            env.step(act)
+        np.testing.assert_array_equal(env.reset(seed=5)[0], ref.reset(seed=5)[0])
+        np.testing.assert_array_equal(env.step(act)[0], ref.step(act)[0])
+    finally:
+        env.close()
+        ref.close()

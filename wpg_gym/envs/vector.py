@@ -432,7 +432,7 @@ class WalkVectorEnv(VectorEnv):
                     f"options['reset_mask']: a bool array of shape ({self.num_envs},) with a True, got {mask!r}"
                 )
         masks = self._split(mask.tolist()) if mask is not None else [None] * len(self._sizes)
-        results = self._all("reset", [(s, options, m) for s, m in zip(self._split(seeds), masks, strict=True)])
+        results = self._resetting([(s, options, m) for s, m in zip(self._split(seeds), masks, strict=True)])
         self._reset_done = True
         if mask is None:
             self._broken = None
@@ -476,9 +476,18 @@ class WalkVectorEnv(VectorEnv):
 
     def reset_each(self, seeds: Sequence[int | None], options: list[dict[str, Any] | None]) -> list[tuple]:
         """Reset every robot with its seed and options, unbatched: (obs, info) per robot."""
-        out = self._all("reset", [(s, o, None) for s, o in zip(self._split(seeds), self._split(options), strict=True)])
+        out = self._resetting([(s, o, None) for s, o in zip(self._split(seeds), self._split(options), strict=True)])
         self._reset_done, self._broken = True, None
         return out
+
+    def _resetting(self, per_share: list[tuple]) -> list:
+        """The shares' resets; an error or a Ctrl-C in the middle leaves the robots out of step (some reset,
+        others not) until a reset of all of them succeeds."""
+        try:
+            return self._all("reset", per_share)
+        except BaseException as exc:
+            self._broken = f"reset failed: {type(exc).__name__}: {exc}".splitlines()[0]
+            raise
 
     def _which(self, indices: Sequence[int] | None) -> list[tuple[list[int], list[int]]]:
         """Per share: (its local indices, the positions of those robots in ``indices``)."""
