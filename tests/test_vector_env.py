@@ -281,55 +281,30 @@ def test_batched_infos_are_add_infos_fold():
     env.close()
 
 
-def test_an_interrupted_step_leaves_no_reply_behind() -> None:
-    """A Ctrl-C (KeyboardInterrupt) in the middle of a step, here raised in this process's share while the worker
-    steps its own: the robots are out of step until a reset, and the worker's late reply is not taken for the
-    reset's (the rollout after it equals a fresh env's)."""
+@pytest.mark.parametrize("cmd", ["step", "reset"])
+def test_an_interrupted_step_or_reset_leaves_no_reply_behind(cmd: str) -> None:
+    """A Ctrl-C (KeyboardInterrupt) in the middle of a step or a reset, here raised in this process's share
+    while the worker does its own: the robots are out of step until a reset, and the worker's late reply is
+    not taken for the next command's (the rollout after the reset equals a fresh env's)."""
     ref = gym.make_vec("wpg_gym/SafeWalk1-v0", 4)
     env = gym.make_vec("wpg_gym/SafeWalk1-v0", 4, workers=2, parent_share=True)
+    act = np.full((4, 3), 0.2, dtype=np.float32)
     try:
         env.reset(seed=3)
         share = env.unwrapped._locals[0]
-        step = share.step
-
-        def interrupted(actions):
-            raise KeyboardInterrupt
-
-        share.step = interrupted
-        act = np.full((4, 3), 0.2, dtype=np.float32)
-        with pytest.raises(KeyboardInterrupt):
-            env.step(act)
-        share.step = step
-        with pytest.raises(RuntimeError, match="out of step"):
-            env.step(act)
-        np.testing.assert_array_equal(env.reset(seed=5)[0], ref.reset(seed=5)[0])
-        for _ in range(2):
-            np.testing.assert_array_equal(env.step(act)[0], ref.step(act)[0])
-    finally:
-        env.close()
-        ref.close()
-
-
-def test_an_interrupted_reset_leaves_the_robots_out_of_step_until_a_reset() -> None:
-    ref = gym.make_vec("wpg_gym/SafeWalk1-v0", 4)
-    env = gym.make_vec("wpg_gym/SafeWalk1-v0", 4, workers=2, parent_share=True)
-    try:
-        env.reset(seed=3)
-        share = env.unwrapped._locals[0]
-        reset = share.reset
 
         def interrupted(*args):
             raise KeyboardInterrupt
 
-        share.reset = interrupted
+        setattr(share, cmd, interrupted)
         with pytest.raises(KeyboardInterrupt):
-            env.reset(seed=4)
-        share.reset = reset
-        act = np.full((4, 3), 0.2, dtype=np.float32)
-        with pytest.raises(RuntimeError, match="out of step.*reset failed"):
+            env.step(act) if cmd == "step" else env.reset(seed=4)
+        delattr(share, cmd)  # the class's method again
+        with pytest.raises(RuntimeError, match=f"out of step.*{'robot step' if cmd == 'step' else 'reset'} failed"):
             env.step(act)
         np.testing.assert_array_equal(env.reset(seed=5)[0], ref.reset(seed=5)[0])
-        np.testing.assert_array_equal(env.step(act)[0], ref.step(act)[0])
+        for _ in range(2):
+            np.testing.assert_array_equal(env.step(act)[0], ref.step(act)[0])
     finally:
         env.close()
         ref.close()
