@@ -115,6 +115,8 @@ def cmd_eval(a: argparse.Namespace) -> int:
     filters = ("mpc", "none") if a.filter == "both" else (a.filter or trained_filter or "mpc",)
     results = []
     for f in filters:
+        # the header first: a hundred episodes take a while, and the figures follow it
+        print(f"== {label} on {env_id}, filter {f}, seeds {a.seed0}..{a.seed0 + a.episodes - 1}", flush=True)
         try:
             res = evaluate(act, env_id, f, a.episodes, a.max_steps, seed0=a.seed0, crowd=crowd)
         except ConfigError as exc:  # a CrowdConfig field or value, named
@@ -122,7 +124,6 @@ def cmd_eval(a: argparse.Namespace) -> int:
         res["policy"] = label
         res["seed0"] = a.seed0
         results.append(res)
-        print(f"== {label} on {env_id}, filter {f}, seeds {a.seed0}..{a.seed0 + a.episodes - 1}")
         for k, v in res.items():
             if k not in ("policy", "env", "filter"):
                 print(f"  {k:24s} {v:.4g}" if isinstance(v, float) else f"  {k:24s} {v}")
