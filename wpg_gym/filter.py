@@ -486,8 +486,8 @@ class SafetyFilter:
         j = landing_step(h)
         # the landing is pinned (FootstepFix) for the rest of the step: it must lie inside the very box
         # FootstepBounds gives it, or the pinned bounds are empty (a solution may sit 1 ulp outside)
-        k, lo, hi = 2 * h.N + 2 * j, h.step_lb[j], h.step_ub[j]  # np.clip's floats, on 2 entries
-        cert = np.array([min(max(x[k], lo[0]), hi[0]), min(max(x[k + 1], lo[1]), hi[1]), clipped[2]])
+        land = np.clip(x[2 * h.N + 2 * j : 2 * h.N + 2 * j + 2], h.step_lb[j], h.step_ub[j])
+        cert = np.array([land[0], land[1], clipped[2]])
         report.status = pending.result.status
         if support != self.support:
             # the other foot swings: express the landing as the proposal was (mirrored), and

@@ -554,10 +554,9 @@ class SafeWalkEnv(gym.Env):
         r = self.robot
         swing_left = self.filter.support == "right"
         side = 1.0 if swing_left else -1.0
-        # each entry clipped to [-1, 1] (np.clip's floats: min(max(.)) on floats; the action is 3 finite floats)
-        a0, a1, a2 = (min(max(float(v), -1.0), 1.0) for v in action)
-        dy = r.step_y_min + (a1 + 1.0) / 2.0 * (r.step_y_max - r.step_y_min)
-        return np.array([a0 * r.step_x_max, side * dy, a2 * r.step_yaw_max])
+        a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+        dy = r.step_y_min + (a[1] + 1.0) / 2.0 * (r.step_y_max - r.step_y_min)
+        return np.array([a[0] * r.step_x_max, side * dy, a[2] * r.step_yaw_max])
 
     @property
     def _kernels(self):
