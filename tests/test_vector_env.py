@@ -308,3 +308,73 @@ def test_an_interrupted_step_or_reset_leaves_no_reply_behind(cmd: str) -> None:
     finally:
         env.close()
         ref.close()
+
+
+class _Interrupting:
+    """A worker's pipe whose next send or recv is followed by a Ctrl-C (KeyboardInterrupt) once it returns."""
+
+    def __init__(self, conn) -> None:
+        self.conn, self.armed = conn, None
+
+    def send(self, obj) -> None:
+        self.conn.send(obj)
+        if self.armed == "send":
+            self.armed = None
+            raise KeyboardInterrupt
+
+    def recv(self):
+        obj = self.conn.recv()
+        if self.armed == "recv":
+            self.armed = None
+            raise KeyboardInterrupt
+        return obj
+
+    def poll(self, timeout=None) -> bool:
+        return self.conn.poll(timeout)
+
+    def close(self) -> None:
+        self.conn.close()
+
+
+@pytest.mark.parametrize("where", ["send", "recv"])
+def test_a_reply_left_by_an_interrupt_is_never_taken_for_the_next_one(where: str) -> None:
+    """A Ctrl-C right after a command went to a worker (its reply then comes late) or right after its reply was
+    read (lost): the next reset gets its own reply (the rollout equals a fresh env's), and close does not wait
+    for a reply that will never come."""
+    ref = gym.make_vec("wpg_gym/SafeWalk1-v0", 4)
+    env = gym.make_vec("wpg_gym/SafeWalk1-v0", 4, workers=2)
+    act = np.full((4, 3), 0.2, dtype=np.float32)
+    try:
+        env.reset(seed=3)
+        remote = env.unwrapped._remotes[1]
+        remote.conn = _Interrupting(remote.conn)
+        remote.conn.armed = where
+        with pytest.raises(KeyboardInterrupt):
+            env.reset(seed=4)
+        np.testing.assert_array_equal(env.reset(seed=5)[0], ref.reset(seed=5)[0])
+        for _ in range(2):
+            np.testing.assert_array_equal(env.step(act)[0], ref.step(act)[0])
+        remote.conn.armed = where
+        with pytest.raises(KeyboardInterrupt):
+            env.step(act)
+    finally:
+        env.close()  # returns: each reply is matched to its command by number
+        ref.close()
+
+
+def test_a_ctrl_c_waits_for_the_whole_message() -> None:
+    """Inside vector._whole_messages a SIGINT is held back, then raised as Python would (KeyboardInterrupt)."""
+    import os
+    import signal
+
+    from wpg_gym.envs.vector import _whole_messages
+
+    reached = []
+    with pytest.raises(KeyboardInterrupt):
+        with _whole_messages():
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(1000):  # signal handlers run between bytecodes: the handler has had its chance
+                pass
+            reached.append(True)
+    assert reached == [True]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler put back

@@ -30,7 +30,10 @@ the robot, and leaves the robots out of step until the next reset.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import multiprocessing as mp
+import signal
+import threading
 import traceback
 from collections.abc import Mapping, Sequence
 from copy import deepcopy
@@ -181,26 +184,48 @@ def _worker(
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle: it closes the workers
     share = None
+    seq = 0  # every reply carries the number of the command it answers (see _Remote.receive)
     try:
         share = _Share(make, kwargs, n, max_steps, mode, offset)
-        conn.send(("ok", None))
+        conn.send((seq, "ok", None))
         while True:
-            cmd, payload = conn.recv()
+            seq, cmd, payload = conn.recv()
             if cmd == "close":
                 share.close()
-                conn.send(("ok", None))
+                conn.send((seq, "ok", None))
                 return
             try:
                 result = getattr(share, cmd)(*payload)
-                conn.send(("ok", result))
+                conn.send((seq, "ok", result))
             except Exception as exc:  # raised again in the parent, where the call was made
-                conn.send(("error", _error(exc)))
+                conn.send((seq, "error", _error(exc)))
     except (EOFError, KeyboardInterrupt):
         return
     except Exception as exc:
-        conn.send(("error", _error(exc)))
+        conn.send((seq, "error", _error(exc)))
     finally:
         conn.close()
+
+
+@contextlib.contextmanager
+def _whole_messages():
+    """Ctrl-C held back while a message is written to or read from a worker's pipe, and handled as it would
+    have been once the block ends, so that an interrupt never leaves half a message in the pipe (waiting for a
+    reply stays interruptible). Python runs signal handlers in the main thread only: elsewhere nothing to do."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[tuple] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append((signum, frame)))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if caught:
+            if callable(previous):  # Python's default (KeyboardInterrupt) or the program's own handler
+                previous(*caught[0])
+            elif previous != signal.SIG_IGN:  # the system's default action (previous is SIG_DFL or None)
+                signal.raise_signal(signal.SIGINT)
 
 
 class _Remote:
@@ -215,23 +240,27 @@ class _Remote:
         self.proc.start()
         child.close()
         self.closed = False
-        #: replies the worker owes: its first (built), and one per command sent and not yet received (a
-        #: Ctrl-C in the parent can leave one behind; the next command reads it first, so replies never shift)
-        self.pending = 1
+        #: the number of the last command sent (0: the worker's first reply, its share built). Each reply
+        #: carries its command's number, and receive() skips any other: a Ctrl-C in the parent between a
+        #: send and its reply (or inside either) leaves a reply behind, which the next receive passes over
+        self.seq = 0
 
     def send(self, cmd: str, *payload: Any) -> None:
-        while self.pending:  # a reply left behind by an interrupted call: not this command's
-            self.receive()
-        self.conn.send((cmd, payload))
-        self.pending = 1
+        self.seq += 1
+        with _whole_messages():
+            self.conn.send((self.seq, cmd, payload))
 
     def receive(self) -> tuple[bool, Any]:
-        """(True, the result) or (False, the exception the worker raised, its traceback in __notes__)."""
+        """(True, the result) or (False, the exception the worker raised, its traceback in __notes__): the
+        reply to the last command sent (replies to earlier, interrupted ones are skipped)."""
         try:
-            status, result = self.conn.recv()
-            self.pending = 0
+            while True:
+                self.conn.poll(None)  # the wait: a Ctrl-C here leaves the pipe whole
+                with _whole_messages():
+                    seq, status, result = self.conn.recv()
+                if seq == self.seq:
+                    break
         except EOFError:
-            self.pending = 0
             return False, RuntimeError(
                 "a WalkVectorEnv worker process died (see its output above). Workers start a fresh Python: "
                 "run the script from a file, its env-making code under `if __name__ == '__main__':`"
