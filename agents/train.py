@@ -242,7 +242,9 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
         callbacks.append(ProgressBar(end_steps, describe, label=Path(cfg.out).name))
     try:
         model.learn(total_timesteps=remaining, callback=CallbackList(callbacks), reset_num_timesteps=checkpoint is None)
-    except KeyboardInterrupt:
+    except BaseException as exc:
+        if not interrupted(exc):
+            raise
         saved = checkpoints.save(model)
         model.logger.close()
         _close(env)  # the subprocess workers got the Ctrl-C too
@@ -251,7 +253,9 @@ def train(cfg: TrainConfig, resume: str | Path | None = None) -> TrainResult:
             f"go on with: wpg-gym train --resume {files.root}",
             file=sys.stderr,
         )
-        raise
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        raise KeyboardInterrupt from exc
     wall = time.perf_counter() - t0
     save_model(model, files.model)
     tally.save(companion(files.model, "tally", ".json"))  # so that going on from model.zip keeps counting
@@ -395,6 +399,19 @@ def run(a: argparse.Namespace) -> int:
         return 130
     print(summary_text(res, time.perf_counter() - started))
     return 0
+
+
+def interrupted(exc: BaseException) -> bool:
+    """A Ctrl-C: a KeyboardInterrupt, or an error it caused. A Ctrl-C that lands while numba's compiled code
+    calls back into Python comes out of the call as a SystemError ("returned a result with an exception set")
+    whose cause is the KeyboardInterrupt, named by the robot it stepped."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 def describe_run(cfg: TrainConfig, resume: str | None = None) -> str:

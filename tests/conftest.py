@@ -164,15 +164,21 @@ def _library_logging_restored():
     logger.setLevel(level)
 
 
-def interrupt_training_at(monkeypatch, steps: int) -> None:
-    """Make agents.train's next run raise KeyboardInterrupt (Ctrl-C) once it has taken ``steps`` env steps."""
+def interrupt_training_at(monkeypatch, steps: int, inside_numba: bool = False) -> None:
+    """Make agents.train's next run raise KeyboardInterrupt (Ctrl-C) once it has taken ``steps`` env steps;
+    inside_numba: as a Ctrl-C inside a numba call comes out of it (a SystemError caused by the interrupt)."""
     from agents import callbacks
 
     step = callbacks.SafeWalkMetrics._on_step
 
     def interrupted(self):
         if self.num_timesteps >= steps:
-            raise KeyboardInterrupt
+            if not inside_numba:
+                raise KeyboardInterrupt
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt as ki:
+                raise SystemError("robot 0: CPUDispatcher(...) returned a result with an exception set") from ki
         return step(self)
 
     monkeypatch.setattr(callbacks.SafeWalkMetrics, "_on_step", interrupted)

@@ -332,13 +332,15 @@ def test_the_native_vector_env_trains_as_the_dummy_one(tmp_path):
     assert run("native", "native") == run("dummy", "dummy")
 
 
-def test_ctrl_c_saves_a_checkpoint_to_resume_from(tmp_path, monkeypatch, capsys):
+@pytest.mark.parametrize("inside_numba", [False, True])
+def test_ctrl_c_saves_a_checkpoint_to_resume_from(tmp_path, monkeypatch, capsys, inside_numba):
+    """Ctrl-C saves a checkpoint, also when it landed inside a numba call (a SystemError caused by it)."""
     from agents.train import train
 
     cfg = TrainConfig(
         **{**TINY, "checkpoint_freq": 0, "eval_freq": 0, "tensorboard": False, "out": str(tmp_path / "run")}
     )
-    interrupt_training_at(monkeypatch, 100)
+    interrupt_training_at(monkeypatch, 100, inside_numba)
     with pytest.raises(KeyboardInterrupt):
         train(cfg)
     assert "wpg-gym train --resume" in capsys.readouterr().err
