@@ -384,9 +384,10 @@ class WalkVectorEnv(VectorEnv):
         if self._closed:
             raise RuntimeError("WalkVectorEnv: it is closed; make a new one")
 
-    def _run(self, cmd: str, per_share: list[tuple]) -> list[Any]:
+    def _run(self, cmd: str, per_share: list[tuple], pooled: bool = True) -> list[Any]:
         """cmd on every share with its own arguments: each share's result, in order. Every share answers
-        before an error is raised (the first one's, of its own type), so no reply is left behind."""
+        before an error is raised (the first one's, of its own type), so no reply is left behind. pooled:
+        this process's shares on its threads (when it has them); else in this thread, share by share."""
         self._check_open()
 
         def one(share: _Share, args: tuple) -> tuple[bool, Any]:
@@ -398,7 +399,7 @@ class WalkVectorEnv(VectorEnv):
         here = len(self._locals)  # the local shares come first, in robot order
         for r, args in zip(self._remotes, per_share[here:], strict=True):
             r.send(cmd, *args)  # the workers step their shares while this process steps its own
-        if self._pool is None:
+        if self._pool is None or not pooled:
             got = [one(sh, args) for sh, args in zip(self._locals, per_share[:here], strict=True)]
         else:  # each thread steps its share; the compiled cycle releases the GIL for the others
             got = list(self._pool.map(lambda sa: one(*sa), zip(self._locals, per_share)))
@@ -536,20 +537,8 @@ class WalkVectorEnv(VectorEnv):
         self._check_open()
         parts = self._which(indices)
         results = [None] * sum(len(p[1]) for p in parts)
-        here = len(self._locals)  # the local shares first; attribute calls run in this thread
-        for r, (local, pos) in zip(self._remotes, parts[here:], strict=True):
-            r.send(cmd, *make_args(local, pos))
-        mine: list[tuple[bool, Any]] = []
-        for sh, (local, pos) in zip(self._locals, parts[:here], strict=True):
-            try:
-                mine.append((True, getattr(sh, cmd)(*make_args(local, pos))))
-            except Exception as exc:
-                mine.append((False, exc))
-        replies = mine + [r.receive() for r in self._remotes]  # every reply read before an error is raised
-        for ok, exc in replies:
-            if not ok:
-                raise exc
-        got = [res for _, res in replies]
+        # attribute calls run in this thread
+        got = self._run(cmd, [make_args(local, pos) for local, pos in parts], pooled=False)
         for (_, pos), res in zip(parts, got, strict=True):
             for k, v in zip(pos, res or [None] * len(pos), strict=True):
                 results[k] = v
