@@ -65,6 +65,14 @@ def _walk_times(mpc: WalkingMPC, reps: int, max_cycles: int | None = None):
 ENGINES = ("compiled", "numpy")
 
 
+def new_walk(rng: np.random.Generator) -> dict:
+    """A walk never seen: HuMoTo's default walk with a random com_velocity and theta_increment."""
+    return {
+        "com_velocity": [float(rng.uniform(0.05, 0.2)), float(rng.uniform(-0.05, 0.05))],
+        "theta_increment": float(rng.uniform(-0.1, 0.1)),
+    }
+
+
 def _with(cfg, **mpc):
     return dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, **mpc))
 
@@ -87,11 +95,7 @@ def bench_mpc(reps: int) -> None:
     for engine in ENGINES:
         cycles = []
         for _ in range(max(5, reps // 5)):
-            walk = {
-                "com_velocity": [float(rng.uniform(0.05, 0.2)), float(rng.uniform(-0.05, 0.05))],
-                "theta_increment": float(rng.uniform(-0.1, 0.1)),
-            }
-            mpc = WalkingMPC(_with(from_dict({"walk": walk}), engine=engine))
+            mpc = WalkingMPC(_with(from_dict({"walk": new_walk(rng)}), engine=engine))
             cycles += _walk_times(mpc, 1)[0]
         print(f"daqp  {engine:8s} new walk  cycle {_stats(cycles)}")
     print("== the default walk with every memo emptied first (horizon skeletons too)")
@@ -503,11 +507,7 @@ def bench_quick(reps: int, steps: int, rounds: int = 1) -> None:
         rng = np.random.default_rng(r)
         cold: list[float] = []
         for _ in range(8):
-            walk = {
-                "com_velocity": [float(rng.uniform(0.05, 0.2)), float(rng.uniform(-0.05, 0.05))],
-                "theta_increment": float(rng.uniform(-0.1, 0.1)),
-            }
-            cold += _walk_times(WalkingMPC(from_dict({"walk": walk})), 1)[0]
+            cold += _walk_times(WalkingMPC(from_dict({"walk": new_walk(rng)})), 1)[0]
         rates = []
         for _ in range(3):
             t0 = time.perf_counter()

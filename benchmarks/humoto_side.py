@@ -33,13 +33,14 @@ import re
 import statistics
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from bench import _walk_times, new_walk  # noqa: E402  (this folder's bench.py, on sys.path as the script's)
 
 from wpg_gym.config import from_dict, humoto_hrp2  # noqa: E402
 from wpg_gym.mpc import WalkingMPC  # noqa: E402
@@ -61,28 +62,18 @@ def humoto_round(binary: str, solver: str, reps: int, walk: str = "default") -> 
 
 
 def _cycles(mpc: WalkingMPC) -> list[float]:
-    mpc.reset()
-    times = []
-    while True:
-        t0 = time.perf_counter()
-        rec = mpc.step()
-        times.append(time.perf_counter() - t0)
-        if rec is None:
-            return times[:-1]
+    """The seconds of each cycle of mpc's walk, from its start (bench.py's loop)."""
+    return _walk_times(mpc, 1)[0]
 
 
 def replayed(mpc: WalkingMPC, reps: int) -> float:
-    return float(np.median([t for _ in range(reps) for t in _cycles(mpc)])) * 1e6
+    return float(np.median(_walk_times(mpc, reps)[0])) * 1e6
 
 
 def never_seen(rng: np.random.Generator, reps: int) -> float:
     times: list[float] = []
     for _ in range(reps):
-        walk = {
-            "com_velocity": [float(rng.uniform(0.05, 0.2)), float(rng.uniform(-0.05, 0.05))],
-            "theta_increment": float(rng.uniform(-0.1, 0.1)),
-        }
-        times += _cycles(WalkingMPC(from_dict({"walk": walk})))
+        times += _cycles(WalkingMPC(from_dict({"walk": new_walk(rng)})))
     return float(np.median(times)) * 1e6
 
 
